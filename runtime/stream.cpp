@@ -177,6 +177,19 @@ void Stream::Copy(const Buffer& src, uint64_t src_off, Buffer& dst, uint64_t dst
   Stamp(nullptr);  // keep copy time out of the next dispatch's timing
 }
 
+void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>& regions) {
+  if (!recording_) return Note("Stream::Copy after Submit without Reset");
+  std::vector<VkBufferCopy> r;
+  r.reserve(regions.size());
+  for (const auto& x : regions)
+    if (x.bytes) r.push_back({x.src_off, x.dst_off, x.bytes});
+  if (r.empty()) return;
+  Barrier();
+  vkCmdCopyBuffer(cmd_, src.handle(), dst.handle(), static_cast<uint32_t>(r.size()), r.data());
+  pending_barrier_ = true;
+  Stamp(nullptr);
+}
+
 void Stream::Fill(Buffer& dst, uint32_t word) {
   if (!recording_) return Note("Stream::Fill after Submit without Reset");
   Barrier();

@@ -47,6 +47,12 @@ class Stream {
     Dispatch(k, bindings, &push, sizeof(P), gx, gy, gz, label);
   }
   void Copy(const Buffer& src, uint64_t src_off, Buffer& dst, uint64_t dst_off, uint64_t bytes);
+  // Many byte ranges from src to dst in one command (dst ranges must not overlap), e.g. a
+  // gather of rows: one barrier and one vkCmdCopyBuffer whatever the count.
+  struct CopyRegion {
+    uint64_t src_off, dst_off, bytes;
+  };
+  void Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>& regions);
   void Fill(Buffer& dst, uint32_t word);
 
   Status Submit();

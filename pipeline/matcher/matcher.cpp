@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <unordered_map>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -22,6 +23,14 @@ namespace pomona {
 namespace {
 
 using Buf = std::shared_ptr<Buffer>;
+
+// FNV-1a over a cloud's bytes: finds repeated clouds in a batch (equality is still checked).
+uint64_t HashCloud(const Cloud& c) {
+  uint64_t h = 1469598103934665603ull;
+  const auto* b = reinterpret_cast<const unsigned char*>(c.data());
+  for (size_t i = 0; i < c.size() * sizeof(c[0]); ++i) h = (h ^ b[i]) * 1099511628211ull;
+  return h;
+}
 
 Result<Buf> MakeBuf(const std::shared_ptr<Context>& ctx, uint64_t bytes) {
   POMONA_ASSIGN(auto b, Buffer::Create(ctx, std::max<uint64_t>(bytes, 16)));
@@ -500,12 +509,34 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   I.keep.clear();
   POMONA_TRY(I.status->Fill(0));
   POMONA_ASSIGN(auto desc, MakeBuf(I.ctx, rows_total * cfg_.shape_dim * 4));
+  Buf udesc;
   if (cfg_.use_shape) {
-    auto chunks = I.Plan(clouds, rows, o.chunk_points);
+    // A capture's fruitlets recur in every pair of that capture: each distinct cloud is
+    // encoded once, and one multi-region copy puts its descriptor on every row that holds it.
+    const uint64_t row_bytes = uint64_t{cfg_.shape_dim} * 4;
+    std::vector<const Cloud*> unique;
+    std::vector<uint32_t> unique_rows;
+    std::vector<Stream::CopyRegion> gather;
+    std::unordered_map<uint64_t, std::vector<uint32_t>> by_hash;
+    for (size_t i = 0; i < clouds.size(); ++i) {
+      auto& same = by_hash[HashCloud(*clouds[i])];
+      uint32_t u = UINT32_MAX;
+      for (uint32_t c : same)
+        if (*unique[c] == *clouds[i]) u = c;
+      if (u == UINT32_MAX) {
+        u = uint32_t(unique.size());
+        same.push_back(u);
+        unique.push_back(clouds[i]);
+        unique_rows.push_back(u);
+      }
+      gather.push_back({u * row_bytes, uint64_t{rows[i]} * row_bytes, row_bytes});
+    }
+    auto chunks = I.Plan(unique, unique_rows, o.chunk_points);
     uint64_t caps[5] = {1, 1, 1, 1, 1};
     for (auto& ch : chunks)
       for (int l = 0; l < 5; ++l) caps[l] = std::max(caps[l], ch.caps[l]);
     POMONA_TRY(I.EnsureEncoder(caps[0], caps));
+    POMONA_ASSIGN(udesc, MakeBuf(I.ctx, unique.size() * row_bytes));
     s->Fill(*desc, 0);
     for (const auto& ch : chunks) {
       POMONA_ASSIGN(Buf ph, DeviceVector(I.ctx, ch.hi));
@@ -513,8 +544,9 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
       I.keep.push_back(ph);
       I.keep.push_back(pl);
       s->Fill(*I.counts, 0);
-      POMONA_TRY(I.RecordEncoderBody(*s, ch, *desc, *ph, *pl, uint32_t(ch.hi.size() / 4), uint32_t(ch.f1 - ch.f0)));
+      POMONA_TRY(I.RecordEncoderBody(*s, ch, *udesc, *ph, *pl, uint32_t(ch.hi.size() / 4), uint32_t(ch.f1 - ch.f0)));
     }
+    s->Copy(*udesc, *desc, gather);
   }
   POMONA_ASSIGN(auto dcorners, DeviceVector(I.ctx, corners));
   POMONA_ASSIGN(auto dcounts, DeviceVector(I.ctx, counts));

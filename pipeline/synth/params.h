@@ -1,8 +1,10 @@
 // Every quantity of the synthetic orchard, with its default and unit. Lengths in metres unless
 // the name says mm; angles in degrees; rates per day. `pomona synth --params FILE.json`
 // overrides any subset by field name (see ParamsToJson for the full list).
-// The difficulty knobs a later calibration tunes (so an ICP baseline lands near F1 89.5%) are
-// grouped under "difficulty" below: viewpoint change, drift, occlusion, detector, stereo noise.
+// The difficulty knobs are grouped under "difficulty" below: viewpoint change, drift,
+// occlusion, detector, stereo noise. Their defaults are calibrated so that ICP-Assoc scores
+// mean per-pair F1 within the paper's 89.5 +- 3 on the test split (README "Calibration";
+// tests/pipeline/calibration_test.cpp keeps a small-dataset check).
 #pragma once
 #include <string>
 #include <vector>
@@ -69,7 +71,7 @@ struct SynthParams {
   double drop_rate_factor = 0.35;        // their rate relative to their siblings'
   double drop_stop_day_max = 3;          // growth stops on a day in [0, this]
   double drop_fall_after_min = 2, drop_fall_after_max = 5;  // then falls after this many days
-  double pedicel_growth_mm_per_day = 0.6;
+  double pedicel_growth_mm_per_day = 0.2;
 
   // --- rendering ---
   double flash_ref_dist = 0.25;          // distance at which a white Lambertian surface reads ~1
@@ -82,24 +84,24 @@ struct SynthParams {
   // ======== difficulty knobs ========
   // viewpoint: nominal view per cluster, changed every session (and a little per shot)
   double view_elevation_mean_deg = 10, view_elevation_sd_deg = 12;
-  double view_azimuth_change_sd_deg = 25;       // per session, around the cluster's nominal azimuth
-  double view_elevation_change_sd_deg = 12;
-  double view_roll_sd_deg = 8;
-  double shot_jitter_deg = 6;                   // extra change between shots of one session
+  double view_azimuth_change_sd_deg = 4;       // per session, around the cluster's nominal azimuth
+  double view_elevation_change_sd_deg = 3;
+  double view_roll_sd_deg = 2;
+  double shot_jitter_deg = 2;                   // extra change between shots of one session
   double aim_jitter = 0.008;                    // aim-point jitter (m)
   // drift: pedicels bend and the cluster moves between days
-  double pedicel_bend_deg_per_sqrt_day = 6;     // random walk of each pedicel's direction
-  double cluster_rotation_deg_per_sqrt_day = 2; // whole-spur twist (branch flex, regrowth)
+  double pedicel_bend_deg_per_sqrt_day = 2;     // random walk of each pedicel's direction
+  double cluster_rotation_deg_per_sqrt_day = 0.5; // whole-spur twist (branch flex, regrowth)
   double leaf_motion_deg_per_sqrt_day = 6;
   // occlusion
   double leaf_front_prob = 0.25;                // chance a leaf hangs beside the line of sight
   double tag_swing_deg = 15;                    // tag rotation about its string per session
   // detector imperfection
-  double miss_prob = 0.05;                      // missed although well visible
+  double miss_prob = 0.03;                      // missed although well visible
   double miss_visible_fraction = 0.25;          // below this visible fraction most are missed
   int min_mask_pixels = 150;                    // smaller visible areas are never detected
-  int mask_dilate_max_px = 3, mask_erode_max_px = 3;  // each mask grows or shrinks up to this
-  double false_detection_prob = 0.05;           // per capture: one mask on a leaf / branch / bud
+  int mask_dilate_max_px = 2, mask_erode_max_px = 2;  // each mask grows or shrinks up to this
+  double false_detection_prob = 0.03;           // per capture: one mask on a leaf / branch / bud
   // stereo (disparity.pfm, the stand-in for RAFT-Stereo; gt_disparity.pfm stays exact)
   bool write_disparity = true;
   double stereo_noise_px = 0.15;                // white noise

@@ -79,6 +79,21 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
     for (size_t j = 0; j < (*r)[p].m1.size(); ++j) EXPECT_EQ((*r)[p].m1[j], int(g.m1[p * g.T + j])) << "pair " << p;
   }
   ::testing::Test::RecordProperty("matches", matches);
+
+  // Every cloud twice in one batch (as a capture recurs in all its pairs): each distinct cloud
+  // is encoded once and copied to its rows, and neither copy's result may change.
+  std::vector<ClusterPair> twice = g.pairs;
+  twice.insert(twice.end(), g.pairs.rbegin(), g.pairs.rend());
+  auto r2 = (*m)->Run(twice, o);
+  ASSERT_TRUE(r2.ok()) << r2.error();
+  std::vector<float> first, second;
+  for (uint32_t p = 0; p < g.G; ++p) {
+    first.insert(first.end(), (*r2)[p].log_assign.begin(), (*r2)[p].log_assign.end());
+    const auto& q = (*r2)[2 * g.G - 1 - p].log_assign;
+    second.insert(second.end(), q.begin(), q.end());
+  }
+  EXPECT_LT(RelError(first, g.log_assign), 1e-4) << "repeated clouds, first copy";
+  EXPECT_LT(RelError(second, g.log_assign), 1e-4) << "repeated clouds, second copy";
 }
 
 std::string RandomModelDir() {

@@ -86,7 +86,13 @@ int Eval(const std::vector<std::string>& argv) {
       clouds[name] = std::move(c).value();
       auto l = LoadDetectionLabels(*ds, name);
       if (!l.ok()) return std::fprintf(stderr, "pomona eval: %s\n", l.error().c_str()), kExitError;
-      labels[name] = std::move(l).value();
+      // Detections whose mask gave no cloud are outside the association problem (the
+      // extraction's >= 50-point rule drops them, as the paper's did): no method can match
+      // them, so they count as neither truth nor prediction, as in tools/train/evaluate.py.
+      std::map<int, int> with_cloud;
+      for (const auto& f : clouds[name].fruitlets)
+        if (!f.points.empty() && l->count(f.id)) with_cloud[f.id] = l->at(f.id);
+      labels[name] = std::move(with_cloud);
     }
   std::vector<CloudPair> batch;
   for (const auto& p : pairs) batch.emplace_back(&clouds[p.a], &clouds[p.b]);
