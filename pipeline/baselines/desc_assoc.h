@@ -15,8 +15,12 @@
 namespace pomona {
 
 struct DescAssocParams {
-  float w_position = 0.75f, w_histogram = 2.0f, w_spread = 2.5f;  // the older code's weights
-  float max_cost = 3.0f;
+  // Tuned as the paper did (on training data only, never the test split): a grid over the four
+  // on a separate 20-cluster orchard, its best five checked on the calibrated orchard's val
+  // split (README "Calibration"). The older code's weights 0.75 / 2.0 / 2.5 with cut-off 3
+  // scored F1 51.9 there, these 88.2.
+  float w_position = 3.0f, w_histogram = 0.5f, w_spread = 0.5f;
+  float max_cost = 6.0f;
   float bin_deg = 30.f;
   float volume_margin_m = 0.01f;  // local cluster volume: fruitlet bounding box + margin
   IcpAssocParams icp;
