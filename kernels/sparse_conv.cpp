@@ -3,14 +3,19 @@
 namespace pomona {
 
 Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin, uint32_t cout, uint32_t kv,
-                                      bool relu) {
+                                      bool relu, SparseConvTile tile) {
   if (cout % 4) return Fail("sparse_conv: Cout " + std::to_string(cout) + " is not a multiple of 4");
   SparseConv c;
   c.ctx_ = ctx;
   c.cin_ = cin;
   c.cout_ = cout;
   c.kv_ = kv;
-  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, {"sparse_conv", 6, 4, {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u}}));
+  c.wg_ = tile.wg ? tile.wg : 64;
+  c.rpt_ = tile.rows ? tile.rows : 8;
+  const uint32_t cg = cout / 4;
+  c.gpt_ = tile.groups ? tile.groups : (cg % 4 == 0 ? 4 : cg % 2 == 0 ? 2 : 1);
+  if (cg % c.gpt_) return Fail("sparse_conv: " + std::to_string(c.gpt_) + " channel groups do not divide Cout/4");
+  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, {"sparse_conv", 6, 4, {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_}}));
   return c;
 }
 
@@ -25,7 +30,7 @@ Status SparseConv::SetWeights(const std::vector<float>& W, const std::vector<flo
 
 void SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
                         uint64_t max_out, Buffer& out) const {
-  const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cout_ / 4);
+  const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cout_ / 4 / gpt_);
   const Grid g = SplitGroups(DispatchGroups(threads, wg_, 1));
   s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts}, out_slot, g.x, g.y, 1, "sparse_conv");
 }

@@ -6,9 +6,16 @@
 
 namespace pomona {
 
+// Work per invocation: `rows` output rows x `groups` vec4 channel groups (0 = the defaults: 8
+// rows x the largest of 4, 2, 1 groups dividing Cout / 4); `wg` invocations per workgroup.
+struct SparseConvTile {
+  uint32_t rows = 0, groups = 0, wg = 64;
+};
+
 class SparseConv {
  public:
-  static Result<SparseConv> Create(std::shared_ptr<Context> ctx, uint32_t cin, uint32_t cout, uint32_t kv, bool relu);
+  static Result<SparseConv> Create(std::shared_ptr<Context> ctx, uint32_t cin, uint32_t cout, uint32_t kv, bool relu,
+                                   SparseConvTile tile = {});
   // W: kv*cin*cout floats, b: cout floats.
   Status SetWeights(const std::vector<float>& W, const std::vector<float>& b);
   void Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
@@ -25,7 +32,7 @@ class SparseConv {
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   std::shared_ptr<Buffer> w_, b_;
-  uint32_t cin_ = 0, cout_ = 0, kv_ = 0, wg_ = 64, rpt_ = 8;
+  uint32_t cin_ = 0, cout_ = 0, kv_ = 0, wg_ = 64, rpt_ = 8, gpt_ = 1;
 };
 
 }  // namespace pomona

@@ -98,6 +98,8 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
 
 INSTANTIATE_TEST_SUITE_P(Cases, SparseConvTest,
                          ::testing::Values(ConvCase{3, 1, 1, 1, 16}, ConvCase{3, 1, 2, 32, 32},
-                                           ConvCase{2, 2, 1, 16, 32}, ConvCase{2, 2, 8, 128, 256}));
+                                           ConvCase{2, 2, 1, 16, 32}, ConvCase{2, 2, 8, 128, 256},
+                                           // 1 and 2 channel groups per invocation
+                                           ConvCase{3, 1, 1, 8, 4}, ConvCase{2, 2, 1, 4, 8}));
 
 }  // namespace pomona::test

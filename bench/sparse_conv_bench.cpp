@@ -1,0 +1,72 @@
+// Sparse conv gather-GEMM (the shape encoder's cost) at the encoder's widest layers, for
+// per-invocation tiles (rows x channel groups of 4) beside the plain CPU reference, in one run.
+// A random kernel map with 30 % of the neighbours present, as on the encoder's voxel shells.
+#include "bench/bench_util.h"
+#include "kernels/coord_hash.h"
+#include "kernels/sparse_conv.h"
+
+namespace pomona::bench {
+namespace {
+
+constexpr uint64_t kRows = 4096;
+
+struct Layer {
+  uint32_t cin, cout, kv;
+};
+constexpr Layer kLayers[] = {{128, 256, 8}, {256, 256, 27}};
+
+std::vector<uint32_t> RandomMap(uint64_t rows, uint32_t kv, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0, 1);
+  std::uniform_int_distribution<uint32_t> pick(0, uint32_t(rows - 1));
+  std::vector<uint32_t> nbr(rows * kv);
+  for (auto& v : nbr) v = u(rng) < 0.3f ? pick(rng) : kEmpty;
+  return nbr;
+}
+
+double Flops(const Layer& l) { return 2.0 * kRows * l.kv * 0.3 * l.cin * l.cout; }
+
+// range(0): layer, range(1): rows per invocation, range(2): channel groups per invocation.
+void BM_sparse_conv_vulkan(benchmark::State& state) {
+  auto ctx = BenchContext();
+  const Layer l = kLayers[state.range(0)];
+  auto x = Buffer::FromHost<float>(ctx, RandomVec(kRows * l.cin, 1)).value();
+  auto nbr = Buffer::FromHost<uint32_t>(ctx, RandomMap(kRows, l.kv, 2)).value();
+  const std::vector<uint32_t> count_words = {uint32_t(kRows), 0};
+  auto counts = Buffer::FromHost<uint32_t>(ctx, count_words).value();
+  auto out = Buffer::Create(ctx, kRows * l.cout * 4).value();
+  auto op = SparseConv::Create(ctx, l.cin, l.cout, l.kv, true,
+                               {uint32_t(state.range(1)), uint32_t(state.range(2)), 64}).value();
+  op.SetWeights(RandomVec(uint64_t{l.kv} * l.cin * l.cout, 3, -0.1f, 0.1f), RandomVec(l.cout, 4)).value();
+  auto s = Stream::Create(ctx, {.timestamps = true}).value();
+  DeviceTimer timer;
+  for (auto _ : state) {
+    s->Reset().value();
+    op.Record(*s, *x, *nbr, *counts, 0, kRows, *out);
+    s->Run().value();
+    timer.Add(*s);
+  }
+  timer.Report(state, Flops(l), 0);
+}
+BENCHMARK(BM_sparse_conv_vulkan)
+    ->ArgNames({"layer", "rows", "groups"})
+    ->Args({0, 8, 1})->Args({0, 8, 2})->Args({0, 8, 4})->Args({0, 4, 4})
+    ->Args({1, 8, 1})->Args({1, 8, 2})->Args({1, 8, 4})->Args({1, 4, 4})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_sparse_conv_cpu(benchmark::State& state) {
+  const Layer l = kLayers[state.range(0)];
+  const auto x = RandomVec(kRows * l.cin, 1);
+  const auto nbr = RandomMap(kRows, l.kv, 2);
+  const auto W = RandomVec(uint64_t{l.kv} * l.cin * l.cout, 3, -0.1f, 0.1f), b = RandomVec(l.cout, 4);
+  std::vector<float> out;
+  for (auto _ : state) {
+    SparseConv::Reference(x, nbr, kRows, W, b, l.cin, l.cout, l.kv, true, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["GFLOP/s_wall"] = benchmark::Counter(Flops(l) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_sparse_conv_cpu)->ArgName("layer")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace pomona::bench
