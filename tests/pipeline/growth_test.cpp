@@ -304,10 +304,11 @@ TEST_F(GrowthSynthetic, DiametersAndFateAgainstTruth) {
   EXPECT_LT(Median(err), 0.5);
   EXPECT_NEAR(Median(err), t["median_abs_error_mm"].get<double>(), 0.15);
   ASSERT_GT(rated, 0);
-  // Issue 6 asks for >= 90 % agreement; measured today 75-86 % (per-date diameter outliers and
-  // broken tracks, see the issue note), so this guards the level reached, not the target.
-  EXPECT_GE(static_cast<double>(agree) / rated, 0.7);
-  EXPECT_GE(t["agreement_of_rated"].get<double>(), 0.7);
+  // Issue 6 asks for >= 90 % agreement. On the calibrated orchard 30 clusters give 91.0 % of
+  // rated fruitlets (README "Growth and fruit set"); this 3-cluster sample (seed 5, same bytes
+  // every run) gives 16 of 18, so 0.85 guards it without claiming the target on 18 fruitlets.
+  EXPECT_GE(static_cast<double>(agree) / rated, 0.85);
+  EXPECT_GE(t["agreement_of_rated"].get<double>(), 0.85);
 }
 
 }  // namespace pomona::test
