@@ -168,13 +168,7 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
 }
 
 void Stream::Copy(const Buffer& src, uint64_t src_off, Buffer& dst, uint64_t dst_off, uint64_t bytes) {
-  if (!recording_) return Note("Stream::Copy after Submit without Reset");
-  if (bytes == 0) return;
-  Barrier();
-  VkBufferCopy region{src_off, dst_off, bytes};
-  vkCmdCopyBuffer(cmd_, src.handle(), dst.handle(), 1, &region);
-  pending_barrier_ = true;
-  Stamp(nullptr);  // keep copy time out of the next dispatch's timing
+  Copy(src, dst, {{src_off, dst_off, bytes}});
 }
 
 void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>& regions) {
@@ -187,7 +181,7 @@ void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>&
   Barrier();
   vkCmdCopyBuffer(cmd_, src.handle(), dst.handle(), static_cast<uint32_t>(r.size()), r.data());
   pending_barrier_ = true;
-  Stamp(nullptr);
+  Stamp(nullptr);  // keep copy time out of the next dispatch's timing
 }
 
 void Stream::Fill(Buffer& dst, uint32_t word) {

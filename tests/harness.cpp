@@ -3,6 +3,9 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
 
 namespace pomona::test {
 
@@ -80,6 +83,15 @@ double RelError(const std::vector<float>& out, const std::vector<float>& ref) {
   }
   if (den == 0) return num == 0 ? 0.0 : INFINITY;
   return static_cast<double>(std::sqrt(num / den));
+}
+
+int Sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 std::optional<std::string> DataDir() {

@@ -49,6 +49,10 @@ double RelError(const std::vector<float>& out, const std::vector<float>& ref);
 // ../shared/data (or $POMONA_DATA) if present.
 std::optional<std::string> DataDir();
 
+// Tests that drive the CLI: a shell command's exit status, and a whole file's bytes.
+int Sh(const std::string& cmd);
+std::string Slurp(const std::string& path);
+
 }  // namespace pomona::test
 
 // Skip the test with a clear message when the real data folder is absent.

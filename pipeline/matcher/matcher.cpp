@@ -265,6 +265,27 @@ struct Matcher::Impl {
 
   std::vector<Buf> keep;  // buffers that must outlive the current stream
 
+  // Records the encoder for `clouds` into stream s: descriptor of clouds[i] to row rows[i] of
+  // desc. Each chunk's points get their own buffers (kept in `keep`) so that one submission
+  // holds every chunk.
+  Status RecordEncoder(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows,
+                       Buffer& desc, uint64_t chunk_points) {
+    auto chunks = Plan(clouds, rows, chunk_points);
+    uint64_t caps[5] = {1, 1, 1, 1, 1};
+    for (auto& ch : chunks)
+      for (int l = 0; l < 5; ++l) caps[l] = std::max(caps[l], ch.caps[l]);
+    POMONA_TRY(EnsureEncoder(caps[0], caps));
+    for (const auto& ch : chunks) {
+      POMONA_ASSIGN(Buf ph, DeviceVector(ctx, ch.hi));
+      POMONA_ASSIGN(Buf pl, DeviceVector(ctx, ch.lo));
+      keep.push_back(ph);
+      keep.push_back(pl);
+      s.Fill(*counts, 0);
+      POMONA_TRY(RecordEncoderBody(s, ch, desc, *ph, *pl, uint32_t(ch.hi.size() / 4), uint32_t(ch.f1 - ch.f0)));
+    }
+    return {};
+  }
+
   Status EnsureMatcher(uint32_t cp) {
     if (cp <= chunk_pairs) return {};
     chunk_pairs = cp;
@@ -455,24 +476,11 @@ Result<std::vector<float>> Matcher::ShapeDescriptors(const std::vector<Cloud>& c
     cp.push_back(&clouds[i]);
     rows.push_back(uint32_t(i));
   }
-  auto chunks = I.Plan(cp, rows, o.chunk_points);
-  uint64_t caps[5] = {1, 1, 1, 1, 1};
-  for (auto& ch : chunks)
-    for (int l = 0; l < 5; ++l) caps[l] = std::max(caps[l], ch.caps[l]);
-  POMONA_TRY(I.EnsureEncoder(caps[0], caps));
   POMONA_ASSIGN(auto desc, MakeBuf(I.ctx, clouds.size() * cfg_.shape_dim * 4));
   POMONA_ASSIGN(auto s, Stream::Create(I.ctx, {.timestamps = o.timestamps}));
   I.keep.clear();
   POMONA_TRY(I.status->Fill(0));
-  for (const auto& ch : chunks) {
-    // Each chunk's points get their own buffer so that one submission holds every chunk.
-    POMONA_ASSIGN(Buf ph, DeviceVector(I.ctx, ch.hi));
-    POMONA_ASSIGN(Buf pl, DeviceVector(I.ctx, ch.lo));
-    I.keep.push_back(ph);
-    I.keep.push_back(pl);
-    s->Fill(*I.counts, 0);
-    POMONA_TRY(I.RecordEncoderBody(*s, ch, *desc, *ph, *pl, uint32_t(ch.hi.size() / 4), uint32_t(ch.f1 - ch.f0)));
-  }
+  POMONA_TRY(I.RecordEncoder(*s, cp, rows, *desc, o.chunk_points));
   POMONA_TRY(s->Run());
   timings_ = s->timings();
   I.keep.clear();
@@ -531,21 +539,9 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
       }
       gather.push_back({u * row_bytes, uint64_t{rows[i]} * row_bytes, row_bytes});
     }
-    auto chunks = I.Plan(unique, unique_rows, o.chunk_points);
-    uint64_t caps[5] = {1, 1, 1, 1, 1};
-    for (auto& ch : chunks)
-      for (int l = 0; l < 5; ++l) caps[l] = std::max(caps[l], ch.caps[l]);
-    POMONA_TRY(I.EnsureEncoder(caps[0], caps));
     POMONA_ASSIGN(udesc, MakeBuf(I.ctx, unique.size() * row_bytes));
     s->Fill(*desc, 0);
-    for (const auto& ch : chunks) {
-      POMONA_ASSIGN(Buf ph, DeviceVector(I.ctx, ch.hi));
-      POMONA_ASSIGN(Buf pl, DeviceVector(I.ctx, ch.lo));
-      I.keep.push_back(ph);
-      I.keep.push_back(pl);
-      s->Fill(*I.counts, 0);
-      POMONA_TRY(I.RecordEncoderBody(*s, ch, *udesc, *ph, *pl, uint32_t(ch.hi.size() / 4), uint32_t(ch.f1 - ch.f0)));
-    }
+    POMONA_TRY(I.RecordEncoder(*s, unique, unique_rows, *udesc, o.chunk_points));
     s->Copy(*udesc, *desc, gather);
   }
   POMONA_ASSIGN(auto dcorners, DeviceVector(I.ctx, corners));

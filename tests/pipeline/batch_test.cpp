@@ -63,15 +63,6 @@ std::string MakeScanDataset(uint64_t seed) {
   return dir.string();
 }
 
-std::string Slurp(const std::string& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-int Sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
-
 size_t Lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
 
 TEST(Batch, KilledAndResumedEqualsUninterrupted) {

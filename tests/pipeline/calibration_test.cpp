@@ -4,13 +4,9 @@
 // "Calibration"); here a 5-cluster orchard runs the same path end to end (synth ->
 // extract-dataset on the device -> eval), so the band is wider for the smaller sample. The old,
 // uncalibrated defaults (25 deg view changes, 5 % false detections) scored about 52 %.
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -21,8 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int Sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
-
 TEST(Calibration, IcpAssocOnDefaultOrchardIsNearThePapersFigure) {
   const fs::path dir = fs::temp_directory_path() / ("pomona_calibration_" + std::to_string(getpid()));
   fs::remove_all(dir);
@@ -31,10 +25,7 @@ TEST(Calibration, IcpAssocOnDefaultOrchardIsNearThePapersFigure) {
   ASSERT_EQ(Sh(cli + " synth --out " + ds + " --clusters 5 --seed 5 > /dev/null"), 0);
   ASSERT_EQ(Sh(cli + " extract-dataset " + ds + " > /dev/null"), 0);
   ASSERT_EQ(Sh(cli + " eval " + ds + " --method icp --split all --json > " + (dir / "icp.json").string() + " 2>/dev/null"), 0);
-  std::ifstream f(dir / "icp.json");
-  std::stringstream s;
-  s << f.rdbuf();
-  const auto j = nlohmann::json::parse(s.str());
+  const auto j = nlohmann::json::parse(Slurp((dir / "icp.json").string()));
   const double f1 = 100 * j["overall"]["f1"].get<double>();
   std::printf("ICP-Assoc on the 5-cluster default orchard: %d pairs, F1 %.1f %% (P %.1f R %.1f)\n",
               j["overall"]["pairs"].get<int>(), f1, 100 * j["overall"]["precision"].get<double>(),

@@ -1,6 +1,6 @@
 """Writes a randomly initialised FruitletMatcher (tools/train/model.py, DEFAULT_CONFIG) and a
-golden file of synthetic cluster pairs computed exactly as tools/train/export.py's build_golden
-does, plus a file with one tensor of the wrong shape. Used by tests/pipeline/matcher_test.cpp
+golden file of synthetic cluster pairs written by tools/train/export.py's golden_tensors (the
+shipped model's golden code), plus a file with one tensor of the wrong shape. Used by tests/pipeline/matcher_test.cpp
 until a trained model ships in models/, and by bench/matcher_bench.cpp (PyTorch side).
 Usage: matcher_golden.py OUT_DIR [PAIRS] [SEED]"""
 import json
@@ -11,6 +11,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "train"))
+import export  # noqa: E402
 import model as M  # noqa: E402
 import safetensors_io  # noqa: E402
 
@@ -62,43 +63,9 @@ def main():
     safetensors_io.save(os.path.join(out, "bad.safetensors"), bad, {"model_card": json.dumps(card)})
 
     pairs = synthetic_pairs(G, T, rng)
-    clouds, index = [], []
-    for g, (a, b) in enumerate(pairs):
-        for side, cl in enumerate((a, b)):
-            for t, c in enumerate(cl):
-                clouds.append(c)
-                index.append((g, side, t))
-    F_ = len(clouds)
-    pmax = max(len(c) for c in clouds)
-    pts = np.zeros((F_, pmax, 3), np.float32)
-    for f, c in enumerate(clouds):
-        pts[f, :len(c)] = c
-    g_out = {"points": pts, "point_counts": np.array([len(c) for c in clouds], np.float32),
-             "token_index": np.array(index, np.float32)}
-    with torch.no_grad():
-        cor = np.stack([M.position_corners(c, cfg["pos_mode"]) for c in clouds]).astype(np.float32)
-        g_out["corners"] = cor
-        corners = torch.zeros(G, 2, T, 12)
-        shape = torch.zeros(G, 2, T, cfg["shape_dim"])
-        counts = torch.tensor([[len(a), len(b)] for a, b in pairs])
-        vox = M.voxelize(clouds, cfg["voxel_size"])
-        desc, _ = net.shape_encoder(vox, F_)
-        g_out["shape_descriptors"] = desc.numpy()
-        for f, (g, side, t) in enumerate(index):
-            corners[g, side, t] = torch.from_numpy(cor[f])
-            shape[g, side, t] = desc[f]
-        P = net(shape, corners, counts, all_layers=False)[-1]
-        g_out["log_assignment"] = P.numpy()
-        m0 = np.full((G, T), -2, np.float32)
-        m1 = np.full((G, T), -2, np.float32)
-        for g in range(G):
-            na, nb = int(counts[g, 0]), int(counts[g, 1])
-            a, b, _ = M.filter_matches(P[g], na, nb, threshold)
-            m0[g, :na], m1[g, :nb] = a.numpy(), b.numpy()
-        g_out["matches0"], g_out["matches1"] = m0, m1
-        g_out["counts"] = counts.numpy().astype(np.float32)
+    g_out = export.golden_tensors(net, None, pairs, cfg, threshold)
     safetensors_io.save(os.path.join(out, "random.golden.safetensors"), g_out, {"threshold": repr(threshold)})
-    print("pairs", G, "fruitlets", F_, "matches", int((m0 >= 0).sum()))
+    print("pairs", G, "fruitlets", len(g_out["point_counts"]), "matches", int((g_out["matches0"] >= 0).sum()))
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@
 
 namespace fs = std::filesystem;
 using namespace pomona;
+using pomona::test::Slurp;
 
 namespace {
 
@@ -41,13 +42,6 @@ SynthParams SmallRig(SynthParams p = {}) {
   p.f_px /= 4, p.cx_px /= 4, p.cy_px /= 4;
   p.min_mask_pixels = 10;
   return p;
-}
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 }  // namespace
@@ -179,7 +173,7 @@ TEST(SynthCli, SmallDatasetIsDeterministicAndItsStatsMatchItsLabels) {
     if (!e.is_regular_file()) continue;
     const fs::path rel = fs::relative(e.path(), a);
     ASSERT_TRUE(fs::exists(fs::path(b) / rel)) << rel;
-    EXPECT_EQ(Slurp(e.path()), Slurp(fs::path(b) / rel)) << rel << " differs between 1 and 2 threads";
+    EXPECT_EQ(Slurp(e.path().string()), Slurp((fs::path(b) / rel).string())) << rel << " differs between 1 and 2 threads";
     ++files;
   }
   EXPECT_GE(files, 8 * ra->captures);

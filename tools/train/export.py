@@ -34,17 +34,30 @@ def golden_path(out):
 
 
 def build_golden(net, dec, caps, pairs, cfg, threshold, n_pairs):
-    """Inputs and outputs of a few pairs, computed exactly as inference does."""
-    T = cfg["max_tokens"]
+    """Inputs and outputs of a few dataset pairs (the largest), computed exactly as inference does."""
     pairs = sorted(pairs, key=lambda p: (-(len(caps[p["a"]].fruitlets) + len(caps[p["b"]].fruitlets)),
                                          p["a"], p["b"]))[:n_pairs]
-    pb = data.PairBatcher(caps, pairs, T, cfg["pos_mode"])
+    pb = data.PairBatcher(caps, pairs, cfg["max_tokens"], cfg["pos_mode"])
     samples = [pb.sample(None, p, train=False) for p in pairs]
-    G = len(samples)
+    out = golden_tensors(net, dec, [s["clouds"] for s in samples], cfg, threshold)
+    meta = {"format": FORMAT + "-golden", "threshold": repr(float(threshold)),
+            "pairs": json.dumps([{"a": p["a"], "b": p["b"], "day_gap": p["day_gap"],
+                                  "a_masks": [k[1] for k in s["keys"][0]],
+                                  "b_masks": [k[1] for k in s["keys"][1]]}
+                                 for p, s in zip(pairs, samples)]),
+            "layout": "see tools/train/MODEL.md, section 'Golden file'"}
+    return out, meta
+
+
+def golden_tensors(net, dec, pair_clouds, cfg, threshold):
+    """The golden file's tensors for pairs given as (clouds of A, clouds of B); dec: the
+    pre-training decoder (its first levels are recorded too) or None."""
+    T = cfg["max_tokens"]
+    G = len(pair_clouds)
     clouds, index = [], []
-    for g, s in enumerate(samples):
+    for g, sides in enumerate(pair_clouds):
         for side in range(2):
-            for t, c in enumerate(s["clouds"][side]):
+            for t, c in enumerate(sides[side]):
                 clouds.append(np.asarray(c, np.float32))
                 index.append((g, side, t))
     F_ = len(clouds)
@@ -60,7 +73,7 @@ def build_golden(net, dec, caps, pairs, cfg, threshold, n_pairs):
         out["corners"] = cor
         corners = torch.zeros(G, 2, T, M.pos_dim(cfg))
         shape = torch.zeros(G, 2, T, cfg["shape_dim"]) if cfg["use_shape"] else None
-        counts = torch.tensor([[len(s["clouds"][0]), len(s["clouds"][1])] for s in samples])
+        counts = torch.tensor([[len(a), len(b)] for a, b in pair_clouds])
         for f, (g, side, t) in enumerate(index):
             corners[g, side, t] = torch.from_numpy(cor[f])
         if cfg["use_pos"]:
@@ -97,13 +110,7 @@ def build_golden(net, dec, caps, pairs, cfg, threshold, n_pairs):
             m0[g, :na], m1[g, :nb], sc[g, :na] = a.numpy(), b.numpy(), s.numpy()
         out["matches0"], out["matches1"], out["scores0"] = m0, m1, sc
         out["counts"] = counts.numpy().astype(np.float32)
-    meta = {"format": FORMAT + "-golden", "threshold": repr(float(threshold)),
-            "pairs": json.dumps([{"a": p["a"], "b": p["b"], "day_gap": p["day_gap"],
-                                  "a_masks": [k[1] for k in s["keys"][0]],
-                                  "b_masks": [k[1] for k in s["keys"][1]]}
-                                 for p, s in zip(pairs, samples)]),
-            "layout": "see tools/train/MODEL.md, section 'Golden file'"}
-    return out, meta
+    return out
 
 
 def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, golden_split="val",
