@@ -95,20 +95,34 @@ Status Bilateral::Upload(const BilateralTables& t, std::unique_ptr<Buffer>& lut,
   return {};
 }
 
+Status CheckImageBuffers(const char* kernel, uint32_t w, uint32_t h, uint32_t count,
+                         std::initializer_list<const Buffer*> buffers) {
+  const uint64_t bytes = uint64_t(w) * h * count * 4;
+  bool ok = bytes > 0;
+  for (const Buffer* b : buffers) ok = ok && b->bytes() >= bytes;
+  if (ok) return {};
+  return Fail(std::string(kernel) + ": buffers smaller than " + std::to_string(count) + " images of " +
+              std::to_string(w) + "x" + std::to_string(h));
+}
+
+Result<uint64_t> ImagesPerDispatch(const Context& ctx, const char* kernel, uint64_t plane, uint64_t per_group) {
+  const uint64_t imgs = std::min<uint64_t>(std::max<uint64_t>(1, RowsPerBinding(ctx, plane * 4)),
+                                           uint64_t(ctx.caps().max_workgroup_count[0]) * per_group / plane);
+  if (imgs == 0) return Fail(std::string(kernel) + ": one image exceeds a dispatch");
+  return imgs;
+}
+
 Status Bilateral::Record(Stream& s, const Buffer& src, const Buffer& lut, const Buffer& scale, Buffer& dst,
                          uint32_t w, uint32_t h, uint32_t count) const {
   if (w <= uint32_t(radius_) || h <= uint32_t(radius_))
     return Fail("bilateral: image of " + std::to_string(w) + "x" + std::to_string(h) +
                 " is smaller than the filter window (radius " + std::to_string(radius_) + ")");
   const uint64_t plane = uint64_t(w) * h;
-  if (src.bytes() < plane * count * 4 || dst.bytes() < plane * count * 4 ||
-      lut.bytes() < uint64_t(count) * kLutStride * 4 || scale.bytes() < uint64_t(count) * 4)
-    return Fail("bilateral: buffers smaller than " + std::to_string(count) + " images of " + std::to_string(w) +
-                "x" + std::to_string(h));
+  POMONA_TRY(CheckImageBuffers("bilateral", w, h, count, {&src, &dst}));
+  if (lut.bytes() < uint64_t(count) * kLutStride * 4 || scale.bytes() < uint64_t(count) * 4)
+    return Fail("bilateral: colour tables smaller than " + std::to_string(count) + " images");
   const uint64_t per_group = uint64_t(wg_) * per_;
-  uint64_t imgs = std::max<uint64_t>(1, RowsPerBinding(*ctx_, plane * 4));
-  imgs = std::min<uint64_t>(imgs, uint64_t(ctx_->caps().max_workgroup_count[0]) * per_group / plane);
-  if (imgs == 0) return Fail("bilateral: one image exceeds a dispatch");
+  POMONA_ASSIGN(const uint64_t imgs, ImagesPerDispatch(*ctx_, "bilateral", plane, per_group));
   for (uint64_t i0 = 0; i0 < count; i0 += imgs) {
     const uint64_t c = std::min<uint64_t>(imgs, count - i0);
     const uint64_t n = c * plane;

@@ -59,4 +59,12 @@ class Bilateral {
 // Shared by the stereo kernels: is a disparity valid (> 0 and finite)?
 inline bool ValidDisparity(float v) { return v > 0.f && v < 1e30f && v == v; }
 
+// Shared by the stereo kernels, which take `count` float images of w x h back to back:
+// fails "<kernel>: buffers smaller than ..." unless every buffer holds them all.
+Status CheckImageBuffers(const char* kernel, uint32_t w, uint32_t h, uint32_t count,
+                         std::initializer_list<const Buffer*> buffers);
+// How many whole images one dispatch may take: one binding's range and the group-count limit
+// (per_group pixels a workgroup) bound it; fails if not even one image fits.
+Result<uint64_t> ImagesPerDispatch(const Context& ctx, const char* kernel, uint64_t plane, uint64_t per_group);
+
 }  // namespace pomona

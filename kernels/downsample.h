@@ -2,8 +2,7 @@
 // level's coordinates (s = the output tensor stride, a power of two), in first-occurrence order
 // (sorted by batch when the input is), their count in counts[out_slot] and their hash table.
 #pragma once
-#include "kernels/compact.h"
-#include "kernels/coord_hash.h"
+#include "kernels/unique_coords.h"
 
 namespace pomona {
 
@@ -18,9 +17,7 @@ class Downsample {
  private:
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> insert_, flag_;
-  std::shared_ptr<Compact> compact_;
-  std::shared_ptr<CoordHash> hash_;
-  std::shared_ptr<Buffer> table_, keys_, flags_, ranks_, blocks_;
+  std::shared_ptr<UniqueCoords> unique_;
   uint64_t max_in_ = 0;
   uint32_t wg_ = 64, per_ = 4;
 };

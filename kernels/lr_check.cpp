@@ -17,13 +17,9 @@ Result<LrCheck> LrCheck::Create(std::shared_ptr<Context> ctx) {
 Status LrCheck::Record(Stream& s, const Buffer& left, const Buffer& right, Buffer& out, uint32_t w, uint32_t h,
                        uint32_t count, float max_diff) const {
   const uint64_t plane = uint64_t(w) * h;
-  if (!plane || left.bytes() < plane * count * 4 || right.bytes() < plane * count * 4 || out.bytes() < plane * count * 4)
-    return Fail("lr_check: buffers smaller than " + std::to_string(count) + " images of " + std::to_string(w) + "x" +
-                std::to_string(h));
+  POMONA_TRY(CheckImageBuffers("lr_check", w, h, count, {&left, &right, &out}));
   const uint64_t per_group = uint64_t(wg_) * per_;
-  uint64_t imgs = std::max<uint64_t>(1, RowsPerBinding(*ctx_, plane * 4));
-  imgs = std::min<uint64_t>(imgs, uint64_t(ctx_->caps().max_workgroup_count[0]) * per_group / plane);
-  if (imgs == 0) return Fail("lr_check: one image exceeds a dispatch");
+  POMONA_ASSIGN(const uint64_t imgs, ImagesPerDispatch(*ctx_, "lr_check", plane, per_group));
   for (uint64_t i0 = 0; i0 < count; i0 += imgs) {
     const uint64_t c = std::min<uint64_t>(imgs, count - i0), n = c * plane;
     struct {

@@ -22,40 +22,21 @@ Result<Voxelize> Voxelize::Create(std::shared_ptr<Context> ctx, uint64_t max_poi
   POMONA_ASSIGN(v.flag_, Kernel::Create(ctx, {"voxelize", 6, 8, {v.wg_, v.per_, 1, CoordHash::kMaxProbes, bh, bl}}));
   POMONA_ASSIGN(v.zero_lo_, Buffer::Create(ctx, v.max_points_ * 16));
   POMONA_TRY(v.zero_lo_->Fill(0));
-  POMONA_ASSIGN(auto c, Compact::Create(ctx, 0));
-  v.compact_ = std::make_shared<Compact>(std::move(c));
-  POMONA_ASSIGN(auto h, CoordHash::Create(ctx));
-  v.hash_ = std::make_shared<CoordHash>(std::move(h));
-  const uint64_t n = v.max_points_;
-  POMONA_ASSIGN(v.table_, Buffer::Create(ctx, HashCapacity(n) * 4));
-  POMONA_ASSIGN(v.keys_, Buffer::Create(ctx, n * 16));
-  POMONA_ASSIGN(v.flags_, Buffer::Create(ctx, n * 4));
-  POMONA_ASSIGN(v.ranks_, Buffer::Create(ctx, n * 4));
-  POMONA_ASSIGN(v.blocks_, Buffer::Create(ctx, v.compact_->BlockCount(n) * 4));
+  POMONA_ASSIGN(auto u, UniqueCoords::Create(ctx, v.max_points_));
+  v.unique_ = std::make_shared<UniqueCoords>(std::move(u));
   return v;
 }
 
 void Voxelize::Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts,
                       uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const {
   const Buffer& l = lo ? *lo : *zero_lo_;
-  s.Fill(*table_, kEmpty);
-  const VoxPush push{n, static_cast<uint32_t>(table_->bytes() / 4 - 1)};
+  const UniqueCoords& u = *unique_;
+  u.RecordClear(s);
+  const VoxPush push{n, u.table_mask()};
   const Grid g = SplitGroups(DispatchGroups(n, wg_, per_));
-  s.Dispatch(*insert_, {points, *table_, *keys_, *flags_, status, l}, push, g.x, g.y, 1, "voxelize_insert");
-  s.Dispatch(*flag_, {points, *table_, *keys_, *flags_, status, l}, push, g.x, g.y, 1, "voxelize_flag");
-  CompactArgs a;
-  a.flags = flags_.get();
-  a.counts = &counts;
-  a.in_slot = kEmpty;
-  a.n = n;
-  a.out_slot = out_slot;
-  a.capacity = n;
-  a.src_coords = keys_.get();
-  a.dst_coords = &out_coords;
-  a.ranks = ranks_.get();
-  a.blocks = blocks_.get();
-  compact_->Record(s, a);
-  hash_->RecordInsert(s, out_coords, counts, out_slot, out_table, status, n);
+  s.Dispatch(*insert_, {points, u.table(), u.keys(), u.flags(), status, l}, push, g.x, g.y, 1, "voxelize_insert");
+  s.Dispatch(*flag_, {points, u.table(), u.keys(), u.flags(), status, l}, push, g.x, g.y, 1, "voxelize_flag");
+  u.RecordCompact(s, counts, kEmpty, n, out_slot, out_coords, out_table, status);
 }
 
 void Voxelize::SplitPoints(const std::vector<std::array<double, 3>>& xyz, const std::vector<int32_t>& batch,

@@ -5,8 +5,7 @@
 #pragma once
 #include <array>
 
-#include "kernels/compact.h"
-#include "kernels/coord_hash.h"
+#include "kernels/unique_coords.h"
 
 namespace pomona {
 
@@ -31,9 +30,7 @@ class Voxelize {
  private:
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> insert_, flag_;
-  std::shared_ptr<Compact> compact_;
-  std::shared_ptr<CoordHash> hash_;
-  std::shared_ptr<Buffer> table_, keys_, flags_, ranks_, blocks_;
+  std::shared_ptr<UniqueCoords> unique_;
   uint64_t max_points_ = 0;
   double voxel_ = 0.03;
   std::shared_ptr<Buffer> zero_lo_;

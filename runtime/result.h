@@ -25,8 +25,11 @@ class [[nodiscard]] Result {
 
   T& value() & { check(); return std::get<0>(v_); }
   T&& value() && { check(); return std::get<0>(std::move(v_)); }
+  const T& value() const& { check(); return std::get<0>(v_); }
   T& operator*() & { return value(); }
+  const T& operator*() const& { return value(); }
   T* operator->() { return &value(); }
+  const T* operator->() const { return &value(); }
 
  private:
   void check() const {

@@ -39,6 +39,13 @@ Result<Labels> ReadLabels(const std::string& path) {
         t.visible_pixels = f.value("visible_pixels", 0);
         t.unoccluded_pixels = f.value("unoccluded_pixels", 0);
         t.detected = f.value("detected", false);
+        if (f.contains("lobes"))
+          for (const auto& lb : f.at("lobes")) {
+            const auto& c = lb.at("centre_m");
+            const auto& a = lb.at("semi_axes_m");
+            t.lobes.push_back({{c.at(0).get<double>(), c.at(1).get<double>(), c.at(2).get<double>()},
+                               {a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()}});
+          }
         l.fruitlets.push_back(t);
       }
     }
@@ -58,7 +65,7 @@ Status WriteLabels(const std::string& path, const Labels& l) {
     for (const auto& t : l.fruitlets) {
       auto rot = nlohmann::json::array();
       for (double v : t.rotation.val) rot.push_back(v);
-      arr.push_back({{"fruitlet_id", t.fruitlet_id},
+      nlohmann::json e = {{"fruitlet_id", t.fruitlet_id},
                      {"centre_m", {t.centre_m.x, t.centre_m.y, t.centre_m.z}},
                      {"diameter_mm", t.diameter_mm},
                      {"semi_axes_m", {t.semi_axes_m[0], t.semi_axes_m[1], t.semi_axes_m[2]}},
@@ -67,7 +74,15 @@ Status WriteLabels(const std::string& path, const Labels& l) {
                      {"drops", t.drops},
                      {"visible_pixels", t.visible_pixels},
                      {"unoccluded_pixels", t.unoccluded_pixels},
-                     {"detected", t.detected}});
+                     {"detected", t.detected}};
+      if (!t.lobes.empty()) {
+        auto lobes = nlohmann::json::array();
+        for (const auto& lb : t.lobes)
+          lobes.push_back({{"centre_m", {lb.centre_m.x, lb.centre_m.y, lb.centre_m.z}},
+                           {"semi_axes_m", {lb.semi_axes_m[0], lb.semi_axes_m[1], lb.semi_axes_m[2]}}});
+        e["lobes"] = lobes;
+      }
+      arr.push_back(e);
     }
     j["fruitlets"] = arr;
   }

@@ -13,9 +13,16 @@
 
 namespace pomona {
 
+// A shoulder lobe: an ellipsoid with the body's rotation, its own centre and semi-axes.
+struct LobeTruth {
+  cv::Point3d centre_m;
+  cv::Vec3d semi_axes_m;
+};
+
 // One fruitlet's true state in this capture; positions in metres in the left camera frame
-// (x right, y down, z forward). Its surface is the ellipsoid
-//   { centre + R * diag(semi_axes) * s : |s| = 1 }.
+// (x right, y down, z forward). Its surface is that of the union of the body ellipsoid
+//   { centre + R * diag(semi_axes) * s : |s| = 1 }
+// and its lobes (the same with each lobe's centre and semi-axes).
 struct FruitletTruth {
   int fruitlet_id = -1;
   cv::Point3d centre_m;
@@ -27,6 +34,7 @@ struct FruitletTruth {
   int visible_pixels = 0;            // in the left image, after occlusion
   int unoccluded_pixels = 0;         // in the left image if nothing were in front of it
   bool detected = false;             // has a mask in masks.json
+  std::vector<LobeTruth> lobes;
 };
 
 struct Labels {

@@ -113,6 +113,14 @@ ClusterModel MakeCluster(const SynthParams& p, int index) {
     f.blush = Lerp(f.mature, V3{0.55, 0.22, 0.10}, blush_amount * r.Uniform(0.5, 1.0));
     f.walk_seed = r.Next();
     f.tex_seed = static_cast<uint32_t>(r.Next());
+    // Lobes from their own stream, so adding them leaves every other draw of the cluster as it was.
+    Rng lr(HashCombine(c.seed, 0x10be), static_cast<uint64_t>(k));
+    const int n_lobes = p.lobes_max > 0 ? lr.Int(0, p.lobes_max) : 0;
+    for (int i = 0; i < n_lobes; ++i) {
+      const double a = lr.Uniform(0, 2 * M_PI);
+      f.lobes.push_back({Normalize(V3{std::cos(a), std::sin(a), lr.Uniform(-0.6, 0.6)}),
+                         lr.Uniform(p.lobe_size_min, p.lobe_size_max), lr.Uniform(0.3, 1.0) * p.lobe_protrude_max});
+    }
     c.fruitlets.push_back(f);
   }
 
@@ -221,6 +229,13 @@ WorldState BuildWorld(const ClusterModel& c, const SynthParams& p, int day, int 
     const V3 ax = AnyPerp(dir2);
     const M3 spin = AxisAngle(dir2, f.phase);
     st.rot = M3::FromCols(spin * ax, spin * Cross(dir2, ax), dir2);
+    for (const Lobe& lb : f.lobes) {
+      // Body radius along the lobe's direction; the lobe is the body scaled by `size`.
+      const V3 u = lb.dir;
+      const double r_along = 1.0 / std::sqrt(u.x * u.x / (st.semi.x * st.semi.x) + u.y * u.y / (st.semi.y * st.semi.y) +
+                                             u.z * u.z / (st.semi.z * st.semi.z));
+      st.lobes.push_back({st.centre + st.rot * (u * (r_along * (1 - lb.size + lb.protrude))), st.semi * lb.size});
+    }
     w.fruitlets.push_back(st);
     if (!st.present) continue;
     sum += st.centre;
@@ -240,6 +255,11 @@ WorldState BuildWorld(const ClusterModel& c, const SynthParams& p, int day, int 
     e.centre = st.centre, e.rot = st.rot, e.semi = st.semi, e.object = kFruitletBase + static_cast<int>(k);
     e.mat = Mat(base, Lerp(base, f.blush, 0.3 + 0.7 * g), p.specular * (0.5 + 0.5 * g), p.shininess, 1, f.tex_seed);
     s.ellipsoids.push_back(e);
+    for (const auto& [centre, semi] : st.lobes) {
+      Ellipsoid l = e;
+      l.centre = centre, l.semi = semi;
+      s.ellipsoids.push_back(l);
+    }
   }
   w.centroid = present ? sum * (1.0 / present) : c.bud + c.spur_up * 0.015;
 

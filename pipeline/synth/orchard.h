@@ -13,6 +13,13 @@
 
 namespace pomona::synth {
 
+// A shoulder lobe in the fruitlet's own frame (x, y equatorial, z along the pedicel).
+struct Lobe {
+  V3 dir;                   // unit direction from the body centre
+  double size = 0.5;        // lobe semi-axes / body semi-axes
+  double protrude = 0.1;    // outer point at (1 + protrude) x the body radius along dir
+};
+
 struct FruitletTraits {
   double d0_mm = 6, rate = 1.38, elong0 = 0.08, elong_rate = 0, asym = 0, phase = 0;
   bool drops = false;
@@ -22,6 +29,7 @@ struct FruitletTraits {
   V3 young, mature, blush;
   uint64_t walk_seed = 0;
   uint32_t tex_seed = 0;
+  std::vector<Lobe> lobes;
 };
 
 struct LeafTraits {
@@ -55,6 +63,7 @@ struct FruitletState {
   M3 rot;
   V3 semi;
   double diameter_mm = 0;
+  std::vector<std::pair<V3, V3>> lobes;  // (centre, semi-axes) of each lobe, body rotation
 };
 
 struct WorldState {

@@ -15,7 +15,7 @@ namespace {
   X(tag_offset_min) X(tag_offset_max) X(background_dist_min) X(background_dist_max) X(background_leaves)          \
   X(diameter_start_mm) X(diameter_start_sd_mm) X(diameter_start_min_mm) X(diameter_start_max_mm)                  \
   X(growth_rate_mm_per_day) X(growth_rate_sd) X(growth_decay_per_day) X(elongation_min)             \
-  X(elongation_max) X(elongation_change_per_day) X(asymmetry_max) X(drop_fraction) X(drop_rate_factor)            \
+  X(elongation_max) X(elongation_change_per_day) X(asymmetry_max) X(lobes_max) X(lobe_size_min) X(lobe_size_max) X(lobe_protrude_max) X(drop_fraction) X(drop_rate_factor)            \
   X(drop_stop_day_max) X(drop_fall_after_min) X(drop_fall_after_max) X(pedicel_growth_mm_per_day)                 \
   X(flash_ref_dist) X(exposure) X(ambient) X(specular) X(shininess) X(noise_sd) X(noise_shot) X(png_compression)  \
   X(view_elevation_mean_deg) X(view_elevation_sd_deg) X(view_azimuth_change_sd_deg)                               \

@@ -67,6 +67,12 @@ struct SynthParams {
   double elongation_min = 0.04, elongation_max = 0.14;  // polar/equatorial - 1
   double elongation_change_per_day = 0.012;             // fruit rounds off / lengthens as it grows
   double asymmetry_max = 0.04;           // equatorial semi-axes differ by up to this fraction
+  // Lopsided growth: each fruitlet carries 0..lobes_max shoulder lobes (smaller copies of its
+  // body pushed out through its surface), fixed for life and scaled with it, so a fruitlet's
+  // shape is its own and the shape descriptor has something to recognise across days.
+  int lobes_max = 2;
+  double lobe_size_min = 0.45, lobe_size_max = 0.7;  // lobe semi-axes / body semi-axes
+  double lobe_protrude_max = 0.2;                     // how far a lobe stands out (fraction of the body radius)
   double drop_fraction = 0.2;            // fruitlets that stop growing and fall off
   double drop_rate_factor = 0.35;        // their rate relative to their siblings'
   double drop_stop_day_max = 3;          // growth stops on a day in [0, this]
@@ -101,7 +107,7 @@ struct SynthParams {
   double miss_visible_fraction = 0.25;          // below this visible fraction most are missed
   int min_mask_pixels = 150;                    // smaller visible areas are never detected
   int mask_dilate_max_px = 2, mask_erode_max_px = 2;  // each mask grows or shrinks up to this
-  double false_detection_prob = 0.03;           // per capture: one mask on a leaf / branch / bud
+  double false_detection_prob = 0.05;           // per capture: one mask on a leaf / branch / bud
   // stereo (disparity.pfm, the stand-in for RAFT-Stereo; gt_disparity.pfm stays exact)
   bool write_disparity = true;
   double stereo_noise_px = 0.15;                // white noise

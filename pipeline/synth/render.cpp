@@ -247,13 +247,19 @@ RenderResult Render(const Scene& s, const Intrinsics& K, const ShadingParams& sp
           uint8_t best_type = 0;
           V3 leaf_local;
           double tag_x = 0, tag_y = 0;
+          uint64_t counted = 0;  // fruitlets already counted as unoccluded here (body and lobes are one fruitlet)
           for (const Handle& h : list) {
             double t;
             switch (h.type) {
               case kEll: {
                 t = HitEllipsoid(ells[h.index], d);
                 const int obj = s.ellipsoids[h.index].object;
-                if (t < kInf && obj >= kFruitletBase) ++out.unoccluded[obj - kFruitletBase];
+                if (t < kInf && obj >= kFruitletBase) {
+                  const int k = obj - kFruitletBase;
+                  const uint64_t bit = k < 64 ? uint64_t{1} << k : 0;
+                  if (!(counted & bit)) ++out.unoccluded[k];
+                  counted |= bit;
+                }
                 break;
               }
               case kCap: t = HitCapsule(s.capsules[h.index], d); break;

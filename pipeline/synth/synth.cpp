@@ -114,6 +114,10 @@ Result<Capture> SynthesizeCapture(const SynthParams& p, const RigCatalog& rigs, 
     t.visible_pixels = det.visible[k];
     t.unoccluded_pixels = s.present ? L.unoccluded[k] : 0;
     t.detected = det.detected[k];
+    for (const auto& [centre, semi] : s.lobes) {
+      const V3 lc = pose.R * (centre - pose.centre);
+      t.lobes.push_back({{lc.x, lc.y, lc.z}, {semi.x, semi.y, semi.z}});
+    }
     labels.fruitlets.push_back(t);
   }
   c.labels = std::move(labels);

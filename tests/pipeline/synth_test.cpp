@@ -105,7 +105,7 @@ TEST(SynthRender, GroundTruthDisparityPutsVisiblePixelsOnTheTrueSurface) {
   p.write_disparity = false;
   auto rigs = LoadRigs(p);
   ASSERT_TRUE(rigs.ok());
-  int checked = 0;
+  int checked = 0, on_lobes = 0;
   for (int cluster : {0, 1, 2}) {
     auto c = SynthesizeCapture(p, *rigs, cluster, 1, 2, 0, "2022-05-23");
     ASSERT_TRUE(c.ok()) << c.error();
@@ -122,9 +122,15 @@ TEST(SynthRender, GroundTruthDisparityPutsVisiblePixelsOnTheTrueSurface) {
         ASSERT_GT(d, 0);
         const double z = f * B / d;
         const cv::Vec3d X((px.x - cx) * z / f, (px.y - cy) * z / f, z);
-        const cv::Vec3d q = t->rotation.t() * (X - cv::Vec3d(t->centre_m.x, t->centre_m.y, t->centre_m.z));
-        const double r = std::sqrt(std::pow(q[0] / t->semi_axes_m[0], 2) + std::pow(q[1] / t->semi_axes_m[1], 2) +
-                                   std::pow(q[2] / t->semi_axes_m[2], 2));
+        // On the union of body and lobes: on one part's surface, outside (or on) every other.
+        auto radius = [&](const cv::Point3d& centre, const cv::Vec3d& semi) {
+          const cv::Vec3d q = t->rotation.t() * (X - cv::Vec3d(centre.x, centre.y, centre.z));
+          return std::sqrt(std::pow(q[0] / semi[0], 2) + std::pow(q[1] / semi[1], 2) + std::pow(q[2] / semi[2], 2));
+        };
+        double r = radius(t->centre_m, t->semi_axes_m);
+        const double body = r;
+        for (const LobeTruth& lb : t->lobes) r = std::min(r, radius(lb.centre_m, lb.semi_axes_m));
+        on_lobes += r < body - 1e-6;
         worst = std::max(worst, std::fabs(r - 1));
         ++checked;
       }
@@ -134,6 +140,7 @@ TEST(SynthRender, GroundTruthDisparityPutsVisiblePixelsOnTheTrueSurface) {
     // in the right image, so the colours agree up to sensor noise on average.
   }
   EXPECT_GT(checked, 5000);
+  EXPECT_GT(on_lobes, 100);  // the lobes are rendered and seen
 }
 
 TEST(SynthRender, AprilTagLibraryReadsTheClusterId) {

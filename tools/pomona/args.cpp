@@ -41,6 +41,15 @@ std::string Args::get(const std::string& k, const std::string& def) const {
   return it == values_.end() ? def : it->second;
 }
 
+Result<long long> Args::integer(const std::string& k, long long def, long long min) const {
+  if (!has(k)) return def;
+  const std::string s = get(k);
+  char* end = nullptr;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (s.empty() || *end || v < min) return Fail(k + " needs an integer >= " + std::to_string(min) + ", got '" + s + "'");
+  return v;
+}
+
 AssociatorOptions MethodOptions(const Args& args) {
   AssociatorOptions o;
   o.method = args.get("--method", "transformer");

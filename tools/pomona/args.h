@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "pipeline/assoc/associator.h"
+#include "runtime/result.h"
 
 namespace pomona::cli {
 
@@ -19,6 +20,8 @@ class Args {
   bool has(const std::string& k) const { return values_.count(k) > 0; }
   std::string get(const std::string& k, const std::string& def = "") const;
   const std::vector<std::string>& positional() const { return positional_; }
+  // The option as a whole number >= min (def when absent); "--k needs an integer >= min" if not.
+  Result<long long> integer(const std::string& k, long long def, long long min) const;
 
  private:
   std::map<std::string, std::string> values_;

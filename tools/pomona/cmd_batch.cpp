@@ -93,6 +93,9 @@ int Batch(const std::vector<std::string>& argv) {
   auto method = MakeAssociator(o);
   if (!method.ok()) return std::fprintf(stderr, "pomona batch: %s\n", method.error().c_str()), ExitCodeFor(method.error());
 
+  const auto batch_opt = args.integer("--batch-size", 256, 1);
+  if (!batch_opt.ok()) return std::fprintf(stderr, "pomona batch: %s\n", batch_opt.error().c_str()), kExitUsage;
+  const size_t batch = static_cast<size_t>(*batch_opt);
   const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   if (fd < 0) return std::fprintf(stderr, "pomona batch: %s: cannot open for writing\n", out.c_str()), kExitError;
   std::vector<Pair> todo;
@@ -100,7 +103,6 @@ int Batch(const std::vector<std::string>& argv) {
     if (!done.count(Key(p.a, p.b))) todo.push_back(p);
   const long already = static_cast<long>(pairs.size() - todo.size());
   ProgressBar bar(static_cast<long>(pairs.size()), "pairs");
-  const size_t batch = std::max(1, std::atoi(args.get("--batch-size", "256").c_str()));
   std::map<std::string, ClusterCloud> clouds;  // only the current batch's captures
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
     const size_t b1 = std::min(todo.size(), b0 + batch);

@@ -10,63 +10,38 @@
 #include "pipeline/stereo/refine.h"
 #include "pipeline/stereo/sgbm.h"
 #include "runtime/context.h"
+#include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 
 namespace {
 
-int Disparity(const std::vector<std::string>& args) {
+const char* kUsage =
+    "usage: pomona disparity LEFT RIGHT --out D.pfm [--camera-info F] [--no-refine]\n"
+    "                        [--min-disparity N] [--num-disparities N]\n";
+
+int Disparity(const std::vector<std::string>& argv) {
   using namespace pomona;
-  std::vector<std::string> pos;
-  std::string out, cam_file;
-  bool refine = true;
-  int min_d = -1, num_d = -1;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const auto& a = args[i];
-    auto need = [&](const char* what) -> const std::string* {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "pomona disparity: %s needs a value\n", what);
-        return nullptr;
-      }
-      return &args[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: pomona disparity LEFT RIGHT --out D.pfm [--camera-info F] [--no-refine]\n"
-          "                        [--min-disparity N] [--num-disparities N]\n"
-          "Semi-global matching of a rectified pair, then bilateral filter, left-right check and\n"
-          "depth-discontinuity filter on the Vulkan device. With --camera-info the search band\n"
-          "covers 0.15-0.5 m; without it [0, width/6). Writes a PFM, 0 = invalid.\n");
-      return 0;
-    } else if (a == "--out") {
-      auto v = need("--out");
-      if (!v) return cli::kExitUsage;
-      out = *v;
-    } else if (a == "--camera-info") {
-      auto v = need("--camera-info");
-      if (!v) return cli::kExitUsage;
-      cam_file = *v;
-    } else if (a == "--no-refine") {
-      refine = false;
-    } else if (a == "--min-disparity" || a == "--num-disparities") {
-      auto v = need(a.c_str());
-      if (!v) return cli::kExitUsage;
-      try {
-        (a == "--min-disparity" ? min_d : num_d) = std::stoi(*v);
-      } catch (...) {
-        std::fprintf(stderr, "pomona disparity: %s needs an integer\n", a.c_str());
-        return cli::kExitUsage;
-      }
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "pomona disparity: unknown option '%s'\n", a.c_str());
-      return cli::kExitUsage;
-    } else {
-      pos.push_back(a);
-    }
+  cli::Args args(argv, {"--out", "--camera-info", "--min-disparity", "--num-disparities"}, {"--no-refine"});
+  if (args.has("--help")) {
+    std::printf(
+        "%s"
+        "Semi-global matching of a rectified pair, then bilateral filter, left-right check and\n"
+        "depth-discontinuity filter on the Vulkan device. With --camera-info the search band\n"
+        "covers 0.15-0.5 m; without it [0, width/6). Writes a PFM, 0 = invalid.\n",
+        kUsage);
+    return 0;
   }
-  if (pos.size() != 2 || out.empty()) {
-    std::fprintf(stderr, "usage: pomona disparity LEFT RIGHT --out D.pfm [--camera-info F] [--no-refine]\n");
+  if (!args.ok() || args.positional().size() != 2 || !args.has("--out")) {
+    std::fprintf(stderr, "pomona disparity: %s\n%s", args.ok() ? "expected LEFT RIGHT and --out" : args.error().c_str(), kUsage);
     return cli::kExitUsage;
   }
+  const auto min_opt = args.integer("--min-disparity", -1, 0), num_opt = args.integer("--num-disparities", -1, 1);
+  for (const auto* r : {&min_opt, &num_opt})
+    if (!r->ok()) return std::fprintf(stderr, "pomona disparity: %s\n", r->error().c_str()), cli::kExitUsage;
+  const std::vector<std::string>& pos = args.positional();
+  const std::string out = args.get("--out"), cam_file = args.get("--camera-info");
+  const bool refine = !args.has("--no-refine");
+  const int min_d = static_cast<int>(*min_opt), num_d = static_cast<int>(*num_opt);
   cv::Mat left = cv::imread(pos[0], cv::IMREAD_COLOR), right = cv::imread(pos[1], cv::IMREAD_COLOR);
   if (left.empty() || right.empty()) {
     std::fprintf(stderr, "pomona disparity: %s: cannot read image\n", (left.empty() ? pos[0] : pos[1]).c_str());

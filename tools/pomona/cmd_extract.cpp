@@ -7,48 +7,34 @@
 #include "pipeline/capture/ply.h"
 #include "pipeline/clouds/capture_clouds.h"
 #include "runtime/context.h"
+#include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 
 namespace {
 
-int Extract(const std::vector<std::string>& args) {
+const char* kUsage = "usage: pomona extract CAPTURE --out FILE.ply [--json]\n";
+
+int Extract(const std::vector<std::string>& argv) {
   using namespace pomona;
-  std::string dir, out;
-  bool json = false;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const auto& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: pomona extract CAPTURE --out FILE.ply [--json]\n"
-          "Point clouds of every fruitlet mask of a capture (METHOD-NOTES extraction: bilateral and\n"
-          "discontinuity filters on the disparity - the capture's disparity.pfm, else semi-global\n"
-          "matching on the masks' region - then back-projection, 0.5 mm voxels, radius outliers,\n"
-          "median distance filter, >= 50 points, per-image centring), all on the Vulkan device.\n"
-          "The PLY holds float x, y, z (metres, centred) and int instance (mask id); its header\n"
-          "comments give the offset, the AprilTag id and every detection. --json prints a summary.\n");
-      return 0;
-    } else if (a == "--out") {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "pomona extract: --out needs a file\n");
-        return cli::kExitUsage;
-      }
-      out = args[++i];
-    } else if (a == "--json") {
-      json = true;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "pomona extract: unknown option '%s'\n", a.c_str());
-      return cli::kExitUsage;
-    } else if (dir.empty()) {
-      dir = a;
-    } else {
-      std::fprintf(stderr, "pomona extract: one capture folder expected\n");
-      return cli::kExitUsage;
-    }
+  cli::Args args(argv, {"--out"}, {"--json"});
+  if (args.has("--help")) {
+    std::printf(
+        "%s"
+        "Point clouds of every fruitlet mask of a capture (METHOD-NOTES extraction: bilateral and\n"
+        "discontinuity filters on the disparity - the capture's disparity.pfm, else semi-global\n"
+        "matching on the masks' region - then back-projection, 0.5 mm voxels, radius outliers,\n"
+        "median distance filter, >= 50 points, per-image centring), all on the Vulkan device.\n"
+        "The PLY holds float x, y, z (metres, centred) and int instance (mask id); its header\n"
+        "comments give the offset, the AprilTag id and every detection. --json prints a summary.\n",
+        kUsage);
+    return 0;
   }
-  if (dir.empty() || out.empty()) {
-    std::fprintf(stderr, "usage: pomona extract CAPTURE --out FILE.ply [--json]\n");
+  if (!args.ok() || args.positional().size() != 1 || !args.has("--out")) {
+    std::fprintf(stderr, "pomona extract: %s\n%s", args.ok() ? "expected one CAPTURE and --out" : args.error().c_str(), kUsage);
     return cli::kExitUsage;
   }
+  const std::string dir = args.positional()[0], out = args.get("--out");
+  const bool json = args.has("--json");
   auto cap = Capture::Load(dir);
   if (!cap.ok()) {
     std::fprintf(stderr, "pomona extract: %s\n", cap.error().c_str());

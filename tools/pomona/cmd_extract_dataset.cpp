@@ -36,7 +36,9 @@ int ExtractDataset(const std::vector<std::string>& argv) {
   auto ctx = Context::Create();
   if (!ctx.ok()) return std::fprintf(stderr, "pomona: %s\n", ctx.error().c_str()), ExitCodeFor(ctx.error());
   std::filesystem::create_directories(std::filesystem::path(ds->dir) / "clouds");
-  const size_t batch = std::max(1, std::atoi(args.get("--batch", "8").c_str()));
+  const auto batch_opt = args.integer("--batch", 8, 1);
+  if (!batch_opt.ok()) return std::fprintf(stderr, "pomona extract-dataset: %s\n", batch_opt.error().c_str()), kExitUsage;
+  const size_t batch = static_cast<size_t>(*batch_opt);
   ProgressBar bar(static_cast<long>(todo.size()), "captures");
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
     std::vector<Capture> caps;

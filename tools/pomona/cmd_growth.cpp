@@ -247,7 +247,9 @@ int Growth(const std::vector<std::string>& argv) {
     if (*end || !(go.fruit_set.top_fraction > 0 && go.fruit_set.top_fraction <= 1))
       return std::fprintf(stderr, "pomona growth: --top-fraction must be in (0, 1], got '%s'\n", tf.c_str()), kExitUsage;
   }
-  const int batch = std::max(1, std::atoi(args.get("--batch", "4").c_str()));
+  const auto batch_opt = args.integer("--batch", 4, 1);
+  if (!batch_opt.ok()) return std::fprintf(stderr, "pomona growth: %s\n", batch_opt.error().c_str()), kExitUsage;
+  const int batch = static_cast<int>(*batch_opt);
   const bool use_cache = !args.has("--no-cache");
   const std::vector<std::string> dirs = ExpandCaptures(args.positional());
 

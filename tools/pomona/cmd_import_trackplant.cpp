@@ -3,40 +3,30 @@
 #include <filesystem>
 
 #include "pipeline/capture/trackplant_import.h"
+#include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 
 namespace {
 
-int ImportTrackPlantCmd(const std::vector<std::string>& args) {
-  std::string src, out;
-  bool force = false;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--out" && i + 1 < args.size()) {
-      out = args[++i];
-    } else if (a == "--force") {
-      force = true;
-    } else if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: pomona import-trackplant DIR --out DATASET [--force]\n"
-          "Turns TrackPlant3D scans (DIR/**/<n>_<plant>_D<dd>.txt, lines 'x y z label') into scan\n"
-          "captures (clouds.ply with an instance field, labels.json, capture.json) and pairs.json of\n"
-          "same-plant scan pairs (day_gap from the D index; split by plant 60/20/20 per species).\n");
-      return 0;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "pomona import-trackplant: unknown option '%s'\n", a.c_str());
-      return pomona::cli::kExitUsage;
-    } else if (src.empty()) {
-      src = a;
-    } else {
-      std::fprintf(stderr, "pomona import-trackplant: one source folder expected\n");
-      return pomona::cli::kExitUsage;
-    }
+const char* kUsage = "usage: pomona import-trackplant DIR --out DATASET [--force]\n";
+
+int ImportTrackPlantCmd(const std::vector<std::string>& argv) {
+  pomona::cli::Args args(argv, {"--out"}, {"--force"});
+  if (args.has("--help")) {
+    std::printf(
+        "%s"
+        "Turns TrackPlant3D scans (DIR/**/<n>_<plant>_D<dd>.txt, lines 'x y z label') into scan\n"
+        "captures (clouds.ply with an instance field, labels.json, capture.json) and pairs.json of\n"
+        "same-plant scan pairs (day_gap from the D index; split by plant 60/20/20 per species).\n",
+        kUsage);
+    return 0;
   }
-  if (src.empty() || out.empty()) {
-    std::fprintf(stderr, "pomona import-trackplant: DIR and --out DATASET are required\n");
+  if (!args.ok() || args.positional().size() != 1 || !args.has("--out")) {
+    std::fprintf(stderr, "pomona import-trackplant: %s\n%s", args.ok() ? "DIR and --out DATASET are required" : args.error().c_str(), kUsage);
     return pomona::cli::kExitUsage;
   }
+  const std::string src = args.positional()[0], out = args.get("--out");
+  const bool force = args.has("--force");
   std::error_code ec;
   if (std::filesystem::exists(out) && !force && !std::filesystem::is_empty(out, ec)) {
     std::fprintf(stderr, "pomona import-trackplant: %s: already exists (use --force to replace it)\n", out.c_str());

@@ -10,6 +10,7 @@
 
 #include "pipeline/capture/file_util.h"
 #include "pipeline/synth/synth.h"
+#include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 #include "tools/pomona/progress.h"
 
@@ -32,65 +33,35 @@ std::string FindCameraInfoDir() {
   return "";
 }
 
-int Synth(const std::vector<std::string>& args) {
+const char* kUsage =
+    "usage: pomona synth --out DIR [--clusters N] [--seed S] [--threads T] [--params FILE.json] [--force]\n"
+    "       pomona synth --print-params   (every parameter with its default, as JSON)\n";
+
+int Synth(const std::vector<std::string>& argv) {
   pomona::SynthParams p;
   p.camera_info_dir = FindCameraInfoDir();
-  std::string out, params_file;
-  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  bool force = false, print_params = false;
-  long clusters = -1;
-  long long seed = -1;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto need = [&](const char* what) -> const std::string* {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "pomona synth: %s needs a value\n", what);
-        return nullptr;
-      }
-      return &args[++i];
-    };
-    auto number = [&](const std::string& s, long long* v) {
-      char* end = nullptr;
-      *v = std::strtoll(s.c_str(), &end, 10);
-      return !s.empty() && *end == 0;
-    };
-    long long v = 0;
-    if (a == "--out") {
-      auto s = need("--out");
-      if (!s) return pomona::cli::kExitUsage;
-      out = *s;
-    } else if (a == "--clusters" || a == "--seed" || a == "--threads") {
-      auto s = need(a.c_str());
-      if (!s || !number(*s, &v) || v < (a == "--seed" ? 0 : 1)) {
-        std::fprintf(stderr, "pomona synth: %s needs a %s integer\n", a.c_str(), a == "--seed" ? "non-negative" : "positive");
-        return pomona::cli::kExitUsage;
-      }
-      if (a == "--clusters") clusters = v;
-      else if (a == "--seed") seed = v;
-      else threads = static_cast<int>(v);
-    } else if (a == "--params") {
-      auto s = need("--params");
-      if (!s) return pomona::cli::kExitUsage;
-      params_file = *s;
-    } else if (a == "--force") {
-      force = true;
-    } else if (a == "--print-params") {
-      print_params = true;
-    } else if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: pomona synth --out DIR [--clusters N] [--seed S] [--threads T] [--params FILE.json] [--force]\n"
-          "       pomona synth --print-params   (every parameter with its default, as JSON)\n"
-          "Writes a synthetic orchard: multi-day stereo captures of fruitlet clusters with masks,\n"
-          "exact and noisy disparity, labels, and pairs.json. Defaults: %d clusters (about the\n"
-          "paper's 1350 captures), seed 1, threads = cores. Same seed, same bytes.\n"
-          "The rig comes from ../shared/data/camera_info/handheld when found, else built-in numbers.\n",
-          p.clusters);
-      return 0;
-    } else {
-      std::fprintf(stderr, "pomona synth: unknown option '%s'\n", a.c_str());
-      return pomona::cli::kExitUsage;
-    }
+  pomona::cli::Args args(argv, {"--out", "--clusters", "--seed", "--threads", "--params"}, {"--force", "--print-params"});
+  if (args.has("--help")) {
+    std::printf(
+        "%s"
+        "Writes a synthetic orchard: multi-day stereo captures of fruitlet clusters with masks,\n"
+        "exact and noisy disparity, labels, and pairs.json. Defaults: %d clusters (about the\n"
+        "paper's 1350 captures), seed 1, threads = cores. Same seed, same bytes.\n"
+        "The rig comes from ../shared/data/camera_info/handheld when found, else built-in numbers.\n",
+        kUsage, p.clusters);
+    return 0;
   }
+  if (!args.ok() || !args.positional().empty()) {
+    std::fprintf(stderr, "pomona synth: %s\n%s", args.ok() ? "unexpected argument" : args.error().c_str(), kUsage);
+    return pomona::cli::kExitUsage;
+  }
+  const auto clusters = args.integer("--clusters", -1, 1), seed = args.integer("--seed", -1, 0),
+             threads_opt = args.integer("--threads", std::max(1u, std::thread::hardware_concurrency()), 1);
+  for (const auto* r : {&clusters, &seed, &threads_opt})
+    if (!r->ok()) return std::fprintf(stderr, "pomona synth: %s\n", r->error().c_str()), pomona::cli::kExitUsage;
+  const std::string out = args.get("--out"), params_file = args.get("--params");
+  const int threads = static_cast<int>(*threads_opt);
+  const bool force = args.has("--force"), print_params = args.has("--print-params");
   if (!params_file.empty()) {
     auto text = pomona::ReadTextFile(params_file);
     if (!text.ok()) {
@@ -104,8 +75,8 @@ int Synth(const std::vector<std::string>& args) {
     }
     p = *parsed;
   }
-  if (clusters > 0) p.clusters = static_cast<int>(clusters);
-  if (seed >= 0) p.seed = static_cast<uint64_t>(seed);
+  if (*clusters > 0) p.clusters = static_cast<int>(*clusters);
+  if (*seed >= 0) p.seed = static_cast<uint64_t>(*seed);
   if (print_params) {
     std::printf("%s\n", pomona::ParamsToJson(p).c_str());
     return 0;
