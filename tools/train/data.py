@@ -166,7 +166,11 @@ class Capture:
 
 
 def load_capture(root, name, min_points=1):
-    ply = read_ply(os.path.join(root, "clouds", name + ".ply"))
+    """Extracted clouds (root/clouds/NAME.ply) or, for a scan capture, NAME/clouds.ply."""
+    path = os.path.join(root, "clouds", name + ".ply")
+    if not os.path.exists(path) and os.path.exists(os.path.join(root, name, "clouds.ply")):
+        path = os.path.join(root, name, "clouds.ply")
+    ply = read_ply(path)
     labels = read_labels(os.path.join(root, name, "labels.json"))
     fr = []
     inst = ply["instance"]
@@ -229,6 +233,12 @@ def random_rotation(rng, max_deg):
     return np.eye(3) + math.sin(a) * K + (1 - math.cos(a)) * (K @ K)
 
 
+def z_rotation(a):
+    """Rotation by angle a (radians) about the z axis."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def uniform_rotation(rng):
     q = rng.normal(size=4)
     q /= np.linalg.norm(q)
@@ -246,6 +256,7 @@ MATCHER_AUG = {
     "keep_min": 0.6,             # each fruitlet keeps a uniform fraction in [keep_min, 1] of points
     "min_points": 30,
     "drop_fruitlet_p": 0.4, "flip_p": 0.5, "swap_p": 0.5,
+    "z_rot_deg": 0.0,            # extra whole-image rotation about z (the laser scans' test rotation)
 }
 
 
@@ -255,6 +266,8 @@ def augment_image(rng, clouds, flip, aug=MATCHER_AUG):
     <= 10 deg and scale +-10 % about its centroid, Gaussian shift, point drop, Gaussian jitter;
     flip negates x (decided per pair so both images flip together)."""
     R = random_rotation(rng, aug["cluster_rot_deg"])
+    if aug.get("z_rot_deg", 0.0) > 0:
+        R = z_rotation(math.radians(rng.uniform(-aug["z_rot_deg"], aug["z_rot_deg"]))) @ R
     sc = 1.0 + rng.uniform(-aug["cluster_scale"], aug["cluster_scale"])
     out = []
     for p in clouds:
@@ -310,8 +323,8 @@ class PairBatcher:
     """Turns pairs into padded matcher inputs; training applies MATCHER_AUG and uses, for the
     shape part, one of the cached augmented descriptors of each fruitlet."""
 
-    def __init__(self, caps, pairs, max_tokens, pos_mode):
-        self.caps, self.pairs, self.T, self.pos_mode = caps, pairs, max_tokens, pos_mode
+    def __init__(self, caps, pairs, max_tokens, pos_mode, aug=MATCHER_AUG):
+        self.caps, self.pairs, self.T, self.pos_mode, self.aug = caps, pairs, max_tokens, pos_mode, aug
 
     def sample(self, rng, pair, train):
         from model import position_corners
@@ -326,17 +339,17 @@ class PairBatcher:
             cb = [f.points for f in fb]
             flip = False
         else:
-            if rng.random() < MATCHER_AUG["swap_p"]:
+            if rng.random() < self.aug["swap_p"]:
                 fa, fb, ka, kb = fb, fa, kb, ka
             ia = rng.permutation(len(fa))[: self.T]
             ib = rng.permutation(len(fb))[: self.T]
-            if len(ia) > 3 and rng.random() < MATCHER_AUG["drop_fruitlet_p"]:
+            if len(ia) > 3 and rng.random() < self.aug["drop_fruitlet_p"]:
                 ia = np.delete(ia, rng.integers(len(ia)))
             fa, ka = [fa[i] for i in ia], [ka[i] for i in ia]
             fb, kb = [fb[i] for i in ib], [kb[i] for i in ib]
-            flip = rng.random() < MATCHER_AUG["flip_p"]
-            ca = augment_image(rng, [f.points for f in fa], flip)
-            cb = augment_image(rng, [f.points for f in fb], flip)
+            flip = rng.random() < self.aug["flip_p"]
+            ca = augment_image(rng, [f.points for f in fa], flip, self.aug)
+            cb = augment_image(rng, [f.points for f in fb], flip, self.aug)
         cor_a = [position_corners(c, self.pos_mode) for c in ca]
         cor_b = [position_corners(c, self.pos_mode) for c in cb]
         m0, m1 = gt_matches([f.fruitlet_id for f in fa], [f.fruitlet_id for f in fb])

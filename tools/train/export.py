@@ -113,13 +113,21 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold):
     return out
 
 
-def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, golden_split="val",
-           command=None):
-    ck = torch.load(checkpoint)
+def model_from_checkpoint(ck):
+    """The matcher of a training checkpoint (dict), in eval mode."""
     cfg = dict(M.DEFAULT_CONFIG)
     cfg.update(ck["config"])
     net = M.FruitletMatcher(cfg)
     net.load_state_dict(ck["state_dict"], strict=True)
+    return net.eval()
+
+
+def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, golden_split="val",
+           command=None):
+    ck = torch.load(checkpoint)
+    net = model_from_checkpoint(ck)
+    cfg = dict(M.DEFAULT_CONFIG)
+    cfg.update(ck["config"])
     tensors = dict(net.state_dict())
     dec = None
     if pretrained and cfg["use_shape"]:
@@ -147,6 +155,8 @@ def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, gol
         "trained": ck.get("date"),
         "command": {"train": ck.get("command"), "export": command or " ".join(sys.argv)},
     }
+    if ck.get("test"):
+        card["test"] = ck["test"]  # held-out results the training script measured (e.g. trackplant.py's folds)
     os.makedirs(os.path.dirname(os.path.abspath(out)) or ".", exist_ok=True)
     safetensors_io.save(out, tensors, {"model_card": json.dumps(card, sort_keys=True)})
     gpath = None

@@ -25,6 +25,7 @@ import safetensors_io  # noqa: E402
 import sparse  # noqa: E402
 import synthetic  # noqa: E402
 import train as TR  # noqa: E402
+import trackplant as TP  # noqa: E402
 import pretrain as PT  # noqa: E402
 
 runtime_setup.setup()
@@ -326,6 +327,31 @@ class TrainingTest(unittest.TestCase):
                 cor[gi, side, t] = g["corners"][f]
             P = net2(shp, cor, g["counts"].long(), all_layers=False)[-1]
         self.assertLess((P - g["log_assignment"]).abs().max().item(), 1e-4)
+
+
+class TrackPlantProtocolTest(unittest.TestCase):
+    def test_folds_and_test_rotation(self):
+        pairs = [{"a": "maize_c_plant%d_D0%d" % (k, d), "b": "maize_c_plant%d_D0%d" % (k, d + g), "day_gap": g,
+                  "split": "train"} for k in (1, 2) for d in range(3) for g in (1, 2, 4)]
+        self.assertEqual(TP.plant_of("maize_c_plant2_D01"), "maize_c_plant2")
+        fp = TP.with_split(pairs, "maize_c_plant1", (1, 2, 3), 2)
+        test = [p for p in fp if p["split"] == "test"]
+        self.assertEqual(len(test), 3)                       # plant 1, gap 2 only
+        self.assertTrue(all(TP.plant_of(p["a"]) == "maize_c_plant1" and p["day_gap"] == 2 for p in test))
+        train = [p for p in fp if p["split"] == "train"]
+        self.assertEqual(len(train), 6)                      # plant 2, gaps 1 and 2 (4 is out)
+        self.assertFalse(any(TP.plant_of(p["a"]) == "maize_c_plant1" for p in train))
+        rng = np.random.default_rng(0)
+        pts = rng.normal(size=(50, 3))
+        caps = {"s": data.Capture("s", [data.Fruitlet(1, pts, 7)], [1], {1: 7})}
+        out = TP.rotated(caps, ["s"], rng, 20.0)
+        q = out["s"].fruitlets[0].points
+        self.assertTrue(np.allclose(q[:, 2], pts[:, 2]))     # about z: heights kept
+        a = math.degrees(math.atan2(q[0, 1], q[0, 0]) - math.atan2(pts[0, 1], pts[0, 0]))
+        a = (a + 180) % 360 - 180
+        self.assertLessEqual(abs(a), 20.0 + 1e-9)
+        self.assertTrue(np.allclose(np.linalg.norm(q[:, :2], axis=1), np.linalg.norm(pts[:, :2], axis=1)))
+        self.assertIs(caps["s"].fruitlets[0].points, pts)    # the originals are untouched
 
 
 if __name__ == "__main__":

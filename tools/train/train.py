@@ -65,12 +65,18 @@ def build_shape_cache(net, caps, pairs, variants, rng, log):
 
 
 def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35.0, batch=64,
-          lr=1e-4, warmup=0.05, variants=4, seed=0, log=print, threads=None, command=None):
+          lr=1e-4, warmup=0.05, variants=4, seed=0, log=print, threads=None, command=None,
+          dataset=None, cfg_overrides=None, aug=None, shape_cache=None):
+    """dataset: (captures, pairs) already loaded (data_root then only names the data in the
+    checkpoint); cfg_overrides: model config changes (e.g. pos_mode "box"); aug: the matcher
+    augmentation (data.MATCHER_AUG when None); shape_cache: (cache, half) of build_shape_cache
+    made with the same encoder, reused instead of encoding the training clouds again."""
     threads = runtime_setup.setup(threads)
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     t_start = time.time()
     cfg = dict(M.DEFAULT_CONFIG)
+    cfg.update(cfg_overrides or {})
     if ablation == "no-shape":
         cfg["use_shape"] = False
     elif ablation == "no-pos":
@@ -88,18 +94,18 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         net.shape_encoder.load_state_dict(enc_sd, strict=True)
         pre_info = {"path": os.path.abspath(pretrained), "val_loss": ck.get("val_loss"),
                     "steps": ck.get("steps"), "step_time_s": ck.get("step_time_s")}
-    caps, pairs = data.load_dataset(data_root)
+    caps, pairs = dataset if dataset is not None else data.load_dataset(data_root)
     tr = [p for p in pairs if p["split"] == "train"]
     va = [p for p in pairs if p["split"] == "val"] or tr[: max(1, len(tr) // 5)]
     log("train: %d train pairs, %d val pairs, ablation %s, %d threads" % (len(tr), len(va), ablation, threads))
     cache, half = (None, 1)
     if cfg["use_shape"]:
-        cache, half = build_shape_cache(net, caps, tr, variants, rng, log)
+        cache, half = shape_cache or build_shape_cache(net, caps, tr, variants, rng, log)
         net.shape_encoder.requires_grad_(False)
     val_batch = E.prepare(net, caps, va, cfg)
     params = [p for n, p in net.named_parameters() if not n.startswith("shape_encoder.")]
     opt = torch.optim.Adam(params, lr=lr)
-    pb = data.PairBatcher(caps, tr, cfg["max_tokens"], cfg["pos_mode"])
+    pb = data.PairBatcher(caps, tr, cfg["max_tokens"], cfg["pos_mode"], aug or data.MATCHER_AUG)
     steps_per_epoch = max(1, math.ceil(len(tr) / batch))
     total = epochs * steps_per_epoch
     # --minutes covers the whole run: what the shape cache and the validation set-up took
