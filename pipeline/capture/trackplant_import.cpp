@@ -106,7 +106,18 @@ Result<TrackPlantImportSummary> ImportTrackPlant(const std::string& src, const s
     for (const auto& s : scans) {
       if (s.plant != current) done.clear(), current = s.plant;
       POMONA_ASSIGN(PlyCloud cloud, ReadScan(s.path));
-      cloud.comments = {"TrackPlant3D scan " + s.path.filename().string(), "units as in the source scan"};
+      // Centimetres in the source; metres here, centred on the scan's mean as the stereo
+      // extraction centres each image, so scans and fruitlet clouds share units and frame.
+      double mean[3] = {0, 0, 0};
+      for (const auto& q : cloud.points) mean[0] += q.x, mean[1] += q.y, mean[2] += q.z;
+      for (double& m : mean) m /= std::max<size_t>(1, cloud.points.size());
+      for (auto& q : cloud.points)
+        q = {static_cast<float>((q.x - mean[0]) * 0.01), static_cast<float>((q.y - mean[1]) * 0.01),
+             static_cast<float>((q.z - mean[2]) * 0.01)};
+      char offset[96];
+      std::snprintf(offset, sizeof offset, "offset_m %.6f %.6f %.6f", mean[0] * 0.01, mean[1] * 0.01, mean[2] * 0.01);
+      cloud.comments = {"TrackPlant3D scan " + s.path.filename().string(),
+                        "metres (source centimetres x 0.01), centred: source = (point + offset_m) x 100", offset};
       char day[8];
       std::snprintf(day, sizeof day, "D%02d", s.day);
       Capture c;

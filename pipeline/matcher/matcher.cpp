@@ -342,8 +342,11 @@ Result<MatcherConfig> ConfigFromModelCard(const std::string& text) {
   if (k.contains("layernorm_eps")) c.layernorm_eps = k["layernorm_eps"].get<float>();
   if (k.contains("use_shape")) c.use_shape = k["use_shape"].get<bool>();
   if (k.contains("use_pos")) c.use_pos = k["use_pos"].get<bool>();
-  if (k.contains("pos_mode") && k["pos_mode"].get<std::string>() != "median_z")
-    return Fail("model card: pos_mode " + k["pos_mode"].get<std::string>() + " is not supported (median_z only)");
+  if (k.contains("pos_mode")) {
+    const std::string m = k["pos_mode"].get<std::string>();
+    if (m != "median_z" && m != "box") return Fail("model card: pos_mode " + m + " is not median_z or box");
+    c.pos_box = m == "box";
+  }
   return c;
 }
 
@@ -390,7 +393,7 @@ Result<std::unique_ptr<Matcher>> Matcher::FromWeights(std::shared_ptr<Context> c
     I.pool = std::make_shared<VoxelPool>(std::move(pool));
   }
   if (cfg.use_pos) {
-    POMONA_TRY(I.LoadLinear(w, "positional_encoder.fc1", d, 12, Activation::kRelu, I.pos1, cfg.pos_scale));
+    POMONA_TRY(I.LoadLinear(w, "positional_encoder.fc1", d, cfg.corner_values(), Activation::kRelu, I.pos1, cfg.pos_scale));
     POMONA_TRY(I.LoadLinear(w, "positional_encoder.fc2", d, d, Activation::kNone, I.pos2));
   }
   for (uint32_t l = 0; l < cfg.n_layers; ++l)
@@ -442,7 +445,7 @@ std::vector<std::array<double, 3>> Matcher::ShapeNormalize(const Cloud& c) {
   return out;
 }
 
-std::vector<double> Matcher::PositionCorners(const Cloud& c) {
+std::vector<double> Matcher::PositionCorners(const Cloud& c, bool box) {
   Eigen::Vector3d mu;
   Eigen::Matrix3d E;
   PcaFrame(c, mu, E);
@@ -458,12 +461,15 @@ std::vector<double> Matcher::PositionCorners(const Cloud& c) {
   std::sort(q3.begin(), q3.end());
   const size_t n = q3.size();
   const double zm = n % 2 ? q3[n / 2] : 0.5 * (q3[n / 2 - 1] + q3[n / 2]);
+  std::vector<double> zs = {zm};
+  if (box) zs = {q3.front(), q3.back()};
   std::vector<double> out;
   for (double x : {*x0, *x1})
-    for (double y : {*y0, *y1}) {
-      const Eigen::Vector3d p = mu + E * Eigen::Vector3d(x, y, zm);
-      out.insert(out.end(), {p[0], p[1], p[2]});
-    }
+    for (double y : {*y0, *y1})
+      for (double z : zs) {
+        const Eigen::Vector3d p = mu + E * Eigen::Vector3d(x, y, z);
+        out.insert(out.end(), {p[0], p[1], p[2]});
+      }
   return out;
 }
 
@@ -496,7 +502,8 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   std::vector<uint32_t> counts(P * 2);
   std::vector<const Cloud*> clouds;
   std::vector<uint32_t> rows;
-  std::vector<float> corners(rows_total * 12, 0.f);
+  const uint32_t nc = cfg_.corner_values();
+  std::vector<float> corners(rows_total * nc, 0.f);
   for (uint32_t p = 0; p < P; ++p)
     for (int g = 0; g < 2; ++g) {
       const auto& side = g ? pairs[p].b : pairs[p].a;
@@ -508,8 +515,8 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
         clouds.push_back(&side[t]);
         rows.push_back(row);
         if (cfg_.use_pos) {
-          const auto c = PositionCorners(side[t]);
-          for (int k = 0; k < 12; ++k) corners[uint64_t(row) * 12 + k] = float(c[k]);
+          const auto c = PositionCorners(side[t], cfg_.pos_box);
+          for (uint32_t k = 0; k < nc; ++k) corners[uint64_t(row) * nc + k] = float(c[k]);
         }
       }
     }
@@ -564,7 +571,7 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
     }
     if (cfg_.use_pos) {
       BufferView b1(*I.pos1.b), b2(*I.pos2.b);
-      I.pos1.op.Record(*s, BufferView(*dcorners, r0 * 12 * 4, M * 12 * 4), *I.pos1.w, &b1, *I.h, M);
+      I.pos1.op.Record(*s, BufferView(*dcorners, r0 * nc * 4, M * nc * 4), *I.pos1.w, &b1, *I.h, M);
       I.pos2.op.Record(*s, *I.h, *I.pos2.w, &b2, cfg_.use_shape ? *I.y : *I.x, M);
       if (cfg_.use_shape) I.add->Record(*s, *I.x, *I.y, *I.x, M * d);
     }

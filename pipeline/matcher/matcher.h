@@ -30,6 +30,10 @@ struct MatcherConfig {
   double voxel_size = 0.03;
   float pos_scale = 20.f, layernorm_eps = 1e-5f, threshold = 0.1f;
   bool use_shape = true, use_pos = true;
+  // Positional descriptor input: the 4 PCA-box corners at the median third coordinate
+  // (stereo clouds, the default) or the full box's 8 corners (laser scans, pos_mode "box").
+  bool pos_box = false;
+  uint32_t corner_values() const { return pos_box ? 24 : 12; }
 };
 
 using Cloud = std::vector<std::array<float, 3>>;  // metres, in the image's centred frame
@@ -68,7 +72,8 @@ class Matcher {
 
   // Host geometry, float64 as tools/train/model.py.
   static std::vector<std::array<double, 3>> ShapeNormalize(const Cloud& c);
-  static std::vector<double> PositionCorners(const Cloud& c);  // 12 numbers (median_z)
+  // 12 numbers (median_z) or, with box, 24: tools/train/model.py position_corners.
+  static std::vector<double> PositionCorners(const Cloud& c, bool box = false);
 
   struct Impl;
 

@@ -42,7 +42,15 @@ TEST(TrackPlantImport, RealScansBecomeScanCapturesAndPairs) {
   EXPECT_EQ(c->source, CaptureSource::kReal);
   EXPECT_FALSE(c->tag_id.has_value());
   EXPECT_EQ(c->clouds->points.size(), 10000u);
-  EXPECT_NEAR(c->clouds->points[0].x, 6.528425f, 1e-5);  // first line of 1_maize_control_plant1_D00.txt
+  // First line of 1_maize_control_plant1_D00.txt (centimetres), stored in metres about the mean.
+  double off[3] = {0, 0, 0}, sum[3] = {0, 0, 0};
+  bool have_offset = false;
+  for (const auto& cm : c->clouds->comments)
+    if (std::sscanf(cm.c_str(), "offset_m %lf %lf %lf", &off[0], &off[1], &off[2]) == 3) have_offset = true;
+  ASSERT_TRUE(have_offset);
+  EXPECT_NEAR((c->clouds->points[0].x + off[0]) * 100, 6.528425, 1e-4);
+  for (const auto& q : c->clouds->points) sum[0] += q.x, sum[1] += q.y, sum[2] += q.z;
+  for (double v : sum) EXPECT_NEAR(v / c->clouds->points.size(), 0.0, 1e-6);
   EXPECT_EQ(c->clouds->instance[0], 1);
   EXPECT_EQ(c->labels->FruitletOf(0), 0);
   auto d = DaysBetween(ds->LoadCapture("maize_control_plant1_D00")->date, ds->LoadCapture("maize_control_plant1_D05")->date);

@@ -12,8 +12,10 @@ full PCA box ("box" mode) instead of the median-z corners.
 The shape encoder is the fruitlet pre-trained one, frozen (organ clouds are PCA-normalised to
 unit size like fruitlets); the matcher is trained per fold on the other plants' pairs with day
 gaps 1 to 3 and the z-rotation augmentation. The shipped model is trained on every plant of the
-species. Scans are in centimetres: they are scaled to metres and centred per scan (as the
-stereo extraction centres each image) so the matcher augmentation's metre-sized noise applies.
+species. `pomona import-trackplant` stores the scans in metres (the source is in centimetres),
+centred per scan as the stereo extraction centres each image, so the matcher augmentation's
+metre-sized noise applies and the C++ runtime sees what training saw. A golden file of four
+test pairs goes beside the shipped model (device parity: ctest -R MatcherMatchesShippedGolden).
 Scans with more than max_tokens (12) organs keep the 12 largest, as inference does."""
 import argparse
 import json
@@ -31,7 +33,6 @@ import evaluate as E  # noqa: E402
 import export as X  # noqa: E402
 import train as T  # noqa: E402
 
-SCALE = 0.01  # centimetres -> metres
 AUG = dict(data.MATCHER_AUG, z_rot_deg=20.0)
 
 
@@ -44,15 +45,11 @@ def load(root, species):
     caps, pairs = data.load_dataset(root)
     pairs = [p for p in pairs if p["a"].startswith(species)]  # maize_..., tomato1_..., tomato2_...
     used = {n for p in pairs for n in (p["a"], p["b"])}
-    out = {}
-    for n in used:
-        c = caps[n]
-        allp = np.concatenate([f.points for f in c.fruitlets]) * SCALE
-        centre = allp.mean(0)
-        fr = [data.Fruitlet(f.mask_id, np.ascontiguousarray(f.points * SCALE - centre), f.fruitlet_id)
-              for f in c.fruitlets]
-        out[n] = data.Capture(n, fr, c.detections, c.labels)
-    return out, pairs
+    if used:
+        some = np.concatenate([f.points for f in caps[min(used)].fruitlets])
+        if np.abs(some).max() > 5.0:
+            raise SystemExit("%s: clouds are not in metres; re-import with this version of pomona import-trackplant" % root)
+    return {n: caps[n] for n in used}, pairs
 
 
 def rotated(caps, names, rng, max_deg):
@@ -96,6 +93,13 @@ def test_runs(net, cfg, threshold, caps, test_pairs, runs, seed):
         m = E.metrics(cands, batch, threshold)["mean"]
         res.append((m["precision"], m["recall"], m["f1"]))
     return res
+
+
+def write_golden(model_path, caps, pairs, n_pairs=4):
+    """Golden inputs / outputs of the exported model on n_pairs scan pairs, beside the model."""
+    net, cfg, card = E.load_exported(model_path)
+    g, meta = X.build_golden(net, None, caps, pairs, cfg, card["threshold"], n_pairs)
+    X.safetensors_io.save(X.golden_path(model_path), g, meta)
 
 
 def main():
@@ -158,7 +162,7 @@ def main():
                      seed=a.seed,
                      dataset=(caps, all_pairs), cfg_overrides=cfg_over, aug=AUG, shape_cache=cache,
                      log=lambda s: None)
-        ck["data"] = "TrackPlant3D %s (every plant), scans scaled to metres and centred" % a.species
+        ck["data"] = "TrackPlant3D %s (every plant), pomona import-trackplant (metres, centred per scan)" % a.species
         ck["test"] = {k: v for k, v in summary.items() if k != "fold_results"}
         ck["test"]["protocol"] = ("leave-one-plant-out, day gap %d, each test scan rotated U(-20, 20) deg about z, "
                                   "mean / sd over folds x runs of the mean per-pair metrics" % a.gap)
@@ -166,7 +170,8 @@ def main():
         torch.save(ck, tmp)
         X.export(tmp, a.out)
         os.remove(tmp)
-        print("wrote %s" % a.out)
+        write_golden(a.out, caps, [p for p in pairs if p["day_gap"] == a.gap])
+        print("wrote %s and its golden file" % a.out)
     summary["wall_s"] = time.time() - t0
     if a.json:
         os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
