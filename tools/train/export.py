@@ -126,8 +126,7 @@ def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, gol
            command=None):
     ck = torch.load(checkpoint)
     net = model_from_checkpoint(ck)
-    cfg = dict(M.DEFAULT_CONFIG)
-    cfg.update(ck["config"])
+    cfg = net.cfg
     tensors = dict(net.state_dict())
     dec = None
     if pretrained and cfg["use_shape"]:

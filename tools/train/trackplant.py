@@ -33,7 +33,8 @@ import evaluate as E  # noqa: E402
 import export as X  # noqa: E402
 import train as T  # noqa: E402
 
-AUG = dict(data.MATCHER_AUG, z_rot_deg=20.0)
+TEST_ROT_DEG = 20.0  # the paper's test rotation about z; training augments by the same
+AUG = dict(data.MATCHER_AUG, z_rot_deg=TEST_ROT_DEG)
 
 
 def plant_of(name):
@@ -86,7 +87,7 @@ def test_runs(net, cfg, threshold, caps, test_pairs, runs, seed):
     res = []
     net.eval()
     for _ in range(runs):
-        rc = rotated(caps, names, rng, 20.0)
+        rc = rotated(caps, names, rng, TEST_ROT_DEG)
         batch = E.prepare(net, rc, test_pairs, cfg)
         with torch.no_grad():
             cands = E.candidates(E.log_assign(net, batch), batch["counts"])
@@ -124,9 +125,7 @@ def main():
     cfg_over = {"pos_mode": "box"}
     # One shape cache for every fold: the frozen encoder sees each training cloud the same way.
     enc = T.M.FruitletMatcher(dict(T.M.DEFAULT_CONFIG, **cfg_over))
-    pk = torch.load(a.pretrained)
-    enc.shape_encoder.load_state_dict({k[len("shape_encoder."):]: v for k, v in pk["state_dict"].items()
-                                       if k.startswith("shape_encoder.")}, strict=True)
+    T.load_pretrained_encoder(enc, a.pretrained)
     cache = T.build_shape_cache(enc, caps, pairs, 4, np.random.default_rng(a.seed), print)
     folds = []
     for k, plant in enumerate(plants):

@@ -64,6 +64,14 @@ def build_shape_cache(net, caps, pairs, variants, rng, log):
     return {k: d[i] for i, k in enumerate(keys)}, half
 
 
+def load_pretrained_encoder(net, pretrained):
+    """Loads the shape encoder of a pretrain.py checkpoint into net; -> the checkpoint."""
+    ck = torch.load(pretrained)
+    enc_sd = {k[len("shape_encoder."):]: v for k, v in ck["state_dict"].items() if k.startswith("shape_encoder.")}
+    net.shape_encoder.load_state_dict(enc_sd, strict=True)
+    return ck
+
+
 def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35.0, batch=64,
           lr=1e-4, warmup=0.05, variants=4, seed=0, log=print, threads=None, command=None,
           dataset=None, cfg_overrides=None, aug=None, shape_cache=None):
@@ -88,10 +96,7 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
     if cfg["use_shape"] and ablation != "no-pretrain":
         if not pretrained:
             raise ValueError("--pretrained is required unless --ablation no-shape|no-pretrain")
-        ck = torch.load(pretrained)
-        enc_sd = {k[len("shape_encoder."):]: v for k, v in ck["state_dict"].items()
-                  if k.startswith("shape_encoder.")}
-        net.shape_encoder.load_state_dict(enc_sd, strict=True)
+        ck = load_pretrained_encoder(net, pretrained)
         pre_info = {"path": os.path.abspath(pretrained), "val_loss": ck.get("val_loss"),
                     "steps": ck.get("steps"), "step_time_s": ck.get("step_time_s")}
     caps, pairs = dataset if dataset is not None else data.load_dataset(data_root)
