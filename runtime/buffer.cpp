@@ -7,7 +7,21 @@
 
 namespace pomona {
 
-Result<std::unique_ptr<Buffer>> Buffer::Create(std::shared_ptr<Context> ctx, uint64_t bytes) {
+MemoryRequest RequestFor(MemoryUse use, bool staged) {
+  // Coherent staging needs no flush/invalidate; the spec guarantees such a type exists.
+  const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+  const VkMemoryPropertyFlags local = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+  switch (use) {
+    case MemoryUse::kDevice:
+      // Staged: never mapped, even where the type happens to be host-visible (resizable BAR).
+      return staged ? MemoryRequest{local, 0, 0, false} : MemoryRequest{host, local, 0, true};
+    case MemoryUse::kUpload: return {host, 0, local, true};
+    case MemoryUse::kReadback: return {host, VK_MEMORY_PROPERTY_HOST_CACHED_BIT, local, true};
+  }
+  return {};
+}
+
+Result<std::unique_ptr<Buffer>> Buffer::Create(std::shared_ptr<Context> ctx, uint64_t bytes, MemoryUse use) {
   std::unique_ptr<Buffer> b(new Buffer());
   b->ctx_ = ctx;
   b->bytes_ = bytes;
@@ -22,12 +36,13 @@ Result<std::unique_ptr<Buffer>> Buffer::Create(std::shared_ptr<Context> ctx, uin
   VkMemoryRequirements req{};
   vkGetBufferMemoryRequirements(dev, b->buffer_, &req);
 
-  const bool discrete = ctx->caps().type == DeviceType::kDiscrete;
-  const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
-  int type = discrete ? ctx->FindMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, 0)
-                      : ctx->FindMemoryType(req.memoryTypeBits, host, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-  if (type < 0) type = ctx->FindMemoryType(req.memoryTypeBits, 0, host);
-  if (type < 0) return Fail("no memory type for a storage buffer of " + std::to_string(bytes) + " bytes");
+  const MemoryRequest want = RequestFor(use, ctx->staged());
+  int type = ctx->FindMemoryType(req.memoryTypeBits, want.required, want.preferred, want.avoid);
+  if (type < 0 && use == MemoryUse::kDevice) type = ctx->FindMemoryType(req.memoryTypeBits, 0, 0);
+  if (type < 0)
+    return Fail(std::string(use == MemoryUse::kDevice ? "no memory type for a storage buffer of "
+                                                      : "no host-visible coherent memory for a staging buffer of ") +
+                std::to_string(bytes) + " bytes");
   VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
   mai.allocationSize = req.size;
   mai.memoryTypeIndex = static_cast<uint32_t>(type);
@@ -35,10 +50,10 @@ Result<std::unique_ptr<Buffer>> Buffer::Create(std::shared_ptr<Context> ctx, uin
             "vkAllocateMemory(" + std::to_string(req.size) + " bytes)");
   POMONA_VK(vkBindBufferMemory(dev, b->buffer_, b->memory_, 0), "vkBindBufferMemory");
 
-  VkPhysicalDeviceMemoryProperties mp{};
-  vkGetPhysicalDeviceMemoryProperties(ctx->physical_device(), &mp);
-  if ((mp.memoryTypes[type].propertyFlags & host) == host)
+  const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+  if (want.map && (ctx->memory_type_flags(type) & host) == host)
     POMONA_VK(vkMapMemory(dev, b->memory_, 0, VK_WHOLE_SIZE, 0, &b->mapped_), "vkMapMemory");
+  if (use != MemoryUse::kDevice && !b->mapped_) return Fail("staging buffer memory could not be mapped");
   return b;
 }
 
@@ -66,12 +81,7 @@ Status Buffer::Upload(const void* src, uint64_t n, uint64_t offset) {
     std::memcpy(static_cast<char*>(mapped_) + offset, src, n);
     return {};
   }
-  POMONA_ASSIGN(auto staging, Buffer::Create(ctx_, n));
-  if (!staging->mapped()) return Fail("no host-visible memory for a staging buffer");
-  std::memcpy(staging->mapped_, src, n);
-  POMONA_ASSIGN(auto s, Stream::Create(ctx_));
-  s->Copy(*staging, 0, *this, offset, n);
-  return s->Run();
+  return Staged(MemoryUse::kUpload, const_cast<void*>(src), n, offset);
 }
 
 Status Buffer::Download(void* dst, uint64_t n, uint64_t offset) const {
@@ -81,12 +91,30 @@ Status Buffer::Download(void* dst, uint64_t n, uint64_t offset) const {
     std::memcpy(dst, static_cast<const char*>(mapped_) + offset, n);
     return {};
   }
-  POMONA_ASSIGN(auto staging, Buffer::Create(ctx_, n));
-  if (!staging->mapped()) return Fail("no host-visible memory for a staging buffer");
+  return Staged(MemoryUse::kReadback, dst, n, offset);
+}
+
+// One staging buffer of at most kStagingChunk bytes carries the transfer piece by piece, so a
+// tensor larger than the host-visible heap can still be moved.
+Status Buffer::Staged(MemoryUse use, void* host, uint64_t n, uint64_t offset) const {
+  POMONA_ASSIGN(auto staging, Buffer::Create(ctx_, std::min(n, kStagingChunk), use));
   POMONA_ASSIGN(auto s, Stream::Create(ctx_));
-  s->Copy(*this, offset, *staging, 0, n);
-  POMONA_TRY(s->Run());
-  std::memcpy(dst, staging->mapped_, n);
+  auto* self = const_cast<Buffer*>(this);
+  for (uint64_t done = 0; done < n;) {
+    const uint64_t len = std::min(n - done, kStagingChunk);
+    char* h = static_cast<char*>(host) + done;
+    if (done > 0) POMONA_TRY(s->Reset());
+    if (use == MemoryUse::kUpload) {
+      std::memcpy(staging->mapped_, h, len);
+      s->Copy(*staging, 0, *self, offset + done, len);
+      POMONA_TRY(s->Run());
+    } else {
+      s->Copy(*this, offset + done, *staging, 0, len);
+      POMONA_TRY(s->Run());
+      std::memcpy(h, staging->mapped_, len);
+    }
+    done += len;
+  }
   return {};
 }
 

@@ -1,5 +1,6 @@
 // Buffer: one storage buffer and its memory. Host-visible where the device shares memory with
-// the host (lavapipe, integrated GPUs); device-local with staged copies on discrete GPUs.
+// the host (lavapipe, integrated GPUs); device-local with staged copies on discrete GPUs, and
+// on any device whose context was made with ContextOptions::staged (tests run CI that way).
 #pragma once
 #include <vulkan/vulkan.h>
 
@@ -12,9 +13,23 @@
 
 namespace pomona {
 
+// What a buffer is for decides its memory type. kDevice: storage for kernels (device-local;
+// mapped only where the context shares memory with the host). kUpload / kReadback: staging for
+// Upload / Download, always mapped: host-visible and coherent, away from device-local memory
+// where the device offers that, and host-cached for readback where offered.
+enum class MemoryUse { kDevice, kUpload, kReadback };
+// The memory-type request behind a use (Context::FindMemoryType's arguments), and whether the
+// buffer is mapped. Exposed so tests can check it against a discrete GPU's memory table.
+struct MemoryRequest {
+  VkMemoryPropertyFlags required = 0, preferred = 0, avoid = 0;
+  bool map = false;
+};
+MemoryRequest RequestFor(MemoryUse use, bool staged);
+
 class Buffer {
  public:
-  static Result<std::unique_ptr<Buffer>> Create(std::shared_ptr<Context> ctx, uint64_t bytes);
+  static Result<std::unique_ptr<Buffer>> Create(std::shared_ptr<Context> ctx, uint64_t bytes,
+                                                MemoryUse use = MemoryUse::kDevice);
   // Convenience: a buffer holding `data`.
   template <typename T>
   static Result<std::unique_ptr<Buffer>> FromHost(std::shared_ptr<Context> ctx, std::span<const T> data) {
@@ -46,8 +61,12 @@ class Buffer {
   // Fill every byte with a pattern (tests poison outputs so unwritten elements show).
   Status Fill(uint32_t word);
 
+ // Largest staging buffer one Upload/Download allocates; larger transfers go in pieces.
+  static constexpr uint64_t kStagingChunk = 64ull << 20;
+
  private:
   Buffer() = default;
+  Status Staged(MemoryUse use, void* host, uint64_t bytes, uint64_t offset) const;
   std::shared_ptr<Context> ctx_;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;

@@ -192,7 +192,18 @@ Result<InstanceBundle> MakeInstance(bool validation, const VkDebugUtilsMessenger
   ici.ppEnabledLayerNames = layers.data();
   ici.enabledExtensionCount = static_cast<uint32_t>(exts.size());
   ici.ppEnabledExtensionNames = exts.data();
-  if (validation) ici.pNext = dbg;  // also catches messages from instance creation itself
+  // Synchronization validation always (lavapipe runs dispatches in order on one thread, so a
+  // missing barrier shows only here); GPU-assisted validation (out-of-bounds shader accesses)
+  // when $POMONA_GPU_AV is set: it instruments every shader and is several times slower.
+  std::vector<VkValidationFeatureEnableEXT> features = {VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
+  if (EnvFlag("POMONA_GPU_AV")) features.push_back(VK_VALIDATION_FEATURE_ENABLE_GPU_ASSISTED_EXT);
+  VkValidationFeaturesEXT vf{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+  vf.enabledValidationFeatureCount = static_cast<uint32_t>(features.size());
+  vf.pEnabledValidationFeatures = features.data();
+  if (validation) {
+    vf.pNext = dbg;  // also catches messages from instance creation itself
+    ici.pNext = &vf;
+  }
 
   InstanceBundle b;
   VkResult r = vkCreateInstance(&ici, nullptr, &b.instance);
@@ -288,6 +299,8 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
   ctx->physical_ = b.devices[chosen];
   ctx->caps_ = caps[chosen];
   ctx->range_limit_ = options.storage_range_limit;
+  ctx->staged_ = ctx->caps_.type == DeviceType::kDiscrete ||
+                 (options.staged < 0 ? EnvFlag("POMONA_STAGED") : options.staged > 0);
   ctx->queue_family_ = static_cast<uint32_t>(ComputeQueueFamily(ctx->physical_));
   vkGetPhysicalDeviceMemoryProperties(ctx->physical_, &ctx->memory_);
 
@@ -340,17 +353,24 @@ uint64_t Context::storage_range() const {
   return r;
 }
 
-int Context::FindMemoryType(uint32_t type_bits, VkMemoryPropertyFlags required,
-                            VkMemoryPropertyFlags preferred) const {
-  int fallback = -1;
-  for (uint32_t i = 0; i < memory_.memoryTypeCount; ++i) {
+int PickMemoryType(const VkPhysicalDeviceMemoryProperties& memory, uint32_t type_bits, VkMemoryPropertyFlags required,
+                   VkMemoryPropertyFlags preferred, VkMemoryPropertyFlags avoid) {
+  int best = -1, best_score = -1;
+  for (uint32_t i = 0; i < memory.memoryTypeCount; ++i) {
     if (!(type_bits & (1u << i))) continue;
-    auto f = memory_.memoryTypes[i].propertyFlags;
+    const auto f = memory.memoryTypes[i].propertyFlags;
     if ((f & required) != required) continue;
-    if ((f & preferred) == preferred) return static_cast<int>(i);
-    if (fallback < 0) fallback = static_cast<int>(i);
+    // Preferred bits outrank avoided ones: a host-cached readback type beats an uncached one
+    // even if it is device-local.
+    const int score = 2 * ((f & preferred) == preferred) + ((f & avoid) == 0);
+    if (score > best_score) best = static_cast<int>(i), best_score = score;
   }
-  return fallback;
+  return best;
+}
+
+int Context::FindMemoryType(uint32_t type_bits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred,
+                            VkMemoryPropertyFlags avoid) const {
+  return PickMemoryType(memory_, type_bits, required, preferred, avoid);
 }
 
 std::vector<std::string> Context::validation_messages() const {

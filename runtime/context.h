@@ -46,6 +46,10 @@ struct ContextOptions {
   // Test hook: pretend maxStorageBufferRange is this small (0 = the device's own), so that
   // buffer splitting is exercised without allocating hundreds of MiB.
   uint64_t storage_range_limit = 0;
+  // The discrete-GPU memory path on any device: storage buffers are never mapped and every
+  // Upload/Download goes through staging buffers. -1 reads $POMONA_STAGED; discrete GPUs are
+  // always staged.
+  int staged = -1;
 };
 
 class Context {
@@ -74,10 +78,14 @@ class Context {
   // The largest range one storage-buffer binding may cover (after the test hook).
   uint64_t storage_range() const;
   bool validation() const { return messenger_ != VK_NULL_HANDLE; }
+  // Storage buffers live in device-local memory the host never maps (see ContextOptions::staged).
+  bool staged() const { return staged_; }
 
-  // Memory type with all of `required` (and `preferred` where possible); -1 if none.
-  int FindMemoryType(uint32_t type_bits, VkMemoryPropertyFlags required,
-                     VkMemoryPropertyFlags preferred) const;
+  // Memory type with all of `required`, then as many of `preferred` and as few of `avoid` as
+  // possible (first such in the device's order); -1 if none.
+  int FindMemoryType(uint32_t type_bits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred,
+                     VkMemoryPropertyFlags avoid = 0) const;
+  VkMemoryPropertyFlags memory_type_flags(int type) const { return memory_.memoryTypes[type].propertyFlags; }
 
   // Validation messages seen so far (warnings and errors); tests assert this stays empty.
   std::vector<std::string> validation_messages() const;
@@ -100,9 +108,14 @@ class Context {
   VkPhysicalDeviceMemoryProperties memory_{};
   Capabilities caps_;
   uint64_t range_limit_ = 0;
+  bool staged_ = false;
   mutable std::mutex messages_mutex_;
   std::vector<std::string> messages_;
 };
+
+// Context::FindMemoryType over any memory table (exposed so tests can feed a discrete GPU's).
+int PickMemoryType(const VkPhysicalDeviceMemoryProperties& memory, uint32_t type_bits, VkMemoryPropertyFlags required,
+                   VkMemoryPropertyFlags preferred, VkMemoryPropertyFlags avoid = 0);
 
 // Shorthand for "VkResult not VK_SUCCESS -> Error naming the call".
 std::string VkResultName(VkResult r);

@@ -68,13 +68,17 @@ std::string List(const double* v, size_t n) {
 }  // namespace
 
 CameraInfo CameraInfo::FromIntrinsics(int width, int height, double f, double cx, double cy, double baseline) {
+  return FromProjection(width, height, {f, 0, cx, -f * baseline, 0, f, cy, 0, 0, 0, 1, 0});
+}
+
+CameraInfo CameraInfo::FromProjection(int width, int height, const std::array<double, 12>& P) {
   CameraInfo c;
   c.width = width;
   c.height = height;
   c.D = {0, 0, 0, 0, 0};
-  c.K = {f, 0, cx, 0, f, cy, 0, 0, 1};
+  c.K = {P[0], P[1], P[2], P[4], P[5], P[6], P[8], P[9], P[10]};
   c.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  c.P = {f, 0, cx, -f * baseline, 0, f, cy, 0, 0, 0, 1, 0};
+  c.P = P;
   return c;
 }
 

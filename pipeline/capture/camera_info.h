@@ -26,6 +26,8 @@ struct CameraInfo {
 
   // A rectified camera with K = P[:, :3], R = I, no distortion.
   static CameraInfo FromIntrinsics(int width, int height, double f, double cx, double cy, double baseline);
+  // The same from a rectified projection P taken as it is (P[3] kept bit for bit).
+  static CameraInfo FromProjection(int width, int height, const std::array<double, 12>& P);
   // Parses the YAML subset ROS writes: scalar keys and flow lists [a, b, ...] (block lists too).
   // Errors name the file: missing file, no P, P with other than 12 numbers, bad size.
   static Result<CameraInfo> Load(const std::string& path);

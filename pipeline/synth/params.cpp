@@ -8,7 +8,7 @@ namespace {
 // Every scalar/vector field once; `schedules` is handled by hand.
 #define POMONA_SYNTH_FIELDS(X)                                                                                    \
   X(clusters) X(seed) X(shots_per_session_weights) X(season_starts) X(split_train) X(split_val)                   \
-  X(camera_info_dir) X(width) X(height) X(f_px) X(cx_px) X(cy_px) X(baseline_m) X(cam_dist_min) X(cam_dist_max)  \
+  X(rig) X(camera_info_dir) X(width) X(height) X(f_px) X(cx_px) X(cy_px) X(baseline_m) X(cam_dist_min) X(cam_dist_max)  \
   X(fruitlets_weights) X(branch_radius_min) X(branch_radius_max) X(bud_radius) X(pedicel_length_mm)               \
   X(pedicel_length_sd_mm) X(pedicel_radius_mm) X(pedicel_spread_deg) X(pedicel_droop) X(king_pedicel_scale)       \
   X(leaves_min) X(leaves_max) X(leaf_length_min) X(leaf_length_max) X(leaf_width_ratio) X(leaf_curl) X(tag_size)  \
@@ -78,6 +78,7 @@ Status ValidateParams(const SynthParams& p) {
     return Fail("shots_per_session_weights must be non-empty and fruitlets_weights must have 6 entries (3..8)");
   if (p.season_starts.empty()) return Fail("season_starts must not be empty");
   if (!prob(p.split_train) || !prob(p.split_val) || p.split_train + p.split_val > 1) return Fail("split fractions must be in [0,1] and sum <= 1");
+  if (p.rig != "handheld" && p.rig != "custom") return Fail("rig must be \"handheld\" or \"custom\", got \"" + p.rig + "\"");
   if (p.width < 16 || p.height < 16 || p.f_px <= 0 || p.baseline_m <= 0) return Fail("camera size, focal length and baseline must be positive");
   if (p.cam_dist_min <= 0 || p.cam_dist_min > p.cam_dist_max) return Fail("need 0 < cam_dist_min <= cam_dist_max");
   if (p.leaves_min < 0 || p.leaves_min > p.leaves_max) return Fail("need 0 <= leaves_min <= leaves_max");

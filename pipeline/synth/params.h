@@ -34,11 +34,16 @@ struct SynthParams {
   std::vector<std::string> season_starts = {"2021-05-18", "2022-05-21", "2023-05-18"};
   double split_train = 0.6, split_val = 0.2;  // by cluster; the rest is test
 
-  // --- camera (rig intrinsics come from camera_info_dir when present) ---
-  std::string camera_info_dir = "";  // "" = ../shared/data/camera_info next to the binary's project, if any
-  int width = 1440, height = 1080;   // built-in rig = handheld/2023_05_18.yml
+  // --- camera ---
+  // "handheld": the paper's hand-held rig, its calibration for the nearest date (built in, see
+  // handheld_rig.h); "custom": one rig from width..baseline_m below (tests use a small one).
+  std::string rig = "handheld";
+  // A folder with handheld/YYYY_MM_DD.yml files overrides the built-in rig ("" = none); only
+  // `pomona synth --camera-info DIR` sets it, so no file outside the project is read unasked.
+  std::string camera_info_dir = "";
+  int width = 1440, height = 1080;   // custom rig; defaults = handheld/2023_05_18
   double f_px = 1701.101889540118, cx_px = 728.7559661865234, cy_px = 488.5225448608398;
-  double baseline_m = 0.05981664640968;  // -P[3]/P[0] of that file
+  double baseline_m = 0.05981667367573544;  // -P[3]/P[0] of that file
   double cam_dist_min = 0.15, cam_dist_max = 0.35;  // hand-held distance to the cluster
 
   // --- cluster geometry ---

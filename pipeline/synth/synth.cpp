@@ -7,6 +7,7 @@
 
 #include "pipeline/capture/file_util.h"
 #include "pipeline/synth/detector.h"
+#include "pipeline/synth/handheld_rig.h"
 #include "pipeline/synth/orchard.h"
 #include "pipeline/synth/render.h"
 #include "pipeline/synth/schedule.h"
@@ -29,22 +30,32 @@ const CameraInfo& RigCatalog::For(const std::string& date) const {
 Result<RigCatalog> LoadRigs(const SynthParams& p) {
   RigCatalog rigs;
   rigs.fallback = CameraInfo::FromIntrinsics(p.width, p.height, p.f_px, p.cx_px, p.cy_px, p.baseline_m);
-  rigs.source = "built-in rig (handheld/2023_05_18 numbers)";
-  if (p.camera_info_dir.empty()) return rigs;
+  if (p.camera_info_dir.empty()) {
+    if (p.rig == "custom") {
+      rigs.source = "custom rig (width, height, f_px, cx_px, cy_px, baseline_m)";
+    } else {
+      rigs.by_date = HandheldRig();
+      rigs.source = "built-in hand-held rig (" + std::to_string(rigs.by_date.size()) + " dates, nearest date)";
+    }
+    return rigs;
+  }
   const fs::path dir = fs::path(p.camera_info_dir) / "handheld";
-  if (!fs::is_directory(dir)) return rigs;
   std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir))
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
     if (e.path().extension() == ".yml") files.push_back(e.path());
+  if (ec) return Fail(dir.string() + ": cannot read the rig folder: " + ec.message());
   std::sort(files.begin(), files.end());
   for (const auto& f : files) {
     std::string date = f.stem().string();  // YYYY_MM_DD
     std::replace(date.begin(), date.end(), '_', '-');
     if (!IsValidDate(date)) continue;
     POMONA_ASSIGN(CameraInfo cam, CameraInfo::Load(f.string()));
-    rigs.by_date.push_back({date, cam});
+    // Synthetic images are rendered rectified: keep only P, as the built-in rig does.
+    rigs.by_date.push_back({date, CameraInfo::FromProjection(cam.width, cam.height, cam.P)});
   }
-  if (!rigs.by_date.empty()) rigs.source = dir.string() + " (" + std::to_string(rigs.by_date.size()) + " files, nearest date)";
+  if (rigs.by_date.empty()) return Fail(dir.string() + ": no YYYY_MM_DD.yml camera_info files");
+  rigs.source = dir.string() + " (" + std::to_string(rigs.by_date.size()) + " files, nearest date)";
   return rigs;
 }
 

@@ -15,8 +15,8 @@ struct SynthSummary {
   std::string rig;  // where the intrinsics came from
 };
 
-// The rig for a capture date: the real file for the nearest date under camera_info_dir
-// (handheld/*.yml), else the built-in numbers of the params. Exposed for tests.
+// The rig for a capture date: the nearest date of the built-in hand-held rig (or of the files
+// under camera_info_dir/handheld when named), or the custom rig of the params. Exposed for tests.
 struct RigCatalog {
   std::vector<std::pair<std::string, CameraInfo>> by_date;  // YYYY-MM-DD, camera
   CameraInfo fallback;

@@ -27,7 +27,7 @@ void main() {
     CloudImage im = images[segs[s].a.z];
     if (px < im.dims.x * im.dims.y) {
       float d = disp[im.dims.z + px];
-      if (d > 0.0 && !isinf(d) && !isnan(d)) {
+      if (valid_disparity(d)) {
         precise float dd = d + im.rig.y;
         precise float fb = im.cam.x * im.rig.x;
         precise float lim = im.rig.z * dd;

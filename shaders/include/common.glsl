@@ -15,6 +15,11 @@ uint strided_index(uint k, uint per) {
   return (gl_WorkGroupID.x * per + k) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
 }
 
+// Finite, tested on the exponent bits: a driver may fold isnan/isinf away under finite-math
+// assumptions, and the stereo inputs carry NaN/Inf for unknown pixels.
+bool finite_bits(float v) { return (floatBitsToUint(v) & 0x7f800000u) != 0x7f800000u; }
+bool valid_disparity(float v) { return finite_bits(v) && v > 0.0; }
+
 float gelu(float x) {  // tanh approximation, as torch.nn.GELU(approximate="tanh")
   const float c = 0.7978845608028654;  // sqrt(2/pi)
   return 0.5 * x * (1.0 + tanh(c * (x + 0.044715 * x * x * x)));

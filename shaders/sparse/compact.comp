@@ -59,6 +59,9 @@ void main() {
     if (t == 0u) counts[p.out_slot] = total;
     return;
   }
+  // A split grid (x <= 65535) rounds up past nblocks: the extra workgroups own no block.
+  // Uniform per workgroup, so returning before the barriers in group_scan is legal.
+  if (sp_group() >= p.nblocks) return;
   const uint base = (sp_group() * gl_WorkGroupSize.x + t) * PER;
   uint local = 0u;
   [[unroll]] for (uint k = 0; k < PER; ++k) {

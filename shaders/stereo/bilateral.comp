@@ -20,7 +20,7 @@ layout(std430, binding = 3) readonly buffer Scale { float scale_index[]; };  // 
 layout(std430, binding = 4) writeonly buffer Dst { float dst[]; };
 layout(push_constant) uniform P { uint w, h, n, img0; } p;
 
-bool valid(float v) { return v > 0.0 && !isinf(v) && !isnan(v); }
+bool valid(float v) { return valid_disparity(v); }
 
 int reflect101(int x, int n) {
   if (x < 0) x = -x;

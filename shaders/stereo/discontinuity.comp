@@ -15,7 +15,7 @@ layout(std430, binding = 0) readonly buffer S { float d[]; };
 layout(std430, binding = 1) writeonly buffer O { float o[]; };
 layout(push_constant) uniform P { uint w, h, n; float ratio; } p;
 
-bool valid(float v) { return v > 0.0 && !isinf(v) && !isnan(v); }
+bool valid(float v) { return valid_disparity(v); }
 
 void main() {
   const uint plane = p.w * p.h;

@@ -12,7 +12,7 @@ layout(std430, binding = 1) readonly buffer R { float dr[]; };
 layout(std430, binding = 2) writeonly buffer O { float o[]; };
 layout(push_constant) uniform P { uint w, h, n; float max_diff; } p;
 
-bool valid(float v) { return v > 0.0 && !isinf(v) && !isnan(v); }
+bool valid(float v) { return valid_disparity(v); }
 
 void main() {
   const uint plane = p.w * p.h;

@@ -37,7 +37,7 @@ std::string TempDir(const std::string& tag) {
 
 // A quarter-resolution rig keeps whole-dataset tests fast; geometry is unchanged.
 SynthParams SmallRig(SynthParams p = {}) {
-  p.camera_info_dir = "";
+  p.rig = "custom";
   p.width = 360, p.height = 270;
   p.f_px /= 4, p.cx_px /= 4, p.cy_px /= 4;
   p.min_mask_pixels = 10;
@@ -99,7 +99,6 @@ TEST(SynthModel, FruitletsPerClusterGrowthAndDropMatchTheParameters) {
 
 TEST(SynthRender, GroundTruthDisparityPutsVisiblePixelsOnTheTrueSurface) {
   SynthParams p;
-  p.camera_info_dir = "";
   p.mask_dilate_max_px = p.mask_erode_max_px = 0;  // masks = exact visible pixels
   p.miss_prob = 0, p.false_detection_prob = 0, p.miss_visible_fraction = 0;
   p.write_disparity = false;
@@ -145,7 +144,6 @@ TEST(SynthRender, GroundTruthDisparityPutsVisiblePixelsOnTheTrueSurface) {
 
 TEST(SynthRender, AprilTagLibraryReadsTheClusterId) {
   SynthParams p;
-  p.camera_info_dir = "";
   p.write_disparity = false;
   auto rigs = LoadRigs(p);
   ASSERT_TRUE(rigs.ok());

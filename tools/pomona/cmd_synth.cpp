@@ -18,36 +18,22 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// ../shared/data/camera_info near the working folder or the executable's project, or $POMONA_DATA.
-std::string FindCameraInfoDir() {
-  std::vector<fs::path> candidates;
-  if (const char* env = std::getenv("POMONA_DATA")) candidates.push_back(fs::path(env) / "camera_info");
-  candidates.push_back(fs::path("..") / "shared" / "data" / "camera_info");
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec)
-    for (fs::path d = exe.parent_path(); !d.empty() && d != d.root_path(); d = d.parent_path())
-      candidates.push_back(d.parent_path() / "shared" / "data" / "camera_info");
-  for (const auto& c : candidates)
-    if (fs::is_directory(c / "handheld")) return fs::weakly_canonical(c).string();
-  return "";
-}
-
 const char* kUsage =
-    "usage: pomona synth --out DIR [--clusters N] [--seed S] [--threads T] [--params FILE.json] [--force]\n"
+    "usage: pomona synth --out DIR [--clusters N] [--seed S] [--threads T] [--params FILE.json]\n"
+    "                    [--camera-info DIR] [--force]\n"
     "       pomona synth --print-params   (every parameter with its default, as JSON)\n";
 
 int Synth(const std::vector<std::string>& argv) {
   pomona::SynthParams p;
-  p.camera_info_dir = FindCameraInfoDir();
-  pomona::cli::Args args(argv, {"--out", "--clusters", "--seed", "--threads", "--params"}, {"--force", "--print-params"});
+  pomona::cli::Args args(argv, {"--out", "--clusters", "--seed", "--threads", "--params", "--camera-info"}, {"--force", "--print-params"});
   if (args.has("--help")) {
     std::printf(
         "%s"
         "Writes a synthetic orchard: multi-day stereo captures of fruitlet clusters with masks,\n"
         "exact and noisy disparity, labels, and pairs.json. Defaults: %d clusters (about the\n"
         "paper's 1350 captures), seed 1, threads = cores. Same seed, same bytes.\n"
-        "The rig comes from ../shared/data/camera_info/handheld when found, else built-in numbers.\n",
+        "The rig is the paper's hand-held rig, built in (its calibration for the nearest date);\n"
+        "--camera-info DIR takes DIR/handheld/YYYY_MM_DD.yml files instead.\n",
         kUsage, p.clusters);
     return 0;
   }
@@ -75,6 +61,7 @@ int Synth(const std::vector<std::string>& argv) {
     }
     p = *parsed;
   }
+  if (args.has("--camera-info")) p.camera_info_dir = args.get("--camera-info");
   if (*clusters > 0) p.clusters = static_cast<int>(*clusters);
   if (*seed >= 0) p.seed = static_cast<uint64_t>(*seed);
   if (print_params) {

@@ -1,0 +1,117 @@
+// Memory types and the staged (discrete-GPU) path: storage buffers never mapped, every transfer
+// through host-visible staging buffers. CI also runs the whole suite with POMONA_STAGED=1.
+#include <cstring>
+
+#include "kernels/add.h"
+#include "tests/harness.h"
+
+namespace pomona::test {
+namespace {
+
+constexpr VkMemoryPropertyFlags kLocal = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+constexpr VkMemoryPropertyFlags kHost = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+constexpr VkMemoryPropertyFlags kCached = VK_MEMORY_PROPERTY_HOST_CACHED_BIT;
+
+VkPhysicalDeviceMemoryProperties Table(std::initializer_list<VkMemoryPropertyFlags> types) {
+  VkPhysicalDeviceMemoryProperties m{};
+  for (auto f : types) m.memoryTypes[m.memoryTypeCount++].propertyFlags = f;
+  return m;
+}
+
+int Pick(const VkPhysicalDeviceMemoryProperties& m, MemoryUse use, bool staged) {
+  const MemoryRequest r = RequestFor(use, staged);
+  return PickMemoryType(m, ~0u, r.required, r.preferred, r.avoid);
+}
+
+// The spec orders plain DEVICE_LOCAL before DEVICE_LOCAL|HOST_VISIBLE: a discrete GPU's table
+// (NVIDIA's shape: VRAM, system memory, cached system memory, the BAR window).
+TEST(MemoryTypes, DiscreteGpuStagesThroughHostMemory) {
+  const auto m = Table({0, kLocal, kHost, kHost | kCached, kLocal | kHost});
+  EXPECT_EQ(Pick(m, MemoryUse::kDevice, true), 1);
+  EXPECT_FALSE(RequestFor(MemoryUse::kDevice, true).map);
+  EXPECT_EQ(Pick(m, MemoryUse::kUpload, true), 2);
+  EXPECT_EQ(Pick(m, MemoryUse::kReadback, true), 3);
+  // AMD's shape: the BAR window before cached system memory; readback still lands cached.
+  const auto amd = Table({kLocal, kHost, kLocal | kHost, kHost | kCached});
+  EXPECT_EQ(Pick(amd, MemoryUse::kUpload, true), 1);
+  EXPECT_EQ(Pick(amd, MemoryUse::kReadback, true), 3);
+  // No cached type at all: readback takes coherent system memory.
+  const auto plain = Table({kLocal, kLocal | kHost, kHost});
+  EXPECT_EQ(Pick(plain, MemoryUse::kReadback, true), 2);
+  EXPECT_EQ(Pick(plain, MemoryUse::kUpload, true), 2);
+}
+
+TEST(MemoryTypes, SharedMemoryDevicesMapStorageBuffers) {
+  const auto lavapipe = Table({kLocal | kHost | kCached});
+  EXPECT_EQ(Pick(lavapipe, MemoryUse::kDevice, false), 0);
+  EXPECT_TRUE(RequestFor(MemoryUse::kDevice, false).map);
+  EXPECT_EQ(Pick(lavapipe, MemoryUse::kUpload, true), 0);
+  EXPECT_EQ(Pick(lavapipe, MemoryUse::kReadback, true), 0);
+  // An integrated GPU with a device-local host-visible type takes it for storage.
+  const auto igpu = Table({kLocal, kHost, kLocal | kHost});
+  EXPECT_EQ(Pick(igpu, MemoryUse::kDevice, false), 2);
+}
+
+class StagedTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ContextOptions o;
+    o.staged = 1;
+    auto r = Context::Create(o);
+    ASSERT_TRUE(r.ok()) << r.error();
+    ctx = *r;
+  }
+  void TearDown() override {
+    auto msgs = ctx->validation_messages();
+    EXPECT_TRUE(msgs.empty()) << msgs.size() << " validation message(s); first: " << (msgs.empty() ? "" : msgs[0]);
+  }
+  std::shared_ptr<Context> ctx;
+};
+
+TEST_F(StagedTest, StorageBuffersAreNeverMappedAndTransfersRoundTrip) {
+  ASSERT_TRUE(ctx->staged());
+  const uint64_t seed = FreshSeed();
+  const auto v = Random(10007, seed);
+  auto b = Buffer::Create(ctx, v.size() * 4).value();
+  EXPECT_FALSE(b->mapped());
+  ASSERT_TRUE(b->Fill(kPoison).ok());
+  ASSERT_TRUE(b->Upload(v).ok());
+  EXPECT_EQ(Download(*b, v.size()), v) << "seed " << seed;
+  // A sub-range at an offset leaves the rest alone.
+  const std::vector<float> patch = {1.5f, -2.5f, 3.25f};
+  ASSERT_TRUE(b->Upload(patch, 40).ok());
+  auto back = Download(*b, v.size());
+  for (size_t i = 0; i < v.size(); ++i) EXPECT_EQ(back[i], i >= 10 && i < 13 ? patch[i - 10] : v[i]) << i;
+  std::vector<float> mid(3);
+  ASSERT_TRUE(b->Download(mid.data(), 12, 40).ok());
+  EXPECT_EQ(mid, patch);
+}
+
+TEST_F(StagedTest, TransferLargerThanOneStagingChunkGoesInPieces) {
+  const uint64_t n = Buffer::kStagingChunk / 4 + 4099;  // a chunk and a ragged tail
+  std::vector<uint32_t> v(n);
+  for (uint64_t i = 0; i < n; ++i) v[i] = static_cast<uint32_t>(i * 2654435761u);
+  auto b = Buffer::Create(ctx, n * 4).value();
+  ASSERT_TRUE(b->Upload(v).ok());
+  auto back = b->Read<uint32_t>(n).value();
+  EXPECT_TRUE(back == v);
+}
+
+TEST_F(StagedTest, KernelsRunOnUnmappedBuffers) {
+  const uint64_t seed = FreshSeed();
+  const size_t n = 4099;
+  const auto a = Random(n, seed), c = Random(n, seed + 1);
+  auto op = Add::Create(ctx).value();
+  auto ba = Upload(ctx, a), bc = Upload(ctx, c);
+  auto out = PoisonedBuffer(ctx, n);
+  EXPECT_FALSE(out->mapped());
+  auto s = Stream::Create(ctx).value();
+  op.Record(*s, *ba, *bc, *out, n);
+  ASSERT_TRUE(s->Run().ok());
+  std::vector<float> ref(n);
+  for (size_t i = 0; i < n; ++i) ref[i] = a[i] + c[i];
+  EXPECT_LT(RelError(Download(*out, n), ref), 1e-7) << "seed " << seed;
+}
+
+}  // namespace
+}  // namespace pomona::test
