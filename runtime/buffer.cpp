@@ -32,7 +32,7 @@ Result<std::unique_ptr<Buffer>> Buffer::Create(std::shared_ptr<Context> ctx, uin
               VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   VkDevice dev = ctx->device();
-  POMONA_VK(vkCreateBuffer(dev, &bci, nullptr, &b->buffer_), "vkCreateBuffer");
+  POMONA_VK(vkCreateBuffer(dev, &bci, nullptr, &b->buffer_), "vkCreateBuffer(" + std::to_string(bytes) + " bytes)");
   VkMemoryRequirements req{};
   vkGetBufferMemoryRequirements(dev, b->buffer_, &req);
 
@@ -43,6 +43,9 @@ Result<std::unique_ptr<Buffer>> Buffer::Create(std::shared_ptr<Context> ctx, uin
     return Fail(std::string(use == MemoryUse::kDevice ? "no memory type for a storage buffer of "
                                                       : "no host-visible coherent memory for a staging buffer of ") +
                 std::to_string(bytes) + " bytes");
+  if (req.size > ctx->memory_heap_bytes(type))
+    return Fail("a buffer of " + std::to_string(bytes) + " bytes is larger than the device's memory heap (" +
+                std::to_string(ctx->memory_heap_bytes(type)) + " bytes): process less at once");
   VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
   mai.allocationSize = req.size;
   mai.memoryTypeIndex = static_cast<uint32_t>(type);

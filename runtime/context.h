@@ -86,6 +86,7 @@ class Context {
   int FindMemoryType(uint32_t type_bits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred,
                      VkMemoryPropertyFlags avoid = 0) const;
   VkMemoryPropertyFlags memory_type_flags(int type) const { return memory_.memoryTypes[type].propertyFlags; }
+  uint64_t memory_heap_bytes(int type) const { return memory_.memoryHeaps[memory_.memoryTypes[type].heapIndex].size; }
 
   // Validation messages seen so far (warnings and errors); tests assert this stays empty.
   std::vector<std::string> validation_messages() const;

@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace pomona::test {
 
@@ -83,6 +85,27 @@ double RelError(const std::vector<float>& out, const std::vector<float>& ref) {
   }
   if (den == 0) return num == 0 ? 0.0 : INFINITY;
   return static_cast<double>(std::sqrt(num / den));
+}
+
+::testing::AssertionResult ErrorWithin(double err, double tol) {
+  if (const char* log = std::getenv("POMONA_MARGIN_LOG")) {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    char line[512];
+    const int n = std::snprintf(line, sizeof line, "%s.%s\t%.3e\t%.3e\n", info ? info->test_suite_name() : "?",
+                                info ? info->name() : "?", err, tol);
+    // One write per line with O_APPEND: parallel test processes never interleave a line.
+    const int fd = ::open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      if (::write(fd, line, static_cast<size_t>(n)) != n) std::perror(log);
+      ::close(fd);
+    }
+  }
+  if (err < tol) return ::testing::AssertionSuccess() << "relative error " << err << " < " << tol;
+  return ::testing::AssertionFailure() << "relative error " << err << " is not below the tolerance " << tol;
+}
+
+::testing::AssertionResult WithinRel(const std::vector<float>& out, const std::vector<float>& ref, double tol) {
+  return ErrorWithin(RelError(out, ref), tol);
 }
 
 int Sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }

@@ -46,6 +46,13 @@ std::vector<float> Download(const Buffer& b, size_t floats);
 // ||out - ref|| / ||ref|| (NaN if any element of out is NaN).
 double RelError(const std::vector<float>& out, const std::vector<float>& ref);
 
+// RelError(out, ref) < tol as a gtest assertion that names both numbers. Every call appends
+// "test<TAB>error<TAB>tolerance" to $POMONA_MARGIN_LOG when set, so tools/margin-sweep.sh can
+// show how close each tolerance comes to being hit over many seeds.
+::testing::AssertionResult WithinRel(const std::vector<float>& out, const std::vector<float>& ref, double tol);
+// The same for an error computed elsewhere (e.g. by a helper that returns RelError).
+::testing::AssertionResult ErrorWithin(double err, double tol);
+
 // ../shared/data (or $POMONA_DATA) if present.
 std::optional<std::string> DataDir();
 

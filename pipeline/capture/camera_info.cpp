@@ -1,5 +1,7 @@
 #include "pipeline/capture/camera_info.h"
 
+#include <cmath>
+
 #include <cctype>
 #include <cstdio>
 #include <map>
@@ -96,6 +98,8 @@ Result<CameraInfo> CameraInfo::Parse(const std::string& text, const std::string&
     if (want && nums.size() != want)
       return Fail(origin + ": camera_info " + key + " has " + std::to_string(nums.size()) + " numbers, expected " +
                   std::to_string(want));
+    for (double v : nums)
+      if (!std::isfinite(v)) return Fail(origin + ": camera_info " + key + " holds a NaN or infinite number");
     std::copy(nums.begin(), nums.end(), dst);
     return {};
   };
@@ -118,6 +122,8 @@ Result<CameraInfo> CameraInfo::Parse(const std::string& text, const std::string&
     *dst = static_cast<int>(v);
   }
   if (c.P[0] <= 0 || c.P[5] <= 0) return Fail(origin + ": camera_info P has a non-positive focal length");
+  if (c.P[0] > 1e7 || c.P[5] > 1e7 || std::abs(c.P[3]) > 1e9)
+    return Fail(origin + ": camera_info P has an absurd focal length or baseline");
   return c;
 }
 

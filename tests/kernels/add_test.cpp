@@ -16,7 +16,7 @@ TEST_P(AddTest, MatchesReference) {
   auto s = Stream::Create(ctx).value();
   op.Record(*s, *da, *db, *dout, n);
   ASSERT_TRUE(s->Run().ok());
-  EXPECT_LT(RelError(Download(*dout, n), ref), 1e-7) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(Download(*dout, n), ref, 1e-7)) << "seed " << seed;
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, AddTest, ::testing::Values(1, 3, 1023, 1024, 1025, 100003));
@@ -34,7 +34,7 @@ TEST_F(DeviceTest, AddSplitsAcrossBindings) {
   op.Record(*s, *da, *db, *dout, n);
   EXPECT_GE(s->dispatches(), 7u);
   ASSERT_TRUE(s->Run().ok());
-  EXPECT_LT(RelError(Download(*dout, n), ref), 1e-7);
+  EXPECT_TRUE(WithinRel(Download(*dout, n), ref, 1e-7));
   EXPECT_TRUE(small->validation_messages().empty());
 }
 

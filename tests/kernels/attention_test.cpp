@@ -26,7 +26,7 @@ TEST_P(AttentionTest, MatchesReference) {
   auto s = Stream::Create(ctx).value();
   op.Record(*s, *dq, *dc, *out, P);
   ASSERT_TRUE(s->Run().ok());
-  EXPECT_LT(RelError(Download(*out, ref.size()), ref), 1e-5) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(Download(*out, ref.size()), ref, 1e-5)) << "seed " << seed;
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, AttentionTest, ::testing::Values(false, true));

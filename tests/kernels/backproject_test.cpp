@@ -50,7 +50,7 @@ TEST_F(DeviceTest, BackprojectMatchesReferenceForABatch) {
   }
   EXPECT_GT(live, L.slots / 2);
   EXPECT_LT(live, L.slots);
-  EXPECT_LT(RelError(got, ref), 1e-6) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(got, ref, 1e-6)) << "seed " << seed;
 }
 
 }  // namespace pomona::test

@@ -44,11 +44,11 @@ TEST_P(BilateralTest, MatchesOpenCvOnValidImages) {
   cv::bilateralFilter(src, ref, 15, 1.0, 10.0);
   auto out = RunGpu(ctx, img, w, h, 1);
   std::vector<float> refv(ref.begin(), ref.end());
-  EXPECT_LT(RelError(out, refv), 1e-6) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(out, refv, 1e-6)) << "seed " << seed;
   EXPECT_LT(MaxDiff(out, refv, std::vector<bool>(out.size(), true)), 2e-4) << "seed " << seed;
   std::vector<float> cpu(img.size());
   Bilateral::Reference(img.data(), cpu.data(), w, h);
-  EXPECT_LT(RelError(out, cpu), 1e-6) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, BilateralTest,
@@ -63,7 +63,7 @@ TEST_F(DeviceTest, BilateralInvalidPixelRule) {
   auto out = RunGpu(ctx, img, w, h, 1);
   std::vector<float> cpu(img.size());
   Bilateral::Reference(img.data(), cpu.data(), w, h);
-  EXPECT_LT(RelError(out, cpu), 1e-6) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
   cv::Mat1f nan_img(h, w);
   std::vector<bool> valid(img.size());
   for (size_t i = 0; i < img.size(); ++i) {
@@ -100,7 +100,7 @@ TEST_F(DeviceTest, BilateralBatchOneDispatch) {
   auto out = Download(*dst, all.size());
   std::vector<float> ref(all.size());
   for (int i = 0; i < 3; ++i) Bilateral::Reference(all.data() + i * w * h, ref.data() + i * w * h, w, h);
-  EXPECT_LT(RelError(out, ref), 1e-6) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(out, ref, 1e-6)) << "seed " << seed;
   for (int i = w * h; i < 2 * w * h; ++i) ASSERT_EQ(out[i], 42.5f);
 }
 

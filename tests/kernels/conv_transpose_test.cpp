@@ -29,7 +29,7 @@ TEST_F(DeviceTest, ConvTransposeMatchesReferenceAndTorch) {
   auto of = Download(*out, rf.size());
   auto gc = ReadVec<Coord>(*oc, rc.size());
   EXPECT_EQ(gc, rc);
-  EXPECT_LT(RelError(of, rf), 1e-5) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(of, rf, 1e-5)) << "seed " << seed;
 
   if (!TorchAvailable()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/sparse.py";
   const std::string dir = RunTorch("convtr",
@@ -50,7 +50,7 @@ TEST_F(DeviceTest, ConvTransposeMatchesReferenceAndTorch) {
     ASSERT_NE(it, row.end());
     std::copy_n(&of[it->second * cout], cout, &mine[i * cout]);
   }
-  EXPECT_LT(RelError(mine, tf), 1e-5) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(mine, tf, 1e-5)) << "seed " << seed;
   std::filesystem::remove_all(dir);
 }
 

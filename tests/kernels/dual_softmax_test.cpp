@@ -1,5 +1,7 @@
 #include "kernels/dual_softmax.h"
 
+#include <algorithm>
+
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"
 
@@ -32,9 +34,42 @@ TEST_F(DeviceTest, DualSoftmaxMatchesReference) {
   auto s = Stream::Create(ctx).value();
   op.Record(*s, *df, *dc, *dP, *dm, *ds, P, threshold);
   ASSERT_TRUE(s->Run().ok());
-  EXPECT_LT(RelError(Download(*dP, rP.size()), rP), 1e-5) << "seed " << seed;
-  EXPECT_EQ(ReadVec<int32_t>(*dm, rm.size()), rm) << "seed " << seed;
-  EXPECT_LT(RelError(Download(*ds, rs.size()), rs), 1e-5);
+  EXPECT_TRUE(WithinRel(Download(*dP, rP.size()), rP, 1e-5)) << "seed " << seed;
+  // Matches are argmaxes: a GPU may round a near-tie (or a score next to the threshold) the
+  // other way. Pairs whose reference holds such a near-tie (log-space gap < 1e-4) are left out
+  // of the exact comparison; random data has few of them.
+  const auto dev_m = ReadVec<int32_t>(*dm, rm.size());
+  const auto dev_s = Download(*ds, rs.size());
+  const uint32_t T1 = T + 1;
+  int ambiguous = 0;
+  std::vector<float> ref_s, got_s;
+  for (uint32_t p = 0; p < P; ++p) {
+    const uint32_t na = std::min(counts[p * 2], T), nb = std::min(counts[p * 2 + 1], T);
+    const float* L = &rP[uint64_t(p) * T1 * T1];
+    bool near_tie = false;
+    auto check = [&](float best, float second) { near_tie |= best - second < 1e-4f; };
+    for (uint32_t i = 0; i < na && nb > 0; ++i) {
+      std::vector<float> row(L + i * T1, L + i * T1 + nb);
+      std::sort(row.rbegin(), row.rend());
+      if (row.size() > 1) check(row[0], row[1]);
+      near_tie |= std::abs(row[0] - std::log(threshold)) < 1e-4f;
+    }
+    for (uint32_t j = 0; j < nb && na > 0; ++j) {
+      std::vector<float> col;
+      for (uint32_t i = 0; i < na; ++i) col.push_back(L[i * T1 + j]);
+      std::sort(col.rbegin(), col.rend());
+      if (col.size() > 1) check(col[0], col[1]);
+    }
+    if (near_tie) {
+      ++ambiguous;
+      continue;
+    }
+    for (uint32_t k = 0; k < 2 * T; ++k)
+      EXPECT_EQ(dev_m[uint64_t(p) * 2 * T + k], rm[uint64_t(p) * 2 * T + k]) << "pair " << p << " seed " << seed;
+    for (uint32_t k = 0; k < T; ++k) ref_s.push_back(rs[uint64_t(p) * T + k]), got_s.push_back(dev_s[uint64_t(p) * T + k]);
+  }
+  EXPECT_LT(ambiguous, int(P) / 10) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(got_s, ref_s, 1e-5)) << "seed " << seed;
   int matched = 0;
   for (auto m : rm) matched += m >= 0;
   EXPECT_GT(matched, int(P));  // the data does have matches

@@ -43,7 +43,7 @@ class GemmTest : public DeviceTest, public ::testing::WithParamInterface<GemmCas
 
 TEST_P(GemmTest, MatchesEigen) {
   const uint64_t seed = FreshSeed();
-  EXPECT_LT(RunGemm(ctx, GetParam(), seed), 1e-5) << "seed " << seed;
+  EXPECT_TRUE(ErrorWithin(RunGemm(ctx, GetParam(), seed), 1e-5)) << "seed " << seed;
 }
 
 std::vector<GemmCase> Cases() {
@@ -69,7 +69,7 @@ TEST_F(DeviceTest, GemmSplitsRowsAcrossBindings) {
   auto small = SmallRangeContext(16 * 1024);
   for (int tiled : {0, 1}) {
     uint32_t dispatches = 0;
-    EXPECT_LT(RunGemm(small, {300, 24, 100, Activation::kRelu, true, tiled}, FreshSeed(), &dispatches), 1e-5);
+    EXPECT_TRUE(ErrorWithin(RunGemm(small, {300, 24, 100, Activation::kRelu, true, tiled}, FreshSeed(), &dispatches), 1e-5));
     EXPECT_GE(dispatches, 8u);
   }
   EXPECT_TRUE(small->validation_messages().empty());
@@ -81,7 +81,7 @@ TEST_F(DeviceTest, GemmBeyondMaxStorageBufferRange) {
   const uint32_t K = 256;
   if (M * K * 4 <= ctx->storage_range()) GTEST_SKIP() << "device binds " << ctx->storage_range() << " bytes";
   uint32_t dispatches = 0;
-  EXPECT_LT(RunGemm(ctx, {M, 8, K, Activation::kNone, true, -1}, FreshSeed(), &dispatches), 1e-5);
+  EXPECT_TRUE(ErrorWithin(RunGemm(ctx, {M, 8, K, Activation::kNone, true, -1}, FreshSeed(), &dispatches), 1e-5));
   EXPECT_GE(dispatches, 2u);
 }
 

@@ -23,7 +23,7 @@ double RunLayerNorm(const std::shared_ptr<Context>& ctx, uint64_t rows, uint32_t
 TEST_P(LayerNormTest, MatchesReference) {
   auto [rows, D] = GetParam();
   const uint64_t seed = FreshSeed();
-  EXPECT_LT(RunLayerNorm(ctx, rows, D, seed), 1e-5) << "seed " << seed;
+  EXPECT_TRUE(ErrorWithin(RunLayerNorm(ctx, rows, D, seed), 1e-5)) << "seed " << seed;
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, LayerNormTest,
@@ -31,7 +31,7 @@ INSTANTIATE_TEST_SUITE_P(Shapes, LayerNormTest,
 
 TEST_F(DeviceTest, LayerNormSplitsAcrossBindings) {
   auto small = SmallRangeContext(8 * 1024);
-  EXPECT_LT(RunLayerNorm(small, 100, 256, FreshSeed()), 1e-5);  // 100 KiB in 8 KiB chunks
+  EXPECT_TRUE(ErrorWithin(RunLayerNorm(small, 100, 256, FreshSeed()), 1e-5));  // 100 KiB in 8 KiB chunks
   EXPECT_TRUE(small->validation_messages().empty());
 }
 

@@ -1,5 +1,7 @@
 #include "kernels/prune.h"
 
+#include <algorithm>
+
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"
 
@@ -12,6 +14,16 @@ TEST_F(DeviceTest, PruneMatchesReference) {
   auto x = Random(coords.size() * C, seed + 1);
   auto w = Random(C, seed + 2);
   const float c = 0.1f;
+  // Keep every logit clear of 0 by more than float rounding can move it (a GPU may fuse or
+  // reorder the dot product): nudge rows within 1e-3 of 0 along the largest weight.
+  const uint32_t big = uint32_t(std::max_element(w.begin(), w.end(), [](float a, float b) { return std::abs(a) < std::abs(b); }) - w.begin());
+  int nudged = 0;
+  for (size_t i = 0; i < coords.size(); ++i) {
+    double acc = c;
+    for (uint32_t k = 0; k < C; ++k) acc += double(w[k]) * x[i * C + k];
+    if (std::abs(acc) < 1e-3) x[i * C + big] += float((acc >= 0 ? 2e-3 : -2e-3) / w[big]), ++nudged;
+  }
+  ::testing::Test::RecordProperty("nudged_rows", nudged);
   std::vector<float> rl, rf;
   std::vector<Coord> rc;
   const uint32_t kept = Prune::Reference(x, coords, w, c, rl, rc, rf);
@@ -27,8 +39,7 @@ TEST_F(DeviceTest, PruneMatchesReference) {
   auto s = Stream::Create(ctx).value();
   op.Record(*s, *dx, *dc, *counts, 0, 1, *logits, *oc, *of);
   ASSERT_TRUE(s->Run().ok());
-  EXPECT_LT(RelError(Download(*logits, coords.size()), rl), 1e-5);
-  // A logit within float rounding of 0 may go either way; the test data keeps clear of it.
+  EXPECT_TRUE(WithinRel(Download(*logits, coords.size()), rl, 1e-5));
   const uint32_t n = ReadVec<uint32_t>(*counts, 2)[1];
   ASSERT_EQ(n, kept) << "seed " << seed;
   EXPECT_EQ(ReadVec<Coord>(*oc, n), rc);

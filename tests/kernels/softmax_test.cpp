@@ -23,7 +23,7 @@ double RunSoftmax(const std::shared_ptr<Context>& ctx, uint64_t rows, uint32_t D
 TEST_P(SoftmaxTest, MatchesReference) {
   auto [rows, D, log] = GetParam();
   const uint64_t seed = FreshSeed();
-  EXPECT_LT(RunSoftmax(ctx, rows, D, log, seed), 1e-5) << "seed " << seed;
+  EXPECT_TRUE(ErrorWithin(RunSoftmax(ctx, rows, D, log, seed), 1e-5)) << "seed " << seed;
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, SoftmaxTest,
@@ -32,7 +32,7 @@ INSTANTIATE_TEST_SUITE_P(Shapes, SoftmaxTest,
 
 TEST_F(DeviceTest, SoftmaxSplitsAcrossBindings) {
   auto small = SmallRangeContext(4 * 1024);
-  EXPECT_LT(RunSoftmax(small, 1000, 13, false, FreshSeed()), 1e-5);
+  EXPECT_TRUE(ErrorWithin(RunSoftmax(small, 1000, 13, false, FreshSeed()), 1e-5));
   EXPECT_TRUE(small->validation_messages().empty());
 }
 

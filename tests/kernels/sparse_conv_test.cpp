@@ -69,7 +69,7 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
   const auto nbr = KernelMap::Reference(oc, in, c.K, int32_t(c.s_in));
   std::vector<float> ref;
   SparseConv::Reference(x, nbr, oc.size(), W, b, c.cin, c.cout, kv, false, ref);
-  EXPECT_LT(RelError(of, ref), 1e-5) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(of, ref, 1e-5)) << "seed " << seed;
 
   // PyTorch (tools/train/sparse.py) on the same inputs: same output coordinate set, same rows.
   if (!TorchAvailable()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/sparse.py";
@@ -92,7 +92,7 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
     ASSERT_NE(it, row.end()) << "torch output voxel missing on the device";
     std::copy_n(&of[it->second * c.cout], c.cout, &mine[i * c.cout]);
   }
-  EXPECT_LT(RelError(mine, tf), 1e-5) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(mine, tf, 1e-5)) << "seed " << seed;
   std::filesystem::remove_all(dir);
 }
 

@@ -77,7 +77,8 @@ TEST_F(DeviceTest, VoxelGridBoundaryTiesMatchPcl) {
   auto got = RunGpu(ctx, data, L, counts);
   auto ref = PclVoxels(data.pts4.data(), 600, leaf);
   ASSERT_EQ(counts[0], ref.size());
-  ExpectSameVoxels(got.data(), counts[0], ref, 1e-7f);
+  // Centroids: a GPU may sum in another order or fused; 5e-7 m is ~16 ulp at these 0.45 m coordinates.
+  ExpectSameVoxels(got.data(), counts[0], ref, 5e-7f);
 }
 
 // PCL passes a cloud through unchanged when its index range overflows int32; so does the shader.

@@ -23,7 +23,7 @@ TEST_F(DeviceTest, VoxelPoolMatchesReference) {
   auto s = Stream::Create(ctx).value();
   op.Record(*s, *dx, *dc, *counts, 0, F, *dr, *out);
   ASSERT_TRUE(s->Run().ok());
-  EXPECT_LT(RelError(Download(*out, ref.size()), ref), 1e-6) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(Download(*out, ref.size()), ref, 1e-6)) << "seed " << seed;
 }
 
 }  // namespace pomona::test

@@ -1,5 +1,6 @@
 // `pomona batch`: a run killed part-way and resumed writes exactly the file an uninterrupted
 // run writes; shards are disjoint and cover every pair.
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -95,6 +96,109 @@ TEST(Batch, KilledAndResumedEqualsUninterrupted) {
   EXPECT_EQ(Slurp(cut), want);
   // Without --resume an existing output is refused, not overwritten.
   EXPECT_NE(Sh(cli + " batch " + ds + " --method icp --out " + cut + " 2>/dev/null"), 0);
+  fs::remove_all(ds);
+}
+
+// Runs `pomona batch ... --batch-size 1 --threads 1 --out out` in a child; returns its pid.
+pid_t StartBatch(const std::string& ds, const std::string& out, bool resume = false) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    dup2(devnull, 2);
+    execl(POMONA_CLI, POMONA_CLI, "batch", ds.c_str(), "--method", "icp", "--batch-size", "1", "--threads", "1", "--out",
+          out.c_str(), resume ? "--resume" : static_cast<char*>(nullptr), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+void WaitForLines(const std::string& path, size_t n) {
+  for (int i = 0; i < 5000 && Lines(Slurp(path)) < n; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+}
+
+// Item 5 of the reliability issue: a full disk, a second run on the same file, SIGTERM.
+TEST(Batch, FullDiskKeepsFinishedLinesAndResumeCompletes) {
+  const std::string ds = MakeScanDataset(FreshSeed() + 2);
+  const std::string cli = POMONA_CLI, full = ds + "/full.jsonl", cut = ds + "/cut.jsonl";
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --method icp --out " + full), 0);
+  const std::string want = Slurp(full);
+  ASSERT_EQ(Lines(want), 24u);
+  ASSERT_GT(want.size(), 6000u);
+  // A 4 KiB file-size limit stands in for a full disk: the write that crosses it fails.
+  const int code = Sh("bash -c 'ulimit -f 8; exec " + cli + " batch " + ds + " --method icp --batch-size 1 --out " + cut +
+                      "' 2> " + ds + "/err.txt");
+  EXPECT_NE(code, 0);
+  const std::string err = Slurp(ds + "/err.txt");
+  EXPECT_NE(err.find(cut + ": write failed"), std::string::npos) << err;
+  EXPECT_NE(err.find("--resume continues"), std::string::npos) << err;
+  const std::string got = Slurp(cut);
+  EXPECT_GT(Lines(got), 0u);
+  EXPECT_LT(Lines(got), 24u);
+  EXPECT_EQ(want.compare(0, got.size(), got), 0) << "what was written is not a prefix of the full run";
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --method icp --resume --out " + cut + " 2>/dev/null"), 0);
+  EXPECT_EQ(Slurp(cut), want);
+  fs::remove_all(ds);
+}
+
+TEST(Batch, SecondRunOnTheSameFileRefusesWhileTheFirstRuns) {
+  const std::string ds = MakeScanDataset(FreshSeed() + 3);
+  const std::string cli = POMONA_CLI, out = ds + "/out.jsonl";
+  const pid_t first = StartBatch(ds, out);
+  WaitForLines(out, 1);
+  const int code = Sh(cli + " batch " + ds + " --method icp --resume --out " + out + " 2> " + ds + "/err.txt");
+  int status = 0;
+  waitpid(first, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const std::string err = Slurp(ds + "/err.txt");
+  if (err.empty() && code == 0) GTEST_SKIP() << "the first run finished before the second started";
+  EXPECT_NE(code, 0);
+  EXPECT_NE(err.find(out + ": another pomona batch is writing it"), std::string::npos) << err;
+  EXPECT_EQ(Lines(Slurp(out)), 24u);
+  fs::remove_all(ds);
+}
+
+TEST(Batch, SigtermFinishesTheLineInFlightAndResumeCompletes) {
+  const std::string ds = MakeScanDataset(FreshSeed() + 4);
+  const std::string cli = POMONA_CLI, full = ds + "/full.jsonl", cut = ds + "/cut.jsonl";
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --method icp --out " + full), 0);
+  const std::string want = Slurp(full);
+  for (int sig : {SIGTERM, SIGINT}) {
+    fs::remove(cut);
+    const pid_t pid = StartBatch(ds, cut);
+    WaitForLines(cut, 2);
+    kill(pid, sig);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status)) << "signal " << sig << " killed the run instead of stopping it";
+    const std::string got = Slurp(cut);
+    if (WEXITSTATUS(status) == 0) {
+      EXPECT_EQ(got, want);  // finished before the signal landed
+    } else {
+      EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
+      EXPECT_EQ(want.compare(0, got.size(), got), 0) << "only whole lines";
+      EXPECT_EQ(got.back(), '\n');
+    }
+    ASSERT_EQ(Sh(cli + " batch " + ds + " --method icp --resume --out " + cut + " 2>/dev/null"), 0);
+    EXPECT_EQ(Slurp(cut), want);
+  }
+  fs::remove_all(ds);
+}
+
+// A run that fails before its first line leaves no results file, so a rerun is not refused.
+TEST(Batch, FailureOnTheFirstPairLeavesNoFileBehind) {
+  const std::string ds = MakeScanDataset(FreshSeed() + 5);
+  const std::string cli = POMONA_CLI, out = ds + "/out.jsonl";
+  const std::string ply = ds + "/c0_d0/clouds.ply";
+  ASSERT_TRUE(fs::exists(ply));
+  const std::string bytes = Slurp(ply);
+  std::ofstream(ply, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2);
+  for (int run = 0; run < 2; ++run) {
+    EXPECT_NE(Sh(cli + " batch " + ds + " --method icp --out " + out + " 2> " + ds + "/err.txt"), 0);
+    const std::string err = Slurp(ds + "/err.txt");
+    EXPECT_NE(err.find("clouds.ply"), std::string::npos) << err;
+    EXPECT_EQ(err.find("exists"), std::string::npos) << "the rerun was refused: " << err;
+    EXPECT_FALSE(fs::exists(out));
+  }
   fs::remove_all(ds);
 }
 

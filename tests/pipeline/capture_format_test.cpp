@@ -1,6 +1,7 @@
 // The capture format: round trips of every file kind, and one clear error per kind of bad
 // input (missing file, corrupt PNG, RLE overrunning the image, camera_info without P, a pair
 // naming a missing capture).
+#include <tuple>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -166,6 +167,22 @@ TEST(CaptureFormat, CameraInfoWithoutPIsAnError) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("has 3 numbers, expected 12"), std::string::npos) << r.error();
   EXPECT_FALSE(CameraInfo::Load(dir + "/absent.yml").ok());
+}
+
+TEST(CaptureFormat, CameraInfoWithNanOrAbsurdNumbersIsAnError) {
+  const std::string dir = TempDir("nanp");
+  const std::string head = "height: 1080\nwidth: 1440\n";
+  for (const auto& [name, P, want] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"nan.yml", "[nan, 0, 728, -101, 0, 1701, 488, 0, 0, 0, 1, 0]", "holds a NaN or infinite number"},
+           {"inf.yml", "[1701, 0, 728, -inf, 0, 1701, 488, 0, 0, 0, 1, 0]", "holds a NaN or infinite number"},
+           {"zero.yml", "[0, 0, 728, -101, 0, 1701, 488, 0, 0, 0, 1, 0]", "non-positive focal length"},
+           {"huge.yml", "[1e30, 0, 728, -101, 0, 1e30, 488, 0, 0, 0, 1, 0]", "absurd focal length"}}) {
+    WriteText(dir + "/" + name, head + "P: " + P + "\n");
+    auto r = CameraInfo::Load(dir + "/" + name);
+    ASSERT_FALSE(r.ok()) << name;
+    EXPECT_NE(r.error().find(name + ": camera_info P"), std::string::npos) << r.error();
+    EXPECT_NE(r.error().find(want), std::string::npos) << r.error();
+  }
 }
 
 TEST(CaptureFormat, ReadsRealRigFiles) {

@@ -59,7 +59,7 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
   ASSERT_TRUE(desc.ok()) << desc.error();
   const double de = RelError(*desc, g.desc);
   ::testing::Test::RecordProperty("shape_descriptor_rel_error", std::to_string(de));
-  EXPECT_LT(de, 1e-4) << "shape descriptors";
+  EXPECT_TRUE(ErrorWithin(de, 1e-4)) << "shape descriptors";
   MatcherRunOptions o;
   o.log_assign = true;
   auto r = (*m)->Run(g.pairs, o);
@@ -69,7 +69,7 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
   const double le = RelError(la, g.log_assign);
   ::testing::Test::RecordProperty("log_assignment_rel_error", std::to_string(le));
   std::printf("parity %s: shape descriptors rel err %.3g, log assignment rel err %.3g\n", model.c_str(), de, le);
-  EXPECT_LT(le, 1e-4) << "log assignment";
+  EXPECT_TRUE(ErrorWithin(le, 1e-4)) << "log assignment";
   int matches = 0;
   for (uint32_t p = 0; p < g.G; ++p) {
     for (size_t i = 0; i < (*r)[p].m0.size(); ++i) {
@@ -92,8 +92,8 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
     const auto& q = (*r2)[2 * g.G - 1 - p].log_assign;
     second.insert(second.end(), q.begin(), q.end());
   }
-  EXPECT_LT(RelError(first, g.log_assign), 1e-4) << "repeated clouds, first copy";
-  EXPECT_LT(RelError(second, g.log_assign), 1e-4) << "repeated clouds, second copy";
+  EXPECT_TRUE(WithinRel(first, g.log_assign, 1e-4)) << "repeated clouds, first copy";
+  EXPECT_TRUE(WithinRel(second, g.log_assign, 1e-4)) << "repeated clouds, second copy";
 }
 
 std::string RandomModelDir() {

@@ -110,7 +110,19 @@ TEST_F(StagedTest, KernelsRunOnUnmappedBuffers) {
   ASSERT_TRUE(s->Run().ok());
   std::vector<float> ref(n);
   for (size_t i = 0; i < n; ++i) ref[i] = a[i] + c[i];
-  EXPECT_LT(RelError(Download(*out, n), ref), 1e-7) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(Download(*out, n), ref, 1e-7)) << "seed " << seed;
+}
+
+// Out of device memory is an error naming the size, never a crash, on both paths.
+TEST_F(DeviceTest, AllocationBeyondTheHeapIsAClearError) {
+  for (uint64_t bytes : {uint64_t{1} << 44, ctx->caps().device_local_bytes + (uint64_t{1} << 20)}) {
+    auto b = Buffer::Create(ctx, bytes);
+    ASSERT_FALSE(b.ok()) << bytes;
+    EXPECT_NE(b.error().find(std::to_string(bytes) + " bytes"), std::string::npos) << "got: " << b.error();
+  }
+  auto small = Buffer::Create(ctx, 1024);  // the device is still usable afterwards
+  ASSERT_TRUE(small.ok()) << small.error();
+  EXPECT_TRUE((*small)->Upload(std::vector<float>(256, 1.f)).ok());
 }
 
 }  // namespace

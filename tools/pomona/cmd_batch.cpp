@@ -3,9 +3,16 @@
 // Associates every pair, batching pairs per device submission, one JSON line per pair.
 // Each line is appended with one write() once its batch is done, so a killed run loses no
 // finished pair; --resume drops a torn last line, skips the pairs already written and appends
-// the rest in the same order, so the file ends identical to an uninterrupted run's.
+// the rest in the same order, so the file ends identical to an uninterrupted run's. A second
+// batch on the same file refuses while the first runs; SIGINT/SIGTERM stop after the batch in
+// flight is written; a failed write (full disk) keeps every finished line.
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
 
 #include <cstdio>
 #include <filesystem>
@@ -54,6 +61,64 @@ Result<std::set<std::string>> FinishedPairs(const std::string& path) {
   return done;
 }
 
+// The results file, held under an exclusive lock for the whole run so that a second batch on
+// the same file refuses instead of interleaving lines. A file this run created is removed if
+// the run ends with nothing written to it, so a failed first pair leaves nothing behind.
+class ResultsFile {
+ public:
+  ~ResultsFile() { Close(); }
+  Status Open(const std::string& path, bool creating) {
+    path_ = path, created_ = creating;
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (fd_ < 0) return Fail(path + ": cannot open for writing: " + std::strerror(errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_), fd_ = -1;
+      return Fail(path + ": another pomona batch is writing it (wait for it, or give another --out)");
+    }
+    return {};
+  }
+  Status Append(const std::string& lines) {
+    const ssize_t n = ::write(fd_, lines.data(), lines.size());
+    if (n != static_cast<ssize_t>(lines.size()))
+      return Fail(path_ + ": write failed: " + (n < 0 ? std::strerror(errno) : "short write (disk full or file-size limit)"));
+    if (::fsync(fd_) != 0) return Fail(path_ + ": write failed: " + std::strerror(errno));
+    wrote_ = true;
+    return {};
+  }
+  // Ends the run early: keeps every finished line, drops the file if it holds none of ours.
+  void Abandon() {
+    if (fd_ >= 0 && created_ && !wrote_) ::unlink(path_.c_str());
+    Close();
+  }
+  void Close() {
+    if (fd_ >= 0) ::close(fd_), fd_ = -1;
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  bool created_ = false, wrote_ = false;
+};
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+struct StopOnSignals {
+  StopOnSignals() {
+    struct sigaction sa {};
+    sa.sa_handler = [](int sig) { g_stop_signal = sig; };
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+    std::signal(SIGXFSZ, SIG_IGN);
+  }
+  ~StopOnSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  int signal() const { return g_stop_signal; }
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
 int Batch(const std::vector<std::string>& argv) {
   Args args(argv, {"--out", "--pairs", "--shard", "--method", "--ablation", "--model", "--params", "--batch-size", "--threads"},
             {"--resume"});
@@ -80,30 +145,37 @@ int Batch(const std::vector<std::string>& argv) {
     pairs = std::vector<Pair>(pairs.begin() + lo, pairs.begin() + hi);
   }
   const std::string out = args.get("--out");
-  std::set<std::string> done;
-  if (args.has("--resume")) {
-    auto d = FinishedPairs(out);
-    if (!d.ok()) return std::fprintf(stderr, "pomona batch: %s\n", d.error().c_str()), kExitError;
-    done = std::move(d).value();
-  } else if (std::filesystem::exists(out)) {
+  const bool resume = args.has("--resume");
+  const bool existed = std::filesystem::exists(out);
+  if (existed && !resume) {
     std::fprintf(stderr, "pomona batch: %s exists (use --resume to continue it, or remove it)\n", out.c_str());
     return kExitError;
   }
   const AssociatorOptions o = MethodOptions(args);
   auto method = MakeAssociator(o);
   if (!method.ok()) return std::fprintf(stderr, "pomona batch: %s\n", method.error().c_str()), ExitCodeFor(method.error());
-
   const auto batch_opt = args.integer("--batch-size", 256, 1);
   if (!batch_opt.ok()) return std::fprintf(stderr, "pomona batch: %s\n", batch_opt.error().c_str()), kExitUsage;
   const size_t batch = static_cast<size_t>(*batch_opt);
-  const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  if (fd < 0) return std::fprintf(stderr, "pomona batch: %s: cannot open for writing\n", out.c_str()), kExitError;
+
+  ResultsFile file;
+  if (auto st = file.Open(out, !existed); !st.ok()) return std::fprintf(stderr, "pomona batch: %s\n", st.error().c_str()), kExitError;
+  std::set<std::string> done;
+  if (resume) {
+    auto d = FinishedPairs(out);
+    if (!d.ok()) return std::fprintf(stderr, "pomona batch: %s\n", d.error().c_str()), kExitError;
+    done = std::move(d).value();
+  }
+  // SIGINT / SIGTERM: the batch in flight is finished and written, then the run stops;
+  // SIGXFSZ ignored so that a file-size limit shows as a failed write, not a kill.
+  StopOnSignals stop;
   std::vector<Pair> todo;
   for (const auto& p : pairs)
     if (!done.count(Key(p.a, p.b))) todo.push_back(p);
   const long already = static_cast<long>(pairs.size() - todo.size());
   ProgressBar bar(static_cast<long>(pairs.size()), "pairs");
   std::map<std::string, ClusterCloud> clouds;  // only the current batch's captures
+  size_t written = 0;
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
     const size_t b1 = std::min(todo.size(), b0 + batch);
     clouds.clear();
@@ -112,13 +184,13 @@ int Batch(const std::vector<std::string>& argv) {
       for (const auto& name : {todo[i].a, todo[i].b})
         if (!clouds.count(name)) {
           auto c = LoadCaptureClouds(*ds, name);
-          if (!c.ok()) return ::close(fd), std::fprintf(stderr, "\npomona batch: %s\n", c.error().c_str()), kExitError;
+          if (!c.ok()) return file.Abandon(), std::fprintf(stderr, "\npomona batch: %s\n", c.error().c_str()), kExitError;
           clouds[name] = std::move(c).value();
         }
       in.emplace_back(&clouds[todo[i].a], &clouds[todo[i].b]);
     }
     auto res = (*method)->Run(in);
-    if (!res.ok()) return ::close(fd), std::fprintf(stderr, "\npomona batch: %s\n", res.error().c_str()), kExitError;
+    if (!res.ok()) return file.Abandon(), std::fprintf(stderr, "\npomona batch: %s\n", res.error().c_str()), kExitError;
     std::string lines;
     for (size_t i = b0; i < b1; ++i) {
       nlohmann::json j = ToJson((*res)[i - b0]);
@@ -129,12 +201,22 @@ int Batch(const std::vector<std::string>& argv) {
       j["method"] = (*method)->name();
       lines += j.dump() + "\n";
     }
-    // Whole lines only, in one append: a kill leaves at most a torn tail that --resume drops.
-    if (::write(fd, lines.data(), lines.size()) != static_cast<ssize_t>(lines.size()) || ::fsync(fd) != 0)
-      return ::close(fd), std::fprintf(stderr, "\npomona batch: %s: write failed\n", out.c_str()), kExitError;
+    // Whole lines only, in one append: a kill or a full disk leaves at most a torn tail that
+    // --resume drops.
+    if (auto st = file.Append(lines); !st.ok()) {
+      std::fprintf(stderr, "\npomona batch: %s; the %zu pairs finished before it are kept: --resume continues once "
+                   "there is room\n", st.error().c_str(), already + written);
+      return file.Abandon(), kExitError;
+    }
+    written += b1 - b0;
     bar.Update(already + static_cast<long>(b1), already);
+    if (stop.signal()) {
+      std::fprintf(stderr, "\npomona batch: stopped by signal %d after %zu pairs in %s; --resume continues\n",
+                   stop.signal(), already + written, out.c_str());
+      return file.Abandon(), 128 + stop.signal();
+    }
   }
-  ::close(fd);
+  file.Close();
   bar.Finish();
   std::fprintf(stderr, "pomona batch: %zu pairs written to %s (%ld already there)\n", todo.size(), out.c_str(), already);
   return kExitOk;
