@@ -3,6 +3,13 @@ project(Pomona VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+option(POMONA_FUZZ "Build libFuzzer targets for every reader (clang; ASan+UBSan)" OFF)
+if(POMONA_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
@@ -10,6 +17,13 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(POMONA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(POMONA_BUILD_BENCH "Build the Google Benchmark suite" ON)
+# AddressSanitizer + UndefinedBehaviorSanitizer over the library, CLI and tests (CI builds it in
+# build-asan and runs the readers and the light pipeline tests under it; see .ci/run).
+option(POMONA_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(POMONA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 include(GNUInstallDirs)
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")

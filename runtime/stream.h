@@ -8,6 +8,15 @@
 //
 // Recording never fails by itself: the first problem (a binding out of range, say) is kept
 // and returned by Submit()/Run().
+//
+// The barrier rule every multi-dispatch op relies on: each Dispatch/Copy/Fill is ordered after
+// everything recorded before it in the stream by one compute+transfer memory barrier (writes
+// made visible to later reads and writes; WAR covered by the execution dependency), and Wait()
+// makes all writes visible to the host. So an op may hand data from one dispatch to the next
+// through any buffer, but within one dispatch workgroups never read what other workgroups write,
+// except through atomics (coord_hash inserts, voxel bounds). Lavapipe runs dispatches in order
+// on one thread and cannot show a violation; synchronization validation (on with
+// POMONA_VALIDATION) checks the barriers, and a GPU checks the rest.
 #pragma once
 #include <vulkan/vulkan.h>
 

@@ -173,7 +173,7 @@ Result<std::vector<float>> Weights::Get(const std::string& name, const std::vect
                 ShapeString(shape));
   std::vector<float> out(static_cast<size_t>(info->numel()));
   if (info->dtype == DType::kF32) {
-    std::memcpy(out.data(), info->data, info->bytes);
+    if (info->bytes) std::memcpy(out.data(), info->data, info->bytes);  // an empty tensor has no data to copy
   } else {
     for (size_t i = 0; i < out.size(); ++i) {
       uint16_t h;

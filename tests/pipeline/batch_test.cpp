@@ -2,6 +2,7 @@
 // run writes; shards are disjoint and cover every pair.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -143,16 +144,20 @@ TEST(Batch, FullDiskKeepsFinishedLinesAndResumeCompletes) {
 TEST(Batch, SecondRunOnTheSameFileRefusesWhileTheFirstRuns) {
   const std::string ds = MakeScanDataset(FreshSeed() + 3);
   const std::string cli = POMONA_CLI, out = ds + "/out.jsonl";
-  const pid_t first = StartBatch(ds, out);
-  WaitForLines(out, 1);
-  const int code = Sh(cli + " batch " + ds + " --method icp --resume --out " + out + " 2> " + ds + "/err.txt");
-  int status = 0;
-  waitpid(first, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-  const std::string err = Slurp(ds + "/err.txt");
-  if (err.empty() && code == 0) GTEST_SKIP() << "the first run finished before the second started";
-  EXPECT_NE(code, 0);
-  EXPECT_NE(err.find(out + ": another pomona batch is writing it"), std::string::npos) << err;
+  // A running batch holds an exclusive lock on its output for the whole run; hold one here
+  // (deterministic, unlike racing a real run) and a second batch must refuse and leave it be.
+  const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(flock(fd, LOCK_EX | LOCK_NB), 0);
+  for (const char* flags : {" --resume", ""}) {
+    const int code = Sh(cli + " batch " + ds + " --method icp" + flags + " --out " + out + " 2> " + ds + "/err.txt");
+    EXPECT_NE(code, 0) << flags;
+    const std::string err = Slurp(ds + "/err.txt");
+    if (*flags) EXPECT_NE(err.find(out + ": another pomona batch is writing it"), std::string::npos) << err;
+    EXPECT_EQ(Slurp(out), "");
+  }
+  ::close(fd);  // the first run ends: now --resume goes ahead
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --method icp --resume --out " + out + " 2>/dev/null"), 0);
   EXPECT_EQ(Lines(Slurp(out)), 24u);
   fs::remove_all(ds);
 }

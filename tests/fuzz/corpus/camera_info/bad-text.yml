@@ -1,0 +1,4 @@
+height: six
+width: 8
+P: [10, 0, x, -0.6]
+- 1
