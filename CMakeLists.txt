@@ -17,6 +17,19 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(POMONA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(POMONA_BUILD_BENCH "Build the Google Benchmark suite" ON)
+# The native CPU backend (kernels/cpu/) is vectorised for this instruction set; the whole build
+# uses it so that Eigen's templates are compiled one way only. x86-64-v3 = AVX2 + FMA (every
+# x86 server and laptop since ~2015); "native" adds AVX-512 where the build machine has it.
+# fp-contract off keeps the plain references and the orchard generator bit-identical to before.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(POMONA_CPU_ARCH "x86-64-v3" CACHE STRING "-march for the build (empty: compiler default)")
+else()
+  set(POMONA_CPU_ARCH "" CACHE STRING "-march for the build (empty: compiler default)")
+endif()
+if(POMONA_CPU_ARCH)
+  add_compile_options(-march=${POMONA_CPU_ARCH})
+endif()
+add_compile_options(-ffp-contract=off)
 # AddressSanitizer + UndefinedBehaviorSanitizer over the library, CLI and tests (CI builds it in
 # build-asan and runs the readers and the light pipeline tests under it; see .ci/run).
 option(POMONA_SANITIZE "Build with -fsanitize=address,undefined" OFF)

@@ -1,8 +1,8 @@
-// Batch association throughput (pairs/s): the whole matcher (GPU voxelisation + sparse shape
-// encoder + transformer + dual-softmax, one stream, one readback) on lavapipe for batches of
-// synthetic cluster pairs, beside the same model (same weights file) in PyTorch on the CPU with
-// the same thread count, in one run; per-kernel device time from timestamps as counters
-// (us_<kernel> summed over the batch).
+// Batch association throughput (pairs/s): the whole matcher (voxelisation + sparse shape
+// encoder + transformer + dual-softmax, one stream, one readback) for batches of synthetic
+// cluster pairs on the Vulkan device (lavapipe here) and on the native CPU backend, the latter
+// beside the same model (same weights file) in PyTorch on the CPU with the same thread count,
+// in one run; per-kernel time from timestamps as counters (us_<kernel> summed over the batch).
 //   POMONA_BENCH_THREADS (default: LP_NUM_THREADS or the CPU count) sets torch's threads.
 #include <benchmark/benchmark.h>
 
@@ -120,11 +120,41 @@ static void BM_matcher_vulkan(benchmark::State& state) {
   state.counters["pairs/s"] = benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["device_ms"] = dev / iters;
   for (const auto& [k, ms] : per) state.counters["us_" + k] = ms * 1e3 / iters;
-  // PyTorch CPU, same model file, same pairs, same threads, in the same run.
-  state.counters["torch_pairs/s"] = TorchPairsPerSecond(pairs, n >= 1024 ? 1 : 3);
+}
+BENCHMARK(BM_matcher_vulkan)->Arg(1)->Arg(16)->Arg(256)->Arg(1024)->Unit(benchmark::kMillisecond)
+    ->UseRealTime()->Iterations(2);
+
+// The native CPU backend with Threads() threads, beside PyTorch CPU on the same model file, the
+// same pairs and the same thread count, in the same run (ratio = native / torch pairs/s).
+static void BM_matcher_native(benchmark::State& state) {
+  static std::shared_ptr<Context> ctx = [] {
+    ContextOptions o;
+    o.device = Context::kNativeName;
+    o.threads = unsigned(Threads());
+    return Context::Create(o).value();
+  }();
+  const int n = int(state.range(0));
+  auto m = Matcher::Load(ctx, ModelDir() + "/random.safetensors");
+  if (!m.ok()) return state.SkipWithError(m.error().c_str());
+  auto pairs = SyntheticPairs(n, 11);
+  MatcherRunOptions o;
+  o.timestamps = true;
+  (*m)->Run(pairs, o).value();  // warm-up: buffers and ops sized once
+  std::map<std::string, double> per;
+  int iters = 0;
+  for (auto _ : state) {
+    auto r = (*m)->Run(pairs, o);
+    if (!r.ok()) return state.SkipWithError(r.error().c_str());
+    for (const auto& t : (*m)->timings()) per[t.label] += t.ms;
+    ++iters;
+  }
+  state.counters["pairs/s"] = benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate);
+  for (const auto& [k, ms] : per) state.counters["us_" + k] = ms * 1e3 / iters;
+  const double torch = TorchPairsPerSecond(pairs, n >= 1024 ? 1 : 3);
+  state.counters["torch_pairs/s"] = torch;
   state.counters["threads"] = Threads();
 }
-BENCHMARK(BM_matcher_vulkan)->Arg(1)->Arg(16)->Arg(256)->Arg(1024)->Arg(4096)->Unit(benchmark::kMillisecond)
-    ->UseRealTime()->Iterations(2);
+BENCHMARK(BM_matcher_native)->Arg(1)->Arg(16)->Arg(256)->Arg(1024)->Unit(benchmark::kMillisecond)
+    ->UseRealTime()->MinTime(0.5);
 
 }  // namespace pomona::bench

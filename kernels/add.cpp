@@ -12,6 +12,7 @@ Result<Add> Add::Create(std::shared_ptr<Context> ctx) {
 }
 
 void Add::Record(Stream& s, const Buffer& a, const Buffer& b, Buffer& out, uint64_t n) const {
+  if (s.native()) return RecordNative(s, a, b, out, n);
   const uint64_t per_group = uint64_t{wg_} * per_;
   const uint64_t chunk = std::min<uint64_t>(RowsPerBinding(*ctx_, 4),
                                             uint64_t{ctx_->caps().max_workgroup_count[0]} * per_group);

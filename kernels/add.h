@@ -16,6 +16,7 @@ class Add {
   static void Reference(const float* a, const float* b, float* out, uint64_t n);
 
  private:
+  void RecordNative(Stream& s, const Buffer& a, const Buffer& b, Buffer& out, uint64_t n) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t wg_ = 64, per_ = 16;

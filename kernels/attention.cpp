@@ -13,11 +13,13 @@ Result<Attention> Attention::Create(std::shared_ptr<Context> ctx, uint32_t D, ui
   a.D_ = D;
   a.H_ = heads;
   a.T_ = T;
+  a.cross_ = cross;
   POMONA_ASSIGN(a.kernel_, Kernel::Create(ctx, {"attention", 3, 4, {a.wg_, D, heads, T, cross ? 1u : 0u}}));
   return a;
 }
 
 void Attention::Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const {
+  if (s.native()) return RecordNative(s, qkv, counts, out, pairs);
   const uint64_t threads = uint64_t{pairs} * 2 * H_ * T_;
   uint64_t groups = std::max<uint64_t>(1, (threads + wg_ - 1) / wg_);
   const uint32_t gx = static_cast<uint32_t>(std::min<uint64_t>(groups, 65535));

@@ -23,6 +23,8 @@ class Attention {
                         uint32_t heads, uint32_t T, bool cross, std::vector<float>& out);
 
  private:
+  void RecordNative(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const;
+  bool cross_ = false;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t D_ = 0, H_ = 0, T_ = 0, wg_ = 64;

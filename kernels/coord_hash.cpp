@@ -50,6 +50,7 @@ Grid Groups(uint64_t n, uint32_t wg, uint32_t per) { return SplitGroups(Dispatch
 
 void CoordHash::RecordInsert(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, Buffer& table,
                              const Buffer& status, uint64_t max_rows) const {
+  if (s.native()) return RecordInsertNative(s, coords, counts, slot, table, status, max_rows);
   s.Fill(table, kEmpty);
   const HashPush push{slot, 0, static_cast<uint32_t>(table.bytes() / 4 - 1)};
   s.Dispatch(*insert_, {coords, table, counts, coords, table, status}, push, Groups(max_rows, wg_, per_).x, Groups(max_rows, wg_, per_).y, 1,
@@ -58,6 +59,7 @@ void CoordHash::RecordInsert(Stream& s, const Buffer& coords, const Buffer& coun
 
 void CoordHash::RecordLookup(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, const Buffer& table,
                              const Buffer& queries, uint64_t nq, Buffer& out, const Buffer& status) const {
+  if (s.native()) return RecordLookupNative(s, coords, counts, slot, table, queries, nq, out);
   const HashPush push{slot, static_cast<uint32_t>(nq), static_cast<uint32_t>(table.bytes() / 4 - 1)};
   s.Dispatch(*lookup_, {coords, table, counts, queries, out, status}, push, Groups(nq, wg_, per_).x, Groups(nq, wg_, per_).y, 1,
              "coord_lookup");

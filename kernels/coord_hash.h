@@ -87,6 +87,10 @@ class CoordHash {
   static std::vector<uint32_t> ReferenceLookup(const std::vector<Coord>& coords, const std::vector<Coord>& queries);
 
  private:
+  void RecordInsertNative(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, Buffer& table,
+                          const Buffer& status, uint64_t max_rows) const;
+  void RecordLookupNative(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, const Buffer& table,
+                          const Buffer& queries, uint64_t nq, Buffer& out) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> insert_, lookup_;
   uint32_t wg_ = 64, per_ = 4;

@@ -24,6 +24,7 @@ Result<Downsample> Downsample::Create(std::shared_ptr<Context> ctx, uint64_t max
 
 void Downsample::Record(Stream& s, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, int32_t out_stride,
                         uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const {
+  if (s.native()) return RecordNative(s, in_coords, counts, in_slot, out_stride, out_slot, out_coords, out_table, status);
   const UniqueCoords& u = *unique_;
   u.RecordClear(s);
   const DownPush push{in_slot, u.table_mask(), out_stride};

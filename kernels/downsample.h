@@ -15,6 +15,7 @@ class Downsample {
   static std::vector<Coord> Reference(const std::vector<Coord>& in, int32_t out_stride);
 
  private:
+  void RecordNative(Stream& s, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, int32_t out_stride, uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> insert_, flag_;
   std::shared_ptr<UniqueCoords> unique_;

@@ -24,6 +24,7 @@ Result<DualSoftmax> DualSoftmax::Create(std::shared_ptr<Context> ctx, uint32_t D
 
 void DualSoftmax::Record(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
                          BufferView scores, uint32_t pairs, float threshold) const {
+  if (s.native()) return RecordNative(s, f, counts, log_assign, matches, scores, pairs, threshold);
   const DsPush push{pairs, static_cast<float>(std::log(double(threshold)))};
   const uint32_t gx = std::max<uint32_t>(1, std::min<uint32_t>(pairs, 65535));
   const uint32_t gy = (std::max<uint32_t>(pairs, 1) + gx - 1) / gx;
@@ -33,22 +34,32 @@ void DualSoftmax::Record(Stream& s, BufferView f, BufferView counts, BufferView 
 void DualSoftmax::Reference(const std::vector<float>& f, const std::vector<uint32_t>& counts, uint32_t pairs,
                             uint32_t D, uint32_t T, float threshold, std::vector<float>& log_assign,
                             std::vector<int32_t>& matches, std::vector<float>& scores) {
-  const uint32_t T1 = T + 1, RS = D + 1;
+  const uint32_t T1 = T + 1;
   log_assign.assign(uint64_t{pairs} * T1 * T1, 0.f);
   matches.assign(uint64_t{pairs} * 2 * T, -1);
   scores.assign(uint64_t{pairs} * T, 0.f);
+  for (uint32_t p = 0; p < pairs; ++p)
+    ReferencePair(f.data(), counts.data(), p, D, T, threshold, log_assign.data(), matches.data(), scores.data());
+}
+
+void DualSoftmax::ReferencePair(const float* f, const uint32_t* counts, uint32_t p, uint32_t D, uint32_t T,
+                                float threshold, float* log_assign, int32_t* matches, float* scores) {
+  const uint32_t T1 = T + 1, RS = D + 1;
+  std::fill(log_assign + uint64_t(p) * T1 * T1, log_assign + uint64_t(p + 1) * T1 * T1, 0.f);
+  std::fill(matches + uint64_t(p) * 2 * T, matches + uint64_t(p + 1) * 2 * T, -1);
+  std::fill(scores + uint64_t(p) * T, scores + uint64_t(p + 1) * T, 0.f);
   std::vector<double> S(T * T), lp(T * T);
-  for (uint32_t p = 0; p < pairs; ++p) {
+  {
     const uint32_t na = std::min(counts[p * 2], T), nb = std::min(counts[p * 2 + 1], T);
-    const float* a = &f[uint64_t(p * 2) * T * RS];
-    const float* b = &f[uint64_t(p * 2 + 1) * T * RS];
+    const float* a = f + uint64_t(p * 2) * T * RS;
+    const float* b = f + uint64_t(p * 2 + 1) * T * RS;
     for (uint32_t i = 0; i < T; ++i)
       for (uint32_t j = 0; j < T; ++j) {
         double acc = 0;
         for (uint32_t c = 0; c < D; ++c) acc += double(a[i * RS + c]) * b[j * RS + c];
         S[i * T + j] = acc / std::sqrt(double(D));
       }
-    float* P = &log_assign[uint64_t(p) * T1 * T1];
+    float* P = log_assign + uint64_t(p) * T1 * T1;
     for (uint32_t i = 0; i < na; ++i)
       for (uint32_t j = 0; j < nb; ++j) {
         double mr = -1e300, mc = -1e300, sr = 0, scn = 0;
@@ -63,7 +74,7 @@ void DualSoftmax::Reference(const std::vector<float>& f, const std::vector<uint3
       }
     for (uint32_t i = 0; i < na; ++i) P[i * T1 + T] = static_cast<float>(LogSigmoid(-a[i * RS + D]));
     for (uint32_t j = 0; j < nb; ++j) P[T * T1 + j] = static_cast<float>(LogSigmoid(-b[j * RS + D]));
-    if (!na || !nb) continue;
+    if (!na || !nb) return;
     std::vector<uint32_t> br(na), bc(nb);
     for (uint32_t i = 0; i < na; ++i) {
       uint32_t best = 0;

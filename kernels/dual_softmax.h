@@ -24,8 +24,12 @@ class DualSoftmax {
   static void Reference(const std::vector<float>& f, const std::vector<uint32_t>& counts, uint32_t pairs, uint32_t D,
                         uint32_t T, float threshold, std::vector<float>& log_assign, std::vector<int32_t>& matches,
                         std::vector<float>& scores);
+  // One pair of the reference on raw arrays laid out as Record's (the native backend runs it).
+  static void ReferencePair(const float* f, const uint32_t* counts, uint32_t p, uint32_t D, uint32_t T, float threshold,
+                            float* log_assign, int32_t* matches, float* scores);
 
  private:
+  void RecordNative(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches, BufferView scores, uint32_t pairs, float threshold) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t D_ = 0, T_ = 0, wg_ = 64;

@@ -13,6 +13,7 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   g.n_ = N;
   g.k_ = K;
   g.bias_ = o.bias;
+  g.act_ = o.act;
   g.tiled_ = o.tiled < 0 ? ctx->caps().type != DeviceType::kCpu : o.tiled > 0;
   const uint32_t bk = 16;
   if (g.tiled_) {
@@ -42,6 +43,7 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
 
 void Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {
   if (M == 0) return;
+  if (s.native()) return RecordNative(s, x, w, bias, y, M);
   struct Push {
     uint32_t M, N, K;
   };

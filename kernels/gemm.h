@@ -33,6 +33,8 @@ class Gemm {
                         uint32_t K, Activation act);
 
  private:
+  void RecordNative(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
+  Activation act_ = Activation::kNone;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t n_ = 0, k_ = 0, wg_ = 0, rm_ = 0, rn_ = 0, bm_ = 0, bn_ = 0;

@@ -20,6 +20,7 @@ Result<KernelMap> KernelMap::Create(std::shared_ptr<Context> ctx, uint32_t K) {
 void KernelMap::Record(Stream& s, const Buffer& out_coords, const Buffer& counts, uint32_t out_slot, uint64_t max_out,
                        const Buffer& in_coords, uint32_t in_slot, const Buffer& in_table, int32_t in_stride,
                        Buffer& nbr) const {
+  if (s.native()) return RecordNative(s, out_coords, counts, out_slot, max_out, in_coords, in_slot, in_table, in_stride, nbr);
   const MapPush push{out_slot, in_slot, static_cast<uint32_t>(in_table.bytes() / 4 - 1), in_stride};
   const Grid g = SplitGroups(DispatchGroups(max_out * volume(), wg_, per_));
   s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, push, g.x, g.y, 1, "kernel_map");

@@ -17,6 +17,7 @@ class KernelMap {
                                          uint32_t K, int32_t in_stride);
 
  private:
+  void RecordNative(Stream& s, const Buffer& out_coords, const Buffer& counts, uint32_t out_slot, uint64_t max_out, const Buffer& in_coords, uint32_t in_slot, const Buffer& in_table, int32_t in_stride, Buffer& nbr) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t K_ = 3, wg_ = 64, per_ = 4;

@@ -11,12 +11,14 @@ Result<LayerNorm> LayerNorm::Create(std::shared_ptr<Context> ctx, uint32_t D, fl
   LayerNorm op;
   op.ctx_ = ctx;
   op.d_ = D;
+  op.eps_ = eps;
   POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"layernorm", 4, 4, {op.wg_, D, FloatBits(eps)}}));
   return op;
 }
 
 void LayerNorm::Record(Stream& s, BufferView x, BufferView gamma, BufferView beta, BufferView y,
                        uint64_t rows) const {
+  if (s.native()) return RecordNative(s, x, gamma, beta, y, rows);
   const uint64_t max_rows = uint64_t{ctx_->caps().max_workgroup_count[0]} * wg_;
   ForEachRowChunk(*ctx_, rows, d_, max_rows, [&](uint64_t r0, uint64_t n) {
     const uint64_t off = r0 * d_ * 4, len = n * d_ * 4;

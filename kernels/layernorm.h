@@ -16,6 +16,8 @@ class LayerNorm {
                         uint32_t D, float eps = 1e-5f);
 
  private:
+  void RecordNative(Stream& s, BufferView x, BufferView gamma, BufferView beta, BufferView y, uint64_t rows) const;
+  float eps_ = 1e-5f;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t d_ = 0, wg_ = 64;

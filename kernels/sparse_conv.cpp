@@ -11,6 +11,7 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   c.cout_ = cout;
   c.kv_ = kv;
   c.wg_ = tile.wg ? tile.wg : 64;
+  c.relu_ = relu;
   c.rpt_ = tile.rows ? tile.rows : 8;
   const uint32_t cg = cout / 4;
   c.gpt_ = tile.groups ? tile.groups : (cg % 4 == 0 ? 4 : cg % 2 == 0 ? 2 : 1);
@@ -30,6 +31,7 @@ Status SparseConv::SetWeights(const std::vector<float>& W, const std::vector<flo
 
 void SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
                         uint64_t max_out, Buffer& out) const {
+  if (s.native()) return RecordNative(s, x, nbr, counts, out_slot, max_out, out);
   const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cout_ / 4 / gpt_);
   const Grid g = SplitGroups(DispatchGroups(threads, wg_, 1));
   s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts}, out_slot, g.x, g.y, 1, "sparse_conv");

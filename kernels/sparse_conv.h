@@ -29,6 +29,8 @@ class SparseConv {
                         uint32_t kv, bool relu, std::vector<float>& out);
 
  private:
+  void RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot, uint64_t max_out, Buffer& out) const;
+  bool relu_ = false;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   std::shared_ptr<Buffer> w_, b_;

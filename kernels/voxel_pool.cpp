@@ -18,6 +18,7 @@ Result<VoxelPool> VoxelPool::Create(std::shared_ptr<Context> ctx, uint32_t chann
 
 void VoxelPool::Record(Stream& s, const Buffer& x, const Buffer& coords, const Buffer& counts, uint32_t slot,
                        uint32_t F, const Buffer& rows, Buffer& out) const {
+  if (s.native()) return RecordNative(s, x, coords, counts, slot, F, rows, out);
   const Grid g = SplitGroups(DispatchGroups(uint64_t{F} * channels_, wg_, 1));
   s.Dispatch(*kernel_, {x, coords, rows, out, counts}, PoolPush{slot, F}, g.x, g.y, 1, "voxel_pool");
 }

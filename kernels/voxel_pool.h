@@ -16,6 +16,7 @@ class VoxelPool {
                         const std::vector<uint32_t>& rows, std::vector<float>& out);
 
  private:
+  void RecordNative(Stream& s, const Buffer& x, const Buffer& coords, const Buffer& counts, uint32_t slot, uint32_t F, const Buffer& rows, Buffer& out) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t channels_ = 0, wg_ = 64;

@@ -29,6 +29,7 @@ Result<Voxelize> Voxelize::Create(std::shared_ptr<Context> ctx, uint64_t max_poi
 
 void Voxelize::Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts,
                       uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const {
+  if (s.native()) return RecordNative(s, points, lo, n, counts, out_slot, out_coords, out_table, status);
   const Buffer& l = lo ? *lo : *zero_lo_;
   const UniqueCoords& u = *unique_;
   u.RecordClear(s);

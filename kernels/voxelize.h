@@ -28,6 +28,7 @@ class Voxelize {
   static std::vector<Coord> Reference(const std::vector<std::array<double, 4>>& points, double voxel);
 
  private:
+  void RecordNative(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts, uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> insert_, flag_;
   std::shared_ptr<UniqueCoords> unique_;

@@ -1,5 +1,6 @@
 #include "runtime/buffer.h"
 
+#include <cstdlib>
 #include <cstring>
 #include <numeric>
 
@@ -26,6 +27,14 @@ Result<std::unique_ptr<Buffer>> Buffer::Create(std::shared_ptr<Context> ctx, uin
   b->ctx_ = ctx;
   b->bytes_ = bytes;
   const uint64_t alloc = std::max<uint64_t>(bytes, 16);  // zero-sized buffers are illegal
+  if (ctx->native()) {  // host memory, cache-line aligned (and for AVX-512 loads)
+    if (bytes > ctx->caps().device_local_bytes)
+      return Fail("a buffer of " + std::to_string(bytes) + " bytes is larger than this machine's memory (" +
+                  std::to_string(ctx->caps().device_local_bytes) + " bytes): process less at once");
+    b->mapped_ = std::aligned_alloc(64, (alloc + 63) / 64 * 64);
+    if (!b->mapped_) return Fail("out of host memory for a buffer of " + std::to_string(bytes) + " bytes");
+    return b;
+  }
   VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bci.size = alloc;
   bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
@@ -62,6 +71,10 @@ Result<std::unique_ptr<Buffer>> Buffer::Create(std::shared_ptr<Context> ctx, uin
 
 Buffer::~Buffer() {
   if (!ctx_) return;
+  if (ctx_->native()) {
+    std::free(mapped_);
+    return;
+  }
   VkDevice dev = ctx_->device();
   if (mapped_) vkUnmapMemory(dev, memory_);
   if (buffer_) vkDestroyBuffer(dev, buffer_, nullptr);

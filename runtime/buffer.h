@@ -44,6 +44,8 @@ class Buffer {
   VkBuffer handle() const { return buffer_; }
   uint64_t bytes() const { return bytes_; }
   bool mapped() const { return mapped_ != nullptr; }
+  // Host address of the contents: always on the native CPU backend, where mapped elsewhere.
+  void* host() const { return mapped_; }
   Context& context() const { return *ctx_; }
 
   Status Upload(const void* src, uint64_t bytes, uint64_t offset = 0);
@@ -84,6 +86,12 @@ struct BufferView {
   BufferView(const Buffer& b) : buffer(&b), offset(0), range(b.bytes()) {}  // NOLINT: implicit by design
   BufferView(const Buffer& b, uint64_t off, uint64_t r) : buffer(&b), offset(off), range(r) {}
 };
+
+// Typed host pointer into a view (native CPU backend: every buffer is host memory).
+template <typename T>
+T* HostPtr(const BufferView& v) {
+  return reinterpret_cast<T*>(static_cast<char*>(v.buffer->host()) + v.offset);
+}
 
 // How many rows of `row_bytes` fit one binding, rounded down so that every chunk's start
 // offset is aligned. Kernels loop over chunks of this many rows when a tensor is larger than

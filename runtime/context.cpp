@@ -5,6 +5,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
+
+#include <unistd.h>
+
+#include "runtime/thread_pool.h"
 
 namespace pomona {
 
@@ -14,6 +19,7 @@ const char* ToString(DeviceType t) {
     case DeviceType::kIntegrated: return "integrated";
     case DeviceType::kVirtual: return "virtual";
     case DeviceType::kCpu: return "cpu";
+    case DeviceType::kNative: return "cpu-native";
     default: return "other";
   }
 }
@@ -58,14 +64,47 @@ DeviceType TypeOf(VkPhysicalDeviceType t) {
   }
 }
 
-int Preference(DeviceType t) {  // higher is better: discrete, integrated, virtual, cpu
+// Higher is better: discrete, integrated, virtual, Vulkan CPU driver, then the native CPU
+// backend, which is picked by default only where no Vulkan device exists until every op has a
+// native implementation (POMONA_DEVICE=cpu-native picks it anywhere).
+int Preference(DeviceType t) {
   switch (t) {
-    case DeviceType::kDiscrete: return 4;
-    case DeviceType::kIntegrated: return 3;
-    case DeviceType::kVirtual: return 2;
-    case DeviceType::kCpu: return 1;
+    case DeviceType::kDiscrete: return 5;
+    case DeviceType::kIntegrated: return 4;
+    case DeviceType::kVirtual: return 3;
+    case DeviceType::kCpu: return 2;
+    case DeviceType::kNative: return 1;
     default: return 0;
   }
+}
+
+unsigned NativeThreads(unsigned wanted) {
+  if (wanted) return wanted;
+  if (const char* e = std::getenv("POMONA_THREADS")) {
+    const long v = std::strtol(e, nullptr, 10);
+    if (v > 0) return static_cast<unsigned>(v);
+  }
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+Capabilities NativeCapabilities(uint32_t index, unsigned threads) {
+  Capabilities c;
+  c.index = index;
+  c.name = std::string(Context::kNativeName) + " (" + std::to_string(threads) + " threads)";
+  c.type = DeviceType::kNative;
+  c.api_version = "-";
+  c.driver = "pomona native CPU backend";
+  c.subgroup_size = c.min_subgroup_size = c.max_subgroup_size = 1;
+  c.fp16 = c.int8 = c.storage16 = false;
+  c.max_workgroup_invocations = 1u << 30;
+  for (int i = 0; i < 3; ++i) c.max_workgroup_size[i] = c.max_workgroup_count[i] = 0xFFFFFFFFu;
+  c.max_storage_buffer_range = uint64_t{1} << 62;  // host memory: no binding limit
+  c.min_storage_buffer_offset_alignment = 4;
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  c.device_local_bytes = pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : 0;
+  c.timestamps = true;  // host clock per task
+  c.timestamp_period_ns = 1.0;
+  return c;
 }
 
 std::string VersionString(uint32_t v) {
@@ -234,7 +273,9 @@ Result<uint32_t> Select(const std::vector<Capabilities>& caps, const std::string
     }
     for (const auto& c : caps)
       if (Lower(c.name).find(Lower(want)) != std::string::npos) return c.index;
-    return Fail("POMONA_DEVICE=" + want + ": no Vulkan device's name contains it (see `pomona devices`)");
+    if (caps.size() == 1)  // only the native CPU backend: there is no Vulkan driver at all
+      return Fail(std::string(kNoDriverHint) + "; POMONA_DEVICE=" + want + " asks for one");
+    return Fail("POMONA_DEVICE=" + want + ": no device's name contains it (see `pomona devices`)");
   }
   uint32_t best = 0;
   for (const auto& c : caps)
@@ -242,7 +283,7 @@ Result<uint32_t> Select(const std::vector<Capabilities>& caps, const std::string
   return best;
 }
 
-std::string WantedDevice(const ContextOptions& o) {
+std::string WantedDevice(const ContextOptions& o) {  // NOLINT: defined before use by Create
   if (!o.device.empty()) return o.device;
   const char* env = std::getenv("POMONA_DEVICE");
   return env ? env : "";
@@ -265,10 +306,14 @@ VKAPI_ATTR VkBool32 VKAPI_CALL Context::OnMessage(VkDebugUtilsMessageSeverityFla
 }
 
 Result<Context::Listing> Context::ListDevices(const ContextOptions& options) {
-  POMONA_ASSIGN(InstanceBundle b, MakeInstance(false, nullptr));
   Listing out;
-  for (uint32_t i = 0; i < b.devices.size(); ++i) out.devices.push_back(ReadCapabilities(b.devices[i], i));
-  vkDestroyInstance(b.instance, nullptr);
+  auto b = MakeInstance(false, nullptr);
+  if (!b.ok() && b.error() != kNoDriverHint) return Fail(b.error());
+  if (b.ok()) {
+    for (uint32_t i = 0; i < b->devices.size(); ++i) out.devices.push_back(ReadCapabilities(b->devices[i], i));
+    vkDestroyInstance(b->instance, nullptr);
+  }
+  out.devices.push_back(NativeCapabilities(uint32_t(out.devices.size()), NativeThreads(options.threads)));
   POMONA_ASSIGN(out.selected, Select(out.devices, WantedDevice(options)));
   return out;
 }
@@ -284,6 +329,14 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
   dbg.pfnUserCallback = &Context::OnMessage;
   dbg.pUserData = ctx.get();
 
+  // The native CPU backend needs no Vulkan at all: decide on it before making an instance.
+  POMONA_ASSIGN(Listing listing, ListDevices(options));
+  if (listing.devices[listing.selected].type == DeviceType::kNative) {
+    ctx->caps_ = listing.devices[listing.selected];
+    ctx->range_limit_ = options.storage_range_limit;
+    ctx->pool_ = std::make_unique<ThreadPool>(NativeThreads(options.threads));
+    return ctx;
+  }
   POMONA_ASSIGN(InstanceBundle b, MakeInstance(validation, &dbg));
   ctx->instance_ = b.instance;
   if (validation) {
@@ -293,11 +346,10 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
     POMONA_VK(create(ctx->instance_, &dbg, nullptr, &ctx->messenger_), "vkCreateDebugUtilsMessengerEXT");
   }
 
-  std::vector<Capabilities> caps;
-  for (uint32_t i = 0; i < b.devices.size(); ++i) caps.push_back(ReadCapabilities(b.devices[i], i));
-  POMONA_ASSIGN(uint32_t chosen, Select(caps, WantedDevice(options)));
+  const uint32_t chosen = listing.selected;  // Vulkan devices come first in the listing
+  if (chosen >= b.devices.size()) return Fail("the Vulkan devices changed while Pomona started");
   ctx->physical_ = b.devices[chosen];
-  ctx->caps_ = caps[chosen];
+  ctx->caps_ = ReadCapabilities(b.devices[chosen], chosen);
   ctx->range_limit_ = options.storage_range_limit;
   ctx->staged_ = ctx->caps_.type == DeviceType::kDiscrete ||
                  (options.staged < 0 ? EnvFlag("POMONA_STAGED") : options.staged > 0);

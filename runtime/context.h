@@ -13,8 +13,10 @@
 
 namespace pomona {
 
-enum class DeviceType { kDiscrete, kIntegrated, kVirtual, kCpu, kOther };
-const char* ToString(DeviceType t);  // "discrete", "integrated", "virtual", "cpu", "other"
+// kNative is Pomona's own CPU backend (no Vulkan: every op's native implementation on a
+// thread pool); kCpu is a Vulkan CPU driver such as lavapipe.
+enum class DeviceType { kDiscrete, kIntegrated, kVirtual, kCpu, kNative, kOther };
+const char* ToString(DeviceType t);  // "discrete", "integrated", "virtual", "cpu", "cpu-native", "other"
 
 // Read once per device; kernels choose tile sizes and buffer splits from it.
 struct Capabilities {
@@ -50,7 +52,11 @@ struct ContextOptions {
   // Upload/Download goes through staging buffers. -1 reads $POMONA_STAGED; discrete GPUs are
   // always staged.
   int staged = -1;
+  // Threads of the native CPU backend; 0 reads $POMONA_THREADS, then the machine's cores.
+  unsigned threads = 0;
 };
+
+class ThreadPool;
 
 class Context {
  public:
@@ -58,6 +64,8 @@ class Context {
   static constexpr int kNoDeviceExitCode = 2;
 
   static Result<std::shared_ptr<Context>> Create(const ContextOptions& options = {});
+  // The name the native CPU backend goes by (POMONA_DEVICE=cpu-native picks it).
+  static constexpr const char* kNativeName = "cpu-native";
   // Every physical device with its capabilities, and which one Create would pick.
   struct Listing {
     std::vector<Capabilities> devices;
@@ -80,6 +88,9 @@ class Context {
   bool validation() const { return messenger_ != VK_NULL_HANDLE; }
   // Storage buffers live in device-local memory the host never maps (see ContextOptions::staged).
   bool staged() const { return staged_; }
+  // The native CPU backend: no Vulkan objects, buffers are host memory, streams run host tasks.
+  bool native() const { return pool_ != nullptr; }
+  ThreadPool& pool() const { return *pool_; }
 
   // Memory type with all of `required`, then as many of `preferred` and as few of `avoid` as
   // possible (first such in the device's order); -1 if none.
@@ -110,6 +121,7 @@ class Context {
   Capabilities caps_;
   uint64_t range_limit_ = 0;
   bool staged_ = false;
+  std::unique_ptr<ThreadPool> pool_;
   mutable std::mutex messages_mutex_;
   std::vector<std::string> messages_;
 };

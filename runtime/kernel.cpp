@@ -33,6 +33,7 @@ Result<std::shared_ptr<Kernel>> Kernel::Create(std::shared_ptr<Context> ctx, con
   std::shared_ptr<Kernel> k(new Kernel());
   k->ctx_ = ctx;
   k->spec_ = spec;
+  if (ctx->native()) return k;  // no pipeline: ops record host tasks instead (Stream::Host)
   VkDevice dev = ctx->device();
 
   VkShaderModuleCreateInfo smci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
@@ -81,7 +82,7 @@ Result<std::shared_ptr<Kernel>> Kernel::Create(std::shared_ptr<Context> ctx, con
 }
 
 Kernel::~Kernel() {
-  if (!ctx_) return;
+  if (!ctx_ || ctx_->native()) return;
   VkDevice dev = ctx_->device();
   if (pipeline_) vkDestroyPipeline(dev, pipeline_, nullptr);
   if (layout_) vkDestroyPipelineLayout(dev, layout_, nullptr);

@@ -1,5 +1,9 @@
 #include "runtime/stream.h"
 
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
 namespace pomona {
 
 namespace {
@@ -12,6 +16,10 @@ Result<std::unique_ptr<Stream>> Stream::Create(std::shared_ptr<Context> ctx, Str
   s->ctx_ = ctx;
   s->opts_ = opts;
   s->opts_.timestamps = opts.timestamps && ctx->caps().timestamps;
+  if (ctx->native()) {
+    s->recording_ = true;
+    return s;
+  }
   VkDevice dev = ctx->device();
   VkCommandPoolCreateInfo cpci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   cpci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
@@ -35,7 +43,7 @@ Result<std::unique_ptr<Stream>> Stream::Create(std::shared_ptr<Context> ctx, Str
 }
 
 Stream::~Stream() {
-  if (!ctx_) return;
+  if (!ctx_ || ctx_->native()) return;
   VkDevice dev = ctx_->device();
   if (submitted_) vkWaitForFences(dev, 1, &fence_, VK_TRUE, UINT64_MAX);
   for (auto p : set_pools_) vkDestroyDescriptorPool(dev, p, nullptr);
@@ -63,6 +71,15 @@ Status Stream::Begin() {
 }
 
 Status Stream::Reset() {
+  if (ctx_->native()) {
+    tasks_.clear();
+    timings_.clear();
+    problem_.clear();
+    dispatches_ = 0;
+    recording_ = true;
+    submitted_ = false;
+    return {};
+  }
   if (submitted_) POMONA_TRY(Wait());
   if (recording_) vkEndCommandBuffer(cmd_);
   POMONA_VK(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer");
@@ -117,6 +134,7 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
                       uint32_t push_bytes, uint32_t gx, uint32_t gy, uint32_t gz, const char* label) {
   if (!recording_) return Note("Stream::Dispatch after Submit without Reset");
   const auto& spec = k.spec();
+  if (ctx_->native()) return Note(spec.shader + ": this op has no native CPU implementation yet");
   if (bindings.size() != spec.bindings)
     return Note(spec.shader + ": " + std::to_string(bindings.size()) + " bindings given, " +
                 std::to_string(spec.bindings) + " expected");
@@ -167,6 +185,13 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
   Stamp(label ? label : spec.shader.c_str());
 }
 
+void Stream::Host(std::function<void()> task, const char* label) {
+  if (!recording_) return Note("Stream::Host after Submit without Reset");
+  if (!ctx_->native()) return Note(std::string(label ? label : "host task") + ": host task on a Vulkan stream");
+  tasks_.push_back({std::move(task), label});
+  ++dispatches_;
+}
+
 void Stream::Copy(const Buffer& src, uint64_t src_off, Buffer& dst, uint64_t dst_off, uint64_t bytes) {
   Copy(src, dst, {{src_off, dst_off, bytes}});
 }
@@ -178,6 +203,18 @@ void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>&
   for (const auto& x : regions)
     if (x.bytes) r.push_back({x.src_off, x.dst_off, x.bytes});
   if (r.empty()) return;
+  if (ctx_->native()) {
+    for (const auto& x : r)
+      if (x.srcOffset + x.size > src.bytes() || x.dstOffset + x.size > dst.bytes())
+        return Note("Stream::Copy: a region overruns its buffer");
+    tasks_.push_back({[&src, &dst, r] {
+                        for (const auto& x : r)
+                          std::memcpy(static_cast<char*>(dst.host()) + x.dstOffset,
+                                      static_cast<const char*>(src.host()) + x.srcOffset, x.size);
+                      },
+                      nullptr});
+    return;
+  }
   Barrier();
   vkCmdCopyBuffer(cmd_, src.handle(), dst.handle(), static_cast<uint32_t>(r.size()), r.data());
   pending_barrier_ = true;
@@ -186,6 +223,14 @@ void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>&
 
 void Stream::Fill(Buffer& dst, uint32_t word) {
   if (!recording_) return Note("Stream::Fill after Submit without Reset");
+  if (ctx_->native()) {
+    tasks_.push_back({[&dst, word] {
+                        auto* p = static_cast<uint32_t*>(dst.host());
+                        std::fill(p, p + std::max<uint64_t>(dst.bytes(), 16) / 4, word);
+                      },
+                      nullptr});
+    return;
+  }
   Barrier();
   vkCmdFillBuffer(cmd_, dst.handle(), 0, VK_WHOLE_SIZE, word);
   pending_barrier_ = true;
@@ -195,6 +240,17 @@ void Stream::Fill(Buffer& dst, uint32_t word) {
 Status Stream::Submit() {
   if (!problem_.empty()) return Fail(problem_);
   if (!recording_) return Fail("Stream::Submit: nothing recorded (call Reset first)");
+  if (ctx_->native()) {  // tasks run here, in order: Wait has nothing left to wait for
+    recording_ = false;
+    for (auto& t : tasks_) {
+      const auto t0 = std::chrono::steady_clock::now();
+      t.run();
+      if (opts_.timestamps && t.label)
+        timings_.push_back({t.label, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()});
+    }
+    tasks_.clear();
+    return {};
+  }
   // Make results visible to host reads of mapped memory.
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -213,7 +269,7 @@ Status Stream::Submit() {
 }
 
 Status Stream::Wait() {
-  if (!submitted_) return {};
+  if (!submitted_ || ctx_->native()) return {};
   POMONA_VK(vkWaitForFences(ctx_->device(), 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
   submitted_ = false;
   if (queries_ && stamps_ > 1) {

@@ -20,6 +20,7 @@
 #pragma once
 #include <vulkan/vulkan.h>
 
+#include <functional>
 #include <initializer_list>
 #include <memory>
 #include <string>
@@ -55,6 +56,11 @@ class Stream {
                 uint32_t gy = 1, uint32_t gz = 1, const char* label = nullptr) {
     Dispatch(k, bindings, &push, sizeof(P), gx, gy, gz, label);
   }
+  // Native CPU backend: records one host task (an op's native implementation); tasks run in
+  // recording order at Submit, each free to use ctx.pool(). On Vulkan streams it is an error.
+  void Host(std::function<void()> task, const char* label);
+  bool native() const { return ctx_->native(); }
+  Context& context() const { return *ctx_; }
   void Copy(const Buffer& src, uint64_t src_off, Buffer& dst, uint64_t dst_off, uint64_t bytes);
   // Many byte ranges from src to dst in one command (dst ranges must not overlap), e.g. a
   // gather of rows: one barrier and one vkCmdCopyBuffer whatever the count.
@@ -101,6 +107,11 @@ class Stream {
   std::vector<std::string> stamp_labels_;  // label of the dispatch ending at stamp i (i >= 1)
   std::vector<KernelTiming> timings_;
   std::string problem_;
+  struct HostTask {
+    std::function<void()> run;
+    const char* label;
+  };
+  std::vector<HostTask> tasks_;  // native CPU backend
 };
 
 }  // namespace pomona

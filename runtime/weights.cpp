@@ -5,7 +5,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 namespace pomona {
@@ -95,11 +97,17 @@ Result<std::unique_ptr<Weights>> Weights::Open(const std::string& path) {
     return Fail(where + "truncated: header of " + std::to_string(header_len) + " bytes but only " +
                 std::to_string(w->size_ - 8) + " follow");
   nlohmann::json header;
+  int depth = 0;  // a header nests 3 levels; dumping a deeply nested metadata value would recurse
   try {
-    header = nlohmann::json::parse(base + 8, base + 8 + header_len);
+    header = nlohmann::json::parse(base + 8, base + 8 + header_len,
+                                   [&](int d, nlohmann::json::parse_event_t, nlohmann::json&) {
+                                     depth = std::max(depth, d);
+                                     return true;
+                                   });
   } catch (const std::exception& e) {
     return Fail(where + "header is not JSON (" + std::string(e.what()).substr(0, 120) + ")");
   }
+  if (depth > 64) return Fail(where + "header nests " + std::to_string(depth) + " levels deep (64 at most)");
   if (!header.is_object()) return Fail(where + "header is not a JSON object");
   const uint8_t* data = base + 8 + header_len;
   const uint64_t data_size = w->size_ - 8 - header_len;
@@ -132,6 +140,12 @@ Result<std::unique_ptr<Weights>> Weights::Open(const std::string& path) {
     for (const auto& d : v["shape"]) {
       if (!d.is_number_integer() || d.get<int64_t>() < 0) return Fail(t + "shape holds a non-integer or negative size");
       info.shape.push_back(d.get<int64_t>());
+    }
+    int64_t sizes = 1;  // product of the non-zero sizes: bounds numel() and numel() * elem
+    for (int64_t d : info.shape) {
+      if (d == 0) continue;
+      if (sizes > std::numeric_limits<int64_t>::max() / 8 / d) return Fail(t + "shape " + ShapeString(info.shape) + " is too large");
+      sizes *= d;
     }
     const auto& off = v["data_offsets"];
     if (!off.is_array() || off.size() != 2 || !off[0].is_number_unsigned() || !off[1].is_number_unsigned())

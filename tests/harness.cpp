@@ -34,6 +34,26 @@ std::shared_ptr<Context> SmallRangeContext(uint64_t range_bytes) {
   return r.value();
 }
 
+std::shared_ptr<Context> NativeContext() {
+  static std::shared_ptr<Context> ctx = [] {
+    ContextOptions o;
+    o.device = Context::kNativeName;
+    o.threads = 2;
+    return Context::Create(o).value();
+  }();
+  return ctx;
+}
+
+void DeviceTest::ForEachBackend(const std::function<void()>& body) {
+  const auto vulkan = ctx;
+  for (const auto& c : {vulkan, NativeContext()}) {
+    SCOPED_TRACE("backend: " + c->caps().name);
+    ctx = c;
+    body();
+  }
+  ctx = vulkan;
+}
+
 void DeviceTest::SetUp() {
   ctx = SharedContext();
   ctx->clear_validation_messages();

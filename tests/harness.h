@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
@@ -21,6 +22,9 @@ namespace pomona::test {
 // The process-wide context (created on first use; validation per $POMONA_VALIDATION).
 std::shared_ptr<Context> SharedContext();
 
+// The native CPU backend (2 threads whatever the machine, so thread splits are exercised).
+std::shared_ptr<Context> NativeContext();
+
 // A second context whose storage range is capped, so buffer splitting runs on small data.
 std::shared_ptr<Context> SmallRangeContext(uint64_t range_bytes);
 
@@ -29,6 +33,9 @@ class DeviceTest : public ::testing::Test {
  protected:
   void SetUp() override;
   void TearDown() override;
+  // Runs `body` once per backend with `ctx` set to it: the Vulkan device (lavapipe in CI), then
+  // the native CPU backend. Every op test with a native implementation goes through here.
+  void ForEachBackend(const std::function<void()>& body);
   std::shared_ptr<Context> ctx;
 };
 

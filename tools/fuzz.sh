@@ -12,14 +12,16 @@
 #               synth_params trackplant (default: all of them, one after another)
 #
 # Each target fuzz_<reader> runs over tests/fuzz/corpus/<reader> with tests/fuzz/<reader>.dict
-# (when there is one) and the limits that define a bug here: -timeout=1 (s per input),
-# -rss_limit_mb=2048, -malloc_limit_mb=1024. New inputs go to BUILD_DIR/fuzz-new/<reader> and
-# are then merged into the corpus with -merge=1 (only inputs that add coverage are kept), so
-# the corpus is the state: rerunning resumes from it, and an interrupted run's new inputs are
-# merged at the start of the next. A crash, sanitizer report, timeout or out-of-memory input
-# is written to BUILD_DIR/fuzz-artifacts/<reader>/ (copy it into the corpus as a regression
-# input once the reader is fixed). At the end a table gives reader, executions, crashes and
-# seconds (also in BUILD_DIR/fuzz-summary.txt); the exit status is 1 if anything crashed.
+# (when there is one), inputs of up to 4 KiB, and the limits that define a bug here:
+# -timeout=1 (s per input), -rss_limit_mb=2048, -malloc_limit_mb=1024. New inputs go to
+# BUILD_DIR/fuzz-new/<reader>; then corpus and new inputs are merged back into the corpus
+# folder (-set_cover_merge=1 on edge coverage; hand-named seeds and regress-* inputs always
+# stay), so the corpus stays small and is the state: rerunning resumes from it, and an
+# interrupted run's new inputs are merged at the start of the next. A crash, sanitizer report,
+# timeout or out-of-memory input is written to BUILD_DIR/fuzz-artifacts/<reader>/ (copy it into
+# the corpus as regress-<what> once the reader is fixed). At the end a table gives reader,
+# executions, crashes and seconds (also in BUILD_DIR/fuzz-summary.txt); the exit status is 1
+# if anything crashed. Targets run one after another, never in parallel.
 #
 # Examples:
 #   tools/fuzz.sh                          # build, then 1M executions of every target
@@ -65,17 +67,32 @@ if [[ $DO_BUILD = 1 ]]; then
 fi
 
 LIMITS=(-rss_limit_mb=2048 -malloc_limit_mb=1024)
-# Folds the inputs of folder $3 into corpus $2 with target $1 (-merge=1: only inputs adding
-# coverage are copied), then empties $3.
-merge_new() {
-  local bin=$1 corpus=$2 new=$3 log=$4
-  if compgen -G "$new/*" >/dev/null; then
-    if "$bin" -merge=1 -timeout=5 "${LIMITS[@]}" "$corpus" "$new" >>"$log" 2>&1; then
-      rm -f "$new"/*
-    else
-      echo "fuzz.sh: merging $new into $corpus failed (see $log); its inputs are kept" >&2
-    fi
+# Minimises corpus $2 together with new inputs in folder $3, using target $1. Named inputs
+# (hand-written seeds, regress-* crash inputs: any name that is not libFuzzer's 40-hex-digit
+# SHA-1) are always kept; of the rest, only a minimal set covering the same edges (libFuzzer's
+# -set_cover_merge=1 -use_counters=0) stays, which keeps each corpus small. The corpus changes
+# only once the merge has succeeded, so an interrupted run loses nothing.
+minimise() {
+  local bin=$1 corpus=$2 new=$3 log=$4 min
+  min=$BUILD/fuzz-min/$(basename "$new")
+  rm -rf "$min"
+  mkdir -p "$min"
+  local f
+  for f in "$corpus"/*; do
+    [[ -f $f && ! $(basename "$f") =~ ^[0-9a-f]{40}$ ]] && cp "$f" "$min/"
+  done
+  if ! "$bin" -set_cover_merge=1 -use_counters=0 -timeout=5 "${LIMITS[@]}" "$min" "$corpus" "$new" >>"$log" 2>&1; then
+    echo "fuzz.sh: minimising $corpus failed (see $log); corpus and $new kept as they are" >&2
+    return 0
   fi
+  for f in "$corpus"/*; do
+    [[ $(basename "$f") =~ ^[0-9a-f]{40}$ && ! -e $min/$(basename "$f") ]] && rm -f "$f"
+  done
+  for f in "$min"/*; do
+    [[ $(basename "$f") =~ ^[0-9a-f]{40}$ && ! -e $corpus/$(basename "$f") ]] && cp "$f" "$corpus/"
+  done
+  rm -rf "$min"
+  find "$new" -maxdepth 1 -type f -delete
 }
 
 SUMMARY=$BUILD/fuzz-summary.txt
@@ -89,13 +106,14 @@ for r in "${READERS[@]}"; do
   log=$BUILD/fuzz-logs/$r.log
   mkdir -p "$corpus" "$new" "$art" "$(dirname "$log")"
   : >"$log"
-  merge_new "$bin" "$corpus" "$new" "$log"  # left over from an interrupted run
+  # Inputs left over from an interrupted run first.
+  if [[ -n $(find "$new" -maxdepth 1 -type f | head -1) ]]; then minimise "$bin" "$corpus" "$new" "$log"; fi
   dict=()
   [[ -f $ROOT/tests/fuzz/$r.dict ]] && dict=(-dict="$ROOT/tests/fuzz/$r.dict")
   before=$(find "$art" -type f | wc -l)
   t0=$(date +%s.%N)
   rc=0
-  "$bin" -runs="$RUNS" -timeout=1 "${LIMITS[@]}" "${dict[@]}" -print_final_stats=1 \
+  "$bin" -runs="$RUNS" -max_len=4096 -timeout=1 "${LIMITS[@]}" "${dict[@]}" -print_final_stats=1 \
     -artifact_prefix="$art/" "$new" "$corpus" >>"$log" 2>&1 || rc=$?
   t1=$(date +%s.%N)
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
@@ -103,7 +121,7 @@ for r in "${READERS[@]}"; do
   [[ -n $execs ]] || execs=$(grep -o '^#[0-9]*' "$log" | tail -1 | tr -d '#')
   crashes=$(( $(find "$art" -type f | wc -l) - before ))
   [[ $rc -ne 0 && $crashes -eq 0 ]] && crashes=1
-  merge_new "$bin" "$corpus" "$new" "$log"
+  minimise "$bin" "$corpus" "$new" "$log"
   [[ $crashes -eq 0 ]] || status=1
   printf '%-14s %12s %8d %9.0f\n' "$r" "${execs:-?}" "$crashes" "$(awk "BEGIN { print $t1 - $t0 }")" | tee -a "$SUMMARY"
   if [[ $crashes -ne 0 ]]; then

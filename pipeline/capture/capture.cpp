@@ -74,7 +74,7 @@ Result<Capture> Capture::Load(const std::string& dir, bool load_images) {
   auto st = JsonGuard<int>(meta_path, [&]() -> Result<int> {
     c.cluster_id = meta.at("cluster_id").get<std::string>();
     const auto& tag = meta.at("tag_id");
-    if (!tag.is_null()) c.tag_id = tag.get<int>();
+    if (!tag.is_null()) c.tag_id = JsonGet<int>(tag);
     c.date = meta.at("date").get<std::string>();
     const auto& ci = meta.at("camera_info");
     c.camera_info_file = ci.is_null() ? "" : ci.get<std::string>();

@@ -19,7 +19,7 @@ Result<std::vector<Pair>> ReadPairs(const std::string& path) {
       Pair p;
       p.a = j[i].at("a").get<std::string>();
       p.b = j[i].at("b").get<std::string>();
-      p.day_gap = j[i].at("day_gap").get<int>();
+      p.day_gap = JsonGet<int>(j[i].at("day_gap"));
       p.split = j[i].at("split").get<std::string>();
       const std::string who = path + ": pair " + std::to_string(i) + " (" + p.a + ", " + p.b + ")";
       if (p.split != "train" && p.split != "val" && p.split != "test")

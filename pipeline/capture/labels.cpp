@@ -19,25 +19,25 @@ Result<Labels> ReadLabels(const std::string& path) {
   POMONA_ASSIGN(nlohmann::json j, ReadJson(path));
   return JsonGuard<Labels>(path, [&]() -> Result<Labels> {
     Labels l;
-    for (const auto& d : j.at("detections")) l.detection_fruitlet[d.at("id").get<int>()] = d.at("fruitlet_id").get<int>();
+    for (const auto& d : j.at("detections")) l.detection_fruitlet[JsonGet<int>(d.at("id"))] = JsonGet<int>(d.at("fruitlet_id"));
     l.gt_disparity = j.value("gt_disparity", std::string());
     l.growth_day = j.value("growth_day", 0.0);
     if (j.contains("fruitlets")) {
       for (const auto& f : j["fruitlets"]) {
         FruitletTruth t;
-        t.fruitlet_id = f.at("fruitlet_id").get<int>();
-        auto c = f.at("centre_m");
+        t.fruitlet_id = JsonGet<int>(f.at("fruitlet_id"));
+        const auto& c = f.at("centre_m");  // references: copying a deeply nested value recurses
         t.centre_m = {c.at(0).get<double>(), c.at(1).get<double>(), c.at(2).get<double>()};
         t.diameter_mm = f.at("diameter_mm").get<double>();
-        auto a = f.at("semi_axes_m");
+        const auto& a = f.at("semi_axes_m");
         t.semi_axes_m = {a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()};
-        auto r = f.at("rotation");
+        const auto& r = f.at("rotation");
         if (r.size() != 9) return Fail(path + ": fruitlet " + std::to_string(t.fruitlet_id) + ": rotation needs 9 numbers");
         for (int k = 0; k < 9; ++k) t.rotation.val[k] = r[k].get<double>();
         t.present = f.value("present", true);
         t.drops = f.value("drops", false);
-        t.visible_pixels = f.value("visible_pixels", 0);
-        t.unoccluded_pixels = f.value("unoccluded_pixels", 0);
+        t.visible_pixels = JsonGet<int>(f.value("visible_pixels", nlohmann::json(0)));
+        t.unoccluded_pixels = JsonGet<int>(f.value("unoccluded_pixels", nlohmann::json(0)));
         t.detected = f.value("detected", false);
         if (f.contains("lobes"))
           for (const auto& lb : f.at("lobes")) {

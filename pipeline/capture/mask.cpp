@@ -30,13 +30,13 @@ Result<std::vector<Mask>> ReadMasks(const std::string& path, int width, int heig
     std::vector<Mask> out;
     for (const auto& a : list) {
       Mask m;
-      m.id = a.at("id").get<int>();
+      m.id = JsonGet<int>(a.at("id"));
       const std::string who = path + ": mask id " + std::to_string(m.id);
       if (a.contains("score")) m.score = a["score"].get<float>();
       const auto& seg = a.at("segmentation");
       Rle rle;
-      rle.height = seg.at("size").at(0).get<int>();
-      rle.width = seg.at("size").at(1).get<int>();
+      rle.height = JsonGet<int>(seg.at("size").at(0));
+      rle.width = JsonGet<int>(seg.at("size").at(1));
       if ((width > 0 && rle.width != width) || (height > 0 && rle.height != height))
         return Fail(who + ": RLE size " + std::to_string(rle.height) + "x" + std::to_string(rle.width) +
                     " does not match the " + std::to_string(height) + "x" + std::to_string(width) + " image");
@@ -47,7 +47,7 @@ Result<std::vector<Mask>> ReadMasks(const std::string& path, int width, int heig
         rle.counts = std::move(*c);
       } else {
         for (const auto& c : counts) {
-          long long v = c.get<long long>();
+          long long v = JsonGet<long long>(c);
           if (v < 0) return Fail(who + ": RLE has a negative run");
           rle.counts.push_back(static_cast<uint32_t>(v));
         }

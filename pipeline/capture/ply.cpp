@@ -1,6 +1,7 @@
 #include "pipeline/capture/ply.h"
 
 #include <cstring>
+#include <limits>
 #include <sstream>
 
 #include "pipeline/capture/file_util.h"
@@ -25,6 +26,13 @@ double ReadBinary(const char* p, const std::string& t) {
   if (t == "ushort" || t == "uint16") { uint16_t v; std::memcpy(&v, p, 2); return v; }
   if (t == "char" || t == "int8") return static_cast<int8_t>(*p);
   return static_cast<uint8_t>(*p);
+}
+
+// An instance id: false unless v lies in int's range (not NaN, 1e20 or a uint 4e9).
+bool ToInstance(double v, int* id) {
+  if (!(v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max())) return false;
+  *id = static_cast<int>(v);
+  return true;
 }
 
 struct Property {
@@ -92,6 +100,9 @@ Result<PlyCloud> ReadPly(const std::string& path) {
     if (n == "instance") ii = i;
   }
   if (ix < 0 || iy < 0 || iz < 0) return Fail(path + ": PLY vertices lack x, y or z");
+  // Every vertex takes at least one data byte (binary or ASCII), so a larger count is truncated.
+  if (static_cast<unsigned long long>(count) > bytes.size() - data)
+    return Fail(path + ": PLY data truncated (" + std::to_string(count) + " vertices declared)");
   cloud.points.resize(count);
   cloud.instance.assign(count, -1);
   if (format == "binary_little_endian") {
@@ -103,7 +114,8 @@ Result<PlyCloud> ReadPly(const std::string& path) {
       cloud.points[k] = {static_cast<float>(ReadBinary(v + props[ix].offset, props[ix].type)),
                          static_cast<float>(ReadBinary(v + props[iy].offset, props[iy].type)),
                          static_cast<float>(ReadBinary(v + props[iz].offset, props[iz].type))};
-      if (ii >= 0) cloud.instance[k] = static_cast<int>(ReadBinary(v + props[ii].offset, props[ii].type));
+      if (ii >= 0 && !ToInstance(ReadBinary(v + props[ii].offset, props[ii].type), &cloud.instance[k]))
+        return Fail(path + ": PLY instance id of vertex " + std::to_string(k) + " is not an int");
     }
   } else if (format == "ascii") {
     std::istringstream in(bytes.substr(data));
@@ -112,7 +124,8 @@ Result<PlyCloud> ReadPly(const std::string& path) {
       for (auto& v : vals)
         if (!(in >> v)) return Fail(path + ": PLY ascii data truncated or not numeric at vertex " + std::to_string(k));
       cloud.points[k] = {static_cast<float>(vals[ix]), static_cast<float>(vals[iy]), static_cast<float>(vals[iz])};
-      if (ii >= 0) cloud.instance[k] = static_cast<int>(vals[ii]);
+      if (ii >= 0 && !ToInstance(vals[ii], &cloud.instance[k]))
+        return Fail(path + ": PLY instance id of vertex " + std::to_string(k) + " is not an int");
     }
   } else {
     return Fail(path + ": PLY format '" + format + "' is not supported (binary_little_endian or ascii)");

@@ -1,6 +1,9 @@
 #include "pipeline/capture/rle.h"
 
 namespace pomona {
+namespace {
+constexpr uint64_t kMaxRlePixels = uint64_t(1) << 26;  // 8192 x 8192: far beyond any camera here
+}  // namespace
 
 Rle EncodeRle(const cv::Mat1b& mask) {
   Rle r;
@@ -26,6 +29,9 @@ Rle EncodeRle(const cv::Mat1b& mask) {
 Result<cv::Mat1b> DecodeRle(const Rle& rle) {
   if (rle.height <= 0 || rle.width <= 0) return Fail("RLE size [" + std::to_string(rle.height) + ", " + std::to_string(rle.width) + "] is not positive");
   const uint64_t total = static_cast<uint64_t>(rle.height) * rle.width;
+  if (total > kMaxRlePixels)
+    return Fail("RLE size [" + std::to_string(rle.height) + ", " + std::to_string(rle.width) + "] is over " +
+                std::to_string(kMaxRlePixels) + " pixels");
   uint64_t sum = 0;
   for (uint32_t c : rle.counts) sum += c;
   if (sum > total)
@@ -77,7 +83,9 @@ Result<std::vector<uint32_t>> RleFromString(const std::string& s) {
       if (p >= s.size()) return Fail("compressed RLE string ends inside a number");
       const int c = s[p] - 48;
       if (c < 0 || c > 63) return Fail("compressed RLE string has an invalid character");
-      if (k > 12) return Fail("compressed RLE string has an over-long number");
+      // 8 characters carry 40 bits, more than any uint32 run difference needs; a longer
+      // number would shift past 64 bits or overflow when the run two back is added.
+      if (k > 7) return Fail("compressed RLE string has an over-long number");
       x |= static_cast<long long>(c & 0x1f) << (5 * k);
       more = c & 0x20;
       ++p;

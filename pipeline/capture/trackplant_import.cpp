@@ -69,6 +69,9 @@ Result<TrackPlantImportSummary> ImportTrackPlant(const std::string& src, const s
     Scan s;
     s.path = e.path();
     s.plant = m[2];
+    // Dates count from 2020-01-01, a leap year: day indices 0..365 stay in it.
+    if (m[3].length() > 9 || std::stoi(m[3]) > 365)
+      return Fail(e.path().string() + ": day index D" + m[3].str() + " is out of range (0..365)");
     s.day = std::stoi(m[3]);
     s.species = s.plant.substr(0, s.plant.find_first_of("_0123456789"));
     scans.push_back(s);

@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pipeline/capture/json_util.h"
+
 namespace pomona {
 namespace {
 
@@ -45,16 +47,16 @@ Result<SynthParams> ParamsFromJson(const std::string& text, const std::string& o
     const std::string& key = it.key();
     bool known = false;
     try {
-#define X(name)                                   \
-  if (key == #name) {                             \
-    p.name = it.value().get<decltype(p.name)>();  \
-    known = true;                                 \
+#define X(name)                                      \
+  if (key == #name) {                                \
+    p.name = JsonGet<decltype(p.name)>(it.value());  \
+    known = true;                                    \
   }
       POMONA_SYNTH_FIELDS(X)
 #undef X
       if (key == "schedules") {
         p.schedules.clear();
-        for (const auto& s : it.value()) p.schedules.push_back({s.at("days").get<std::vector<int>>(), s.at("weight").get<double>()});
+        for (const auto& s : it.value()) p.schedules.push_back({JsonGet<std::vector<int>>(s.at("days")), s.at("weight").get<double>()});
         known = true;
       }
     } catch (const nlohmann::json::exception&) {

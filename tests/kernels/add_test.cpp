@@ -7,16 +7,18 @@ namespace pomona::test {
 class AddTest : public DeviceTest, public ::testing::WithParamInterface<uint64_t> {};
 
 TEST_P(AddTest, MatchesReference) {
-  const uint64_t n = GetParam(), seed = FreshSeed();
-  auto a = Random(n, seed), b = Random(n, seed + 1);
-  std::vector<float> ref(n);
-  Add::Reference(a.data(), b.data(), ref.data(), n);
-  auto op = Add::Create(ctx).value();
-  auto da = Upload(ctx, a), db = Upload(ctx, b), dout = PoisonedBuffer(ctx, n);
-  auto s = Stream::Create(ctx).value();
-  op.Record(*s, *da, *db, *dout, n);
-  ASSERT_TRUE(s->Run().ok());
-  EXPECT_TRUE(WithinRel(Download(*dout, n), ref, 1e-7)) << "seed " << seed;
+  ForEachBackend([&] {
+    const uint64_t n = GetParam(), seed = FreshSeed();
+    auto a = Random(n, seed), b = Random(n, seed + 1);
+    std::vector<float> ref(n);
+    Add::Reference(a.data(), b.data(), ref.data(), n);
+    auto op = Add::Create(ctx).value();
+    auto da = Upload(ctx, a), db = Upload(ctx, b), dout = PoisonedBuffer(ctx, n);
+    auto s = Stream::Create(ctx).value();
+    op.Record(*s, *da, *db, *dout, n);
+    ASSERT_TRUE(s->Run().ok());
+    EXPECT_TRUE(WithinRel(Download(*dout, n), ref, 1e-7)) << "seed " << seed;
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, AddTest, ::testing::Values(1, 3, 1023, 1024, 1025, 100003));

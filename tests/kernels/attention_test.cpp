@@ -8,25 +8,27 @@ namespace pomona::test {
 class AttentionTest : public DeviceTest, public ::testing::WithParamInterface<bool> {};
 
 TEST_P(AttentionTest, MatchesReference) {
-  const bool cross = GetParam();
-  const uint32_t D = 256, H = 8, T = 12, P = 37;
-  const uint64_t seed = FreshSeed();
-  std::mt19937_64 rng(seed);
-  std::vector<uint32_t> counts(P * 2);
-  for (auto& c : counts) c = rng() % (T + 1);
-  counts[0] = 0;  // an image without fruitlets
-  counts[3] = T;
-  auto qkv = Random(uint64_t{P} * 2 * T * 3 * D, seed + 1, -2.f, 2.f);
-  std::vector<float> ref;
-  Attention::Reference(qkv, counts, P, D, H, T, cross, ref);
-  auto op = Attention::Create(ctx, D, H, T, cross).value();
-  auto dq = Upload(ctx, qkv);
-  auto dc = UploadVec(ctx, counts);
-  auto out = PoisonedBuffer(ctx, ref.size());
-  auto s = Stream::Create(ctx).value();
-  op.Record(*s, *dq, *dc, *out, P);
-  ASSERT_TRUE(s->Run().ok());
-  EXPECT_TRUE(WithinRel(Download(*out, ref.size()), ref, 1e-5)) << "seed " << seed;
+  ForEachBackend([&] {
+    const bool cross = GetParam();
+    const uint32_t D = 256, H = 8, T = 12, P = 37;
+    const uint64_t seed = FreshSeed();
+    std::mt19937_64 rng(seed);
+    std::vector<uint32_t> counts(P * 2);
+    for (auto& c : counts) c = rng() % (T + 1);
+    counts[0] = 0;  // an image without fruitlets
+    counts[3] = T;
+    auto qkv = Random(uint64_t{P} * 2 * T * 3 * D, seed + 1, -2.f, 2.f);
+    std::vector<float> ref;
+    Attention::Reference(qkv, counts, P, D, H, T, cross, ref);
+    auto op = Attention::Create(ctx, D, H, T, cross).value();
+    auto dq = Upload(ctx, qkv);
+    auto dc = UploadVec(ctx, counts);
+    auto out = PoisonedBuffer(ctx, ref.size());
+    auto s = Stream::Create(ctx).value();
+    op.Record(*s, *dq, *dc, *out, P);
+    ASSERT_TRUE(s->Run().ok());
+    EXPECT_TRUE(WithinRel(Download(*out, ref.size()), ref, 1e-5)) << "seed " << seed;
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, AttentionTest, ::testing::Values(false, true));

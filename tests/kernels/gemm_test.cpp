@@ -42,8 +42,10 @@ double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t 
 class GemmTest : public DeviceTest, public ::testing::WithParamInterface<GemmCase> {};
 
 TEST_P(GemmTest, MatchesEigen) {
-  const uint64_t seed = FreshSeed();
-  EXPECT_TRUE(ErrorWithin(RunGemm(ctx, GetParam(), seed), 1e-5)) << "seed " << seed;
+  ForEachBackend([&] {
+    const uint64_t seed = FreshSeed();
+    EXPECT_TRUE(ErrorWithin(RunGemm(ctx, GetParam(), seed), 1e-5)) << "seed " << seed;
+  });
 }
 
 std::vector<GemmCase> Cases() {

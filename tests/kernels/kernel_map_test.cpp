@@ -8,26 +8,28 @@ namespace pomona::test {
 
 // K=3 at the same level (stride 2) and K=2 from stride 2 to its stride-4 downsampling.
 TEST_F(DeviceTest, KernelMapMatchesReference) {
-  const uint64_t seed = FreshSeed();
-  auto in = RandomCoords(8000, 5, 30, 2, seed);
-  auto down = Downsample::Reference(in, 4);
-  auto hash = CoordHash::Create(ctx).value();
-  auto din = UploadVec(ctx, in), dout = UploadVec(ctx, down);
-  auto counts = Counts(ctx, {uint32_t(in.size()), uint32_t(down.size())});
-  auto table = Buffer::Create(ctx, HashCapacity(in.size()) * 4).value();
-  auto status = CoordHash::CreateStatus(ctx).value();
-  auto m3 = KernelMap::Create(ctx, 3).value(), m2 = KernelMap::Create(ctx, 2).value();
-  auto n3 = Buffer::Create(ctx, in.size() * 27 * 4).value(), n2 = Buffer::Create(ctx, down.size() * 8 * 4).value();
-  n3->Fill(0x1234).value();
-  n2->Fill(0x1234).value();
-  auto s = Stream::Create(ctx).value();
-  hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size());
-  m3.Record(*s, *din, *counts, 0, in.size(), *din, 0, *table, 2, *n3);
-  m2.Record(*s, *dout, *counts, 1, down.size(), *din, 0, *table, 2, *n2);
-  ASSERT_TRUE(s->Run().ok());
-  ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
-  EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, 2)) << "seed " << seed;
-  EXPECT_EQ(ReadVec<uint32_t>(*n2, down.size() * 8), KernelMap::Reference(down, in, 2, 2)) << "seed " << seed;
+  ForEachBackend([&] {
+    const uint64_t seed = FreshSeed();
+    auto in = RandomCoords(8000, 5, 30, 2, seed);
+    auto down = Downsample::Reference(in, 4);
+    auto hash = CoordHash::Create(ctx).value();
+    auto din = UploadVec(ctx, in), dout = UploadVec(ctx, down);
+    auto counts = Counts(ctx, {uint32_t(in.size()), uint32_t(down.size())});
+    auto table = Buffer::Create(ctx, HashCapacity(in.size()) * 4).value();
+    auto status = CoordHash::CreateStatus(ctx).value();
+    auto m3 = KernelMap::Create(ctx, 3).value(), m2 = KernelMap::Create(ctx, 2).value();
+    auto n3 = Buffer::Create(ctx, in.size() * 27 * 4).value(), n2 = Buffer::Create(ctx, down.size() * 8 * 4).value();
+    n3->Fill(0x1234).value();
+    n2->Fill(0x1234).value();
+    auto s = Stream::Create(ctx).value();
+    hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size());
+    m3.Record(*s, *din, *counts, 0, in.size(), *din, 0, *table, 2, *n3);
+    m2.Record(*s, *dout, *counts, 1, down.size(), *din, 0, *table, 2, *n2);
+    ASSERT_TRUE(s->Run().ok());
+    ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
+    EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, 2)) << "seed " << seed;
+    EXPECT_EQ(ReadVec<uint32_t>(*n2, down.size() * 8), KernelMap::Reference(down, in, 2, 2)) << "seed " << seed;
+  });
 }
 
 }  // namespace pomona::test

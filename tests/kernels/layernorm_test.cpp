@@ -21,9 +21,11 @@ double RunLayerNorm(const std::shared_ptr<Context>& ctx, uint64_t rows, uint32_t
 }
 
 TEST_P(LayerNormTest, MatchesReference) {
-  auto [rows, D] = GetParam();
-  const uint64_t seed = FreshSeed();
-  EXPECT_TRUE(ErrorWithin(RunLayerNorm(ctx, rows, D, seed), 1e-5)) << "seed " << seed;
+  ForEachBackend([&] {
+    auto [rows, D] = GetParam();
+    const uint64_t seed = FreshSeed();
+    EXPECT_TRUE(ErrorWithin(RunLayerNorm(ctx, rows, D, seed), 1e-5)) << "seed " << seed;
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, LayerNormTest,

@@ -53,47 +53,49 @@ void RunDevice(const std::shared_ptr<Context>& ctx, const ConvCase& c, const std
 class SparseConvTest : public DeviceTest, public ::testing::WithParamInterface<ConvCase> {};
 
 TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
-  const ConvCase c = GetParam();
-  const uint64_t seed = FreshSeed();
-  auto in = RandomCoords(3000, 6, 10 * c.s_in, c.s_in, seed);
-  const uint32_t kv = c.K * c.K * c.K;
-  auto x = Random(in.size() * c.cin, seed + 1);
-  auto W = Random(uint64_t{kv} * c.cin * c.cout, seed + 2, -0.2f, 0.2f);
-  auto b = Random(c.cout, seed + 3);
-  std::vector<Coord> oc;
-  std::vector<float> of;
-  RunDevice(ctx, c, in, x, W, b, oc, of);
-  if (HasFatalFailure()) return;
+  ForEachBackend([&] {
+    const ConvCase c = GetParam();
+    const uint64_t seed = FreshSeed();
+    auto in = RandomCoords(3000, 6, 10 * c.s_in, c.s_in, seed);
+    const uint32_t kv = c.K * c.K * c.K;
+    auto x = Random(in.size() * c.cin, seed + 1);
+    auto W = Random(uint64_t{kv} * c.cin * c.cout, seed + 2, -0.2f, 0.2f);
+    auto b = Random(c.cout, seed + 3);
+    std::vector<Coord> oc;
+    std::vector<float> of;
+    RunDevice(ctx, c, in, x, W, b, oc, of);
+    if (HasFatalFailure()) return;
 
-  // CPU reference on the same coordinates.
-  const auto nbr = KernelMap::Reference(oc, in, c.K, int32_t(c.s_in));
-  std::vector<float> ref;
-  SparseConv::Reference(x, nbr, oc.size(), W, b, c.cin, c.cout, kv, false, ref);
-  EXPECT_TRUE(WithinRel(of, ref, 1e-5)) << "seed " << seed;
+    // CPU reference on the same coordinates.
+    const auto nbr = KernelMap::Reference(oc, in, c.K, int32_t(c.s_in));
+    std::vector<float> ref;
+    SparseConv::Reference(x, nbr, oc.size(), W, b, c.cin, c.cout, kv, false, ref);
+    EXPECT_TRUE(WithinRel(of, ref, 1e-5)) << "seed " << seed;
 
-  // PyTorch (tools/train/sparse.py) on the same inputs: same output coordinate set, same rows.
-  if (!TorchAvailable()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/sparse.py";
-  const std::string dir = RunTorch("conv",
-                                   {{"coords", {in.data(), in.size() * 16}},
-                                    {"feats", {x.data(), x.size() * 4}},
-                                    {"weight", {W.data(), W.size() * 4}},
-                                    {"bias", {b.data(), b.size() * 4}}},
-                                   std::to_string(c.K) + " " + std::to_string(c.stride == 2 ? 2 : 1) + " " +
-                                       std::to_string(c.s_in) + " " + std::to_string(c.cin) + " " +
-                                       std::to_string(c.cout));
-  auto tc = ReadRaw<Coord>(dir + "/out_coords");
-  auto tf = ReadRaw<float>(dir + "/out_feats");
-  ASSERT_EQ(tc.size(), oc.size());
-  std::map<Coord, size_t> row;
-  for (size_t i = 0; i < oc.size(); ++i) row[oc[i]] = i;
-  std::vector<float> mine(tf.size());
-  for (size_t i = 0; i < tc.size(); ++i) {
-    auto it = row.find(tc[i]);
-    ASSERT_NE(it, row.end()) << "torch output voxel missing on the device";
-    std::copy_n(&of[it->second * c.cout], c.cout, &mine[i * c.cout]);
-  }
-  EXPECT_TRUE(WithinRel(mine, tf, 1e-5)) << "seed " << seed;
-  std::filesystem::remove_all(dir);
+    // PyTorch (tools/train/sparse.py) on the same inputs: same output coordinate set, same rows.
+    if (!TorchAvailable()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/sparse.py";
+    const std::string dir = RunTorch("conv",
+                                     {{"coords", {in.data(), in.size() * 16}},
+                                      {"feats", {x.data(), x.size() * 4}},
+                                      {"weight", {W.data(), W.size() * 4}},
+                                      {"bias", {b.data(), b.size() * 4}}},
+                                     std::to_string(c.K) + " " + std::to_string(c.stride == 2 ? 2 : 1) + " " +
+                                         std::to_string(c.s_in) + " " + std::to_string(c.cin) + " " +
+                                         std::to_string(c.cout));
+    auto tc = ReadRaw<Coord>(dir + "/out_coords");
+    auto tf = ReadRaw<float>(dir + "/out_feats");
+    ASSERT_EQ(tc.size(), oc.size());
+    std::map<Coord, size_t> row;
+    for (size_t i = 0; i < oc.size(); ++i) row[oc[i]] = i;
+    std::vector<float> mine(tf.size());
+    for (size_t i = 0; i < tc.size(); ++i) {
+      auto it = row.find(tc[i]);
+      ASSERT_NE(it, row.end()) << "torch output voxel missing on the device";
+      std::copy_n(&of[it->second * c.cout], c.cout, &mine[i * c.cout]);
+    }
+    EXPECT_TRUE(WithinRel(mine, tf, 1e-5)) << "seed " << seed;
+    std::filesystem::remove_all(dir);
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, SparseConvTest,

@@ -117,27 +117,31 @@ bool HaveTorchModel() {
 }  // namespace
 
 TEST_F(DeviceTest, MatcherMatchesPyTorchRandomModel) {
-  if (!HaveTorchModel()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/model.py";
-  const std::string d = RandomModelDir();
-  ASSERT_FALSE(d.empty()) << "matcher_golden.py failed";
-  CheckParity(ctx, d + "/random.safetensors", d + "/random.golden.safetensors");
+  ForEachBackend([&] {
+    if (!HaveTorchModel()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/model.py";
+    const std::string d = RandomModelDir();
+    ASSERT_FALSE(d.empty()) << "matcher_golden.py failed";
+    CheckParity(ctx, d + "/random.safetensors", d + "/random.golden.safetensors");
+  });
 }
 
 TEST_F(DeviceTest, MatcherMatchesShippedGolden) {
-  const std::string models = std::string(POMONA_SOURCE_DIR) + "/models";
-  int n = 0;
-  if (std::filesystem::exists(models))
-    for (const auto& e : std::filesystem::directory_iterator(models)) {
-      const std::string p = e.path().string();
-      const std::string suffix = ".golden.safetensors";
-      if (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0) {
-        const std::string model = p.substr(0, p.size() - suffix.size()) + ".safetensors";
-        if (!std::filesystem::exists(model)) continue;
-        CheckParity(ctx, model, p);
-        ++n;
+  ForEachBackend([&] {
+    const std::string models = std::string(POMONA_SOURCE_DIR) + "/models";
+    int n = 0;
+    if (std::filesystem::exists(models))
+      for (const auto& e : std::filesystem::directory_iterator(models)) {
+        const std::string p = e.path().string();
+        const std::string suffix = ".golden.safetensors";
+        if (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0) {
+          const std::string model = p.substr(0, p.size() - suffix.size()) + ".safetensors";
+          if (!std::filesystem::exists(model)) continue;
+          CheckParity(ctx, model, p);
+          ++n;
+        }
       }
-    }
-  if (!n) GTEST_SKIP() << "no models/*.golden.safetensors yet";
+    if (!n) GTEST_SKIP() << "no models/*.golden.safetensors yet";
+  });
 }
 
 TEST_F(DeviceTest, MatcherRejectsMisfitTensorByName) {

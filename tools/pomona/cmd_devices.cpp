@@ -1,4 +1,4 @@
-// pomona devices [--json]: every Vulkan device with its capability record.
+// pomona devices [--json]: every Vulkan device and the native CPU backend, with capabilities.
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -13,8 +13,9 @@ int Devices(const std::vector<std::string>& args) {
   if (parsed.has("--help")) {
     std::printf(
         "usage: pomona devices [--json]\n"
-        "Lists every Vulkan device and its capabilities; '*' marks the one Pomona uses\n"
-        "(discrete GPU, then integrated, then virtual, then CPU; POMONA_DEVICE forces one).\n");
+        "Lists every Vulkan device and the native CPU backend (cpu-native) with their capabilities;\n"
+        "'*' marks the one Pomona uses (discrete GPU, then integrated, then virtual, then a Vulkan\n"
+        "CPU driver, then cpu-native; POMONA_DEVICE forces one, e.g. POMONA_DEVICE=cpu-native).\n");
     return 0;
   }
   if (!parsed.ok() || !parsed.positional().empty()) {
@@ -59,6 +60,11 @@ int Devices(const std::vector<std::string>& args) {
   for (const auto& c : listing->devices) {
     std::printf("%s [%u] %s (%s)\n", c.index == listing->selected ? "*" : " ", c.index, c.name.c_str(),
                 pomona::ToString(c.type));
+    if (c.type == pomona::DeviceType::kNative) {
+      std::printf("      %s: every op's native implementation on a thread pool, %.1f GiB host memory\n",
+                  c.driver.c_str(), double(c.device_local_bytes) / (1 << 30));
+      continue;
+    }
     std::printf("      Vulkan %s, driver %s\n", c.api_version.c_str(), c.driver.c_str());
     std::printf("      subgroup %u (min %u, max %u), fp16 %s, int8 %s, shared memory %u B\n", c.subgroup_size,
                 c.min_subgroup_size, c.max_subgroup_size, c.fp16 ? "yes" : "no", c.int8 ? "yes" : "no",
