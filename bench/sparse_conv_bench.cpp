@@ -4,6 +4,7 @@
 #include "bench/bench_util.h"
 #include "kernels/coord_hash.h"
 #include "kernels/sparse_conv.h"
+#include "runtime/thread_pool.h"
 
 namespace pomona::bench {
 namespace {
@@ -67,6 +68,35 @@ void BM_sparse_conv_cpu(benchmark::State& state) {
   state.counters["GFLOP/s_wall"] = benchmark::Counter(Flops(l) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_sparse_conv_cpu)->ArgName("layer")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The native CPU backend on every layer shape of the shipped encoder (16-32-64-128-256
+// channels), the two above among them (layers 4 and 5 here), in the same run as the reference.
+constexpr Layer kEncoder[] = {{1, 16, 27}, {16, 32, 8}, {32, 32, 27}, {64, 64, 27}, {128, 256, 8}, {256, 256, 27}};
+
+void BM_sparse_conv_native(benchmark::State& state) {
+  static std::shared_ptr<Context> ctx = [] {
+    ContextOptions o;
+    o.device = Context::kNativeName;
+    return Context::Create(o).value();
+  }();
+  const Layer l = kEncoder[state.range(0)];
+  auto x = Buffer::FromHost<float>(ctx, RandomVec(kRows * l.cin, 1)).value();
+  auto nbr = Buffer::FromHost<uint32_t>(ctx, RandomMap(kRows, l.kv, 2)).value();
+  const std::vector<uint32_t> count_words = {uint32_t(kRows), 0};
+  auto counts = Buffer::FromHost<uint32_t>(ctx, count_words).value();
+  auto out = Buffer::Create(ctx, kRows * l.cout * 4).value();
+  auto op = SparseConv::Create(ctx, l.cin, l.cout, l.kv, true).value();
+  op.SetWeights(RandomVec(uint64_t{l.kv} * l.cin * l.cout, 3, -0.1f, 0.1f), RandomVec(l.cout, 4)).value();
+  auto s = Stream::Create(ctx).value();
+  for (auto _ : state) {
+    s->Reset().value();
+    op.Record(*s, *x, *nbr, *counts, 0, kRows, *out);
+    s->Run().value();
+  }
+  state.counters["GFLOP/s_wall"] = benchmark::Counter(Flops(l) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = ctx->pool().size();
+}
+BENCHMARK(BM_sparse_conv_native)->ArgName("layer")->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace pomona::bench

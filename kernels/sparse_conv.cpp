@@ -12,6 +12,7 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   c.kv_ = kv;
   c.wg_ = tile.wg ? tile.wg : 64;
   c.relu_ = relu;
+  c.label_ = "sparse_conv_" + std::to_string(cin) + "x" + std::to_string(cout) + "k" + std::to_string(kv);
   c.rpt_ = tile.rows ? tile.rows : 8;
   const uint32_t cg = cout / 4;
   c.gpt_ = tile.groups ? tile.groups : (cg % 4 == 0 ? 4 : cg % 2 == 0 ? 2 : 1);

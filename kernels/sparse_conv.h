@@ -31,6 +31,7 @@ class SparseConv {
  private:
   void RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot, uint64_t max_out, Buffer& out) const;
   bool relu_ = false;
+  std::string label_;  // sparse_conv_<cin>x<cout>k<kv>: per-layer timings
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   std::shared_ptr<Buffer> w_, b_;

@@ -44,7 +44,7 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
       }
       if (relu) Y = Y.cwiseMax(0.f);
     });
-  }, "sparse_conv");
+  }, label_.c_str());
 }
 
 }  // namespace pomona
