@@ -7,10 +7,7 @@
 namespace pomona {
 namespace {
 
-struct Tap {
-  int dx, dy;
-  float w;
-};
+using Tap = Bilateral::Tap;
 
 // OpenCV's window: rows i = -r..r, columns j = -r..r, sqrt(i^2 + j^2) <= r, centre excluded.
 std::vector<Tap> MakeTaps(int radius, double sigma_space) {
@@ -121,6 +118,7 @@ Status Bilateral::Record(Stream& s, const Buffer& src, const Buffer& lut, const 
   POMONA_TRY(CheckImageBuffers("bilateral", w, h, count, {&src, &dst}));
   if (lut.bytes() < uint64_t(count) * kLutStride * 4 || scale.bytes() < uint64_t(count) * 4)
     return Fail("bilateral: colour tables smaller than " + std::to_string(count) + " images");
+  if (s.native()) return RecordNative(s, src, lut, scale, dst, w, h, count);
   const uint64_t per_group = uint64_t(wg_) * per_;
   POMONA_ASSIGN(const uint64_t imgs, ImagesPerDispatch(*ctx_, "bilateral", plane, per_group));
   for (uint64_t i0 = 0; i0 < count; i0 += imgs) {
@@ -137,18 +135,15 @@ Status Bilateral::Record(Stream& s, const Buffer& src, const Buffer& lut, const 
   return {};
 }
 
-void Bilateral::Reference(const float* src, float* dst, int w, int h, const BilateralParams& params) {
-  const int radius = RadiusOf(params);
-  const auto taps = MakeTaps(radius, params.sigma_space <= 0 ? 1 : params.sigma_space);
-  std::vector<float> lut(kBins + 2);
-  float scale = 0;
-  ImageTable(src, size_t(w) * h, params, lut.data(), &scale);
+// Rows [y0, y1) of one image with its colour table (the rule of the header comment).
+void Bilateral::FilterRows(const float* src, float* dst, int w, int h, int y0, int y1, const std::vector<Tap>& taps,
+                           const float* lut, float scale) {
   auto refl = [](int x, int n) {
     if (x < 0) x = -x;
     if (x >= n) x = 2 * n - 2 - x;
     return std::clamp(x, 0, n - 1);
   };
-  for (int y = 0; y < h; ++y)
+  for (int y = y0; y < y1; ++y)
     for (int x = 0; x < w; ++x) {
       const float v0 = src[y * w + x];
       float& out = dst[y * w + x];
@@ -167,6 +162,19 @@ void Bilateral::Reference(const float* src, float* dst, int w, int h, const Bila
       }
       out = (sum + v0) / (wsum + 1.f);
     }
+}
+
+void Bilateral::Reference(const float* src, float* dst, int w, int h, const BilateralParams& params) {
+  const int radius = RadiusOf(params);
+  const auto taps = MakeTaps(radius, params.sigma_space <= 0 ? 1 : params.sigma_space);
+  std::vector<float> lut(kBins + 2);
+  float scale = 0;
+  ImageTable(src, size_t(w) * h, params, lut.data(), &scale);
+  FilterRows(src, dst, w, h, 0, h, taps, lut.data(), scale);
+}
+
+std::vector<Bilateral::Tap> Bilateral::Taps() const {
+  return MakeTaps(radius_, params_.sigma_space <= 0 ? 1 : params_.sigma_space);
 }
 
 }  // namespace pomona

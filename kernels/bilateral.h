@@ -33,6 +33,10 @@ class Bilateral {
   static constexpr int kBins = 4096;
   static constexpr int kLutStride = 4112;  // floats per image in the LUT buffer (bins + 2, padded)
   static Result<Bilateral> Create(std::shared_ptr<Context> ctx, const BilateralParams& params = {});
+  struct Tap {  // one window offset and its spatial weight
+    int dx, dy;
+    float w;
+  };
   int radius() const { return radius_; }
 
   // Host: the colour tables of `count` images of w x h (from their valid pixels).
@@ -47,6 +51,11 @@ class Bilateral {
   static void Reference(const float* src, float* dst, int w, int h, const BilateralParams& params = {});
 
  private:
+  static void FilterRows(const float* src, float* dst, int w, int h, int y0, int y1, const std::vector<Tap>& taps,
+                         const float* lut, float scale);
+  std::vector<Tap> Taps() const;
+  Status RecordNative(Stream& s, const Buffer& src, const Buffer& lut, const Buffer& scale, Buffer& dst, uint32_t w,
+                      uint32_t h, uint32_t count) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   std::shared_ptr<Buffer> taps_;

@@ -17,6 +17,7 @@ Status Discontinuity::Record(Stream& s, const Buffer& in, Buffer& out, uint32_t 
                              float ratio) const {
   const uint64_t plane = uint64_t(w) * h;
   POMONA_TRY(CheckImageBuffers("discontinuity", w, h, count, {&in, &out}));
+  if (s.native()) return RecordNative(s, in, out, w, h, count, ratio);
   const uint64_t per_group = uint64_t(wg_) * per_;
   POMONA_ASSIGN(const uint64_t imgs, ImagesPerDispatch(*ctx_, "discontinuity", plane, per_group));
   for (uint64_t i0 = 0; i0 < count; i0 += imgs) {

@@ -26,6 +26,7 @@ class Discontinuity {
                         std::vector<uint8_t>* mask = nullptr);
 
  private:
+  Status RecordNative(Stream& s, const Buffer& in, Buffer& out, uint32_t w, uint32_t h, uint32_t count, float ratio) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t wg_ = 64, per_ = 4;

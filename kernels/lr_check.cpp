@@ -18,6 +18,7 @@ Status LrCheck::Record(Stream& s, const Buffer& left, const Buffer& right, Buffe
                        uint32_t count, float max_diff) const {
   const uint64_t plane = uint64_t(w) * h;
   POMONA_TRY(CheckImageBuffers("lr_check", w, h, count, {&left, &right, &out}));
+  if (s.native()) return RecordNative(s, left, right, out, w, h, count, max_diff);
   const uint64_t per_group = uint64_t(wg_) * per_;
   POMONA_ASSIGN(const uint64_t imgs, ImagesPerDispatch(*ctx_, "lr_check", plane, per_group));
   for (uint64_t i0 = 0; i0 < count; i0 += imgs) {

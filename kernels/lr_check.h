@@ -18,6 +18,7 @@ class LrCheck {
   static void Reference(const float* left, const float* right, float* out, int w, int h, float max_diff = 1.0f);
 
  private:
+  Status RecordNative(Stream& s, const Buffer& left, const Buffer& right, Buffer& out, uint32_t w, uint32_t h, uint32_t count, float max_diff) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t wg_ = 64, per_ = 16;

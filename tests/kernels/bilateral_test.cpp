@@ -37,18 +37,20 @@ class BilateralTest : public DeviceTest, public ::testing::WithParamInterface<st
 
 // Valid-only images: the shader is cv::bilateralFilter(CV_32F, 15, 1, 10) itself.
 TEST_P(BilateralTest, MatchesOpenCvOnValidImages) {
-  const auto [w, h] = GetParam();
-  const uint64_t seed = FreshSeed();
-  auto img = SyntheticDisparity(w, h, seed);
-  cv::Mat1f src(h, w, img.data()), ref;
-  cv::bilateralFilter(src, ref, 15, 1.0, 10.0);
-  auto out = RunGpu(ctx, img, w, h, 1);
-  std::vector<float> refv(ref.begin(), ref.end());
-  EXPECT_TRUE(WithinRel(out, refv, 1e-6)) << "seed " << seed;
-  EXPECT_LT(MaxDiff(out, refv, std::vector<bool>(out.size(), true)), 2e-4) << "seed " << seed;
-  std::vector<float> cpu(img.size());
-  Bilateral::Reference(img.data(), cpu.data(), w, h);
-  EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
+  ForEachBackend([&] {
+    const auto [w, h] = GetParam();
+    const uint64_t seed = FreshSeed();
+    auto img = SyntheticDisparity(w, h, seed);
+    cv::Mat1f src(h, w, img.data()), ref;
+    cv::bilateralFilter(src, ref, 15, 1.0, 10.0);
+    auto out = RunGpu(ctx, img, w, h, 1);
+    std::vector<float> refv(ref.begin(), ref.end());
+    EXPECT_TRUE(WithinRel(out, refv, 1e-6)) << "seed " << seed;
+    EXPECT_LT(MaxDiff(out, refv, std::vector<bool>(out.size(), true)), 2e-4) << "seed " << seed;
+    std::vector<float> cpu(img.size());
+    Bilateral::Reference(img.data(), cpu.data(), w, h);
+    EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, BilateralTest,
@@ -57,51 +59,55 @@ INSTANTIATE_TEST_SUITE_P(Sizes, BilateralTest,
 // Invalid pixels (0, < 0, NaN, inf): never contribute, stay 0. At valid pixels this is what
 // OpenCV computes when the invalid pixels are NaN.
 TEST_F(DeviceTest, BilateralInvalidPixelRule) {
-  const int w = 123, h = 77;
-  const uint64_t seed = FreshSeed();
-  auto img = SyntheticDisparity(w, h, seed, 0.2f);
-  auto out = RunGpu(ctx, img, w, h, 1);
-  std::vector<float> cpu(img.size());
-  Bilateral::Reference(img.data(), cpu.data(), w, h);
-  EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
-  cv::Mat1f nan_img(h, w);
-  std::vector<bool> valid(img.size());
-  for (size_t i = 0; i < img.size(); ++i) {
-    valid[i] = ValidDisparity(img[i]);
-    nan_img(int(i / w), int(i % w)) = valid[i] ? img[i] : std::numeric_limits<float>::quiet_NaN();
-  }
-  cv::Mat1f ref;
-  cv::bilateralFilter(nan_img, ref, 15, 1.0, 10.0);
-  std::vector<float> refv(ref.begin(), ref.end());
-  EXPECT_LT(MaxDiff(out, refv, valid), 2e-4) << "seed " << seed;
-  for (size_t i = 0; i < img.size(); ++i)
-    if (!valid[i]) ASSERT_EQ(out[i], 0.f) << "invalid pixel " << i << " was filled";
+  ForEachBackend([&] {
+    const int w = 123, h = 77;
+    const uint64_t seed = FreshSeed();
+    auto img = SyntheticDisparity(w, h, seed, 0.2f);
+    auto out = RunGpu(ctx, img, w, h, 1);
+    std::vector<float> cpu(img.size());
+    Bilateral::Reference(img.data(), cpu.data(), w, h);
+    EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
+    cv::Mat1f nan_img(h, w);
+    std::vector<bool> valid(img.size());
+    for (size_t i = 0; i < img.size(); ++i) {
+      valid[i] = ValidDisparity(img[i]);
+      nan_img(int(i / w), int(i % w)) = valid[i] ? img[i] : std::numeric_limits<float>::quiet_NaN();
+    }
+    cv::Mat1f ref;
+    cv::bilateralFilter(nan_img, ref, 15, 1.0, 10.0);
+    std::vector<float> refv(ref.begin(), ref.end());
+    EXPECT_LT(MaxDiff(out, refv, valid), 2e-4) << "seed " << seed;
+    for (size_t i = 0; i < img.size(); ++i)
+      if (!valid[i]) ASSERT_EQ(out[i], 0.f) << "invalid pixel " << i << " was filled";
+  });
 }
 
 // Three images of different ranges (one flat, copied as OpenCV does) in one dispatch.
 TEST_F(DeviceTest, BilateralBatchOneDispatch) {
-  const int w = 64, h = 48;
-  const uint64_t seed = FreshSeed();
-  std::vector<float> all;
-  for (int i = 0; i < 3; ++i) {
-    auto img = i == 1 ? std::vector<float>(size_t(w) * h, 42.5f) : SyntheticDisparity(w, h, seed + i, 0.05f);
-    all.insert(all.end(), img.begin(), img.end());
-  }
-  auto op = Bilateral::Create(ctx).value();
-  auto tables = op.Tables(all.data(), 3, w, h);
-  std::unique_ptr<Buffer> lut, scale;
-  ASSERT_TRUE(op.Upload(tables, lut, scale).ok());
-  auto src = Upload(ctx, all);
-  auto dst = PoisonedBuffer(ctx, all.size());
-  auto s = Stream::Create(ctx).value();
-  ASSERT_TRUE(op.Record(*s, *src, *lut, *scale, *dst, w, h, 3).ok());
-  EXPECT_EQ(s->dispatches(), 1u);
-  ASSERT_TRUE(s->Run().ok());
-  auto out = Download(*dst, all.size());
-  std::vector<float> ref(all.size());
-  for (int i = 0; i < 3; ++i) Bilateral::Reference(all.data() + i * w * h, ref.data() + i * w * h, w, h);
-  EXPECT_TRUE(WithinRel(out, ref, 1e-6)) << "seed " << seed;
-  for (int i = w * h; i < 2 * w * h; ++i) ASSERT_EQ(out[i], 42.5f);
+  ForEachBackend([&] {
+    const int w = 64, h = 48;
+    const uint64_t seed = FreshSeed();
+    std::vector<float> all;
+    for (int i = 0; i < 3; ++i) {
+      auto img = i == 1 ? std::vector<float>(size_t(w) * h, 42.5f) : SyntheticDisparity(w, h, seed + i, 0.05f);
+      all.insert(all.end(), img.begin(), img.end());
+    }
+    auto op = Bilateral::Create(ctx).value();
+    auto tables = op.Tables(all.data(), 3, w, h);
+    std::unique_ptr<Buffer> lut, scale;
+    ASSERT_TRUE(op.Upload(tables, lut, scale).ok());
+    auto src = Upload(ctx, all);
+    auto dst = PoisonedBuffer(ctx, all.size());
+    auto s = Stream::Create(ctx).value();
+    ASSERT_TRUE(op.Record(*s, *src, *lut, *scale, *dst, w, h, 3).ok());
+    EXPECT_EQ(s->dispatches(), 1u);
+    ASSERT_TRUE(s->Run().ok());
+    auto out = Download(*dst, all.size());
+    std::vector<float> ref(all.size());
+    for (int i = 0; i < 3; ++i) Bilateral::Reference(all.data() + i * w * h, ref.data() + i * w * h, w, h);
+    EXPECT_TRUE(WithinRel(out, ref, 1e-6)) << "seed " << seed;
+    for (int i = w * h; i < 2 * w * h; ++i) ASSERT_EQ(out[i], 42.5f);
+  });
 }
 
 TEST_F(DeviceTest, BilateralRejectsTinyImage) {
