@@ -28,6 +28,7 @@ uint64_t Compact::BlockCount(uint64_t capacity) const {
 }
 
 void Compact::Record(Stream& s, const CompactArgs& a) const {
+  if (s.native()) return RecordNative(s, a);
   const uint32_t nb = static_cast<uint32_t>(BlockCount(a.capacity));
   const CompactPush push{a.in_slot, a.out_slot, a.n, nb};
   const Buffer& sf = channels_ && a.src_feat ? *a.src_feat : *dummy_;

@@ -37,6 +37,7 @@ class Compact {
                             std::vector<float>& dst_feat, std::vector<uint32_t>& ranks);
 
  private:
+  void RecordNative(Stream& s, const CompactArgs& a) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> sums_, scan_, scatter_;
   std::shared_ptr<Buffer> dummy_;

@@ -15,6 +15,7 @@ Result<ConvTranspose> ConvTranspose::Create(std::shared_ptr<Context> ctx, uint32
   c.ctx_ = ctx;
   c.cin_ = cin;
   c.cout_ = cout;
+  c.relu_ = relu;
   POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, {"conv_transpose", 7, 12, {c.wg_, cin, cout, relu ? 1u : 0u}}));
   return c;
 }
@@ -31,6 +32,7 @@ Status ConvTranspose::SetWeights(const std::vector<float>& W, const std::vector<
 void ConvTranspose::Record(Stream& s, const Buffer& x, const Buffer& in_coords, Buffer& counts, uint32_t in_slot,
                            uint64_t max_in, int32_t out_stride, uint32_t out_slot, Buffer& out,
                            Buffer& out_coords) const {
+  if (s.native()) return RecordNative(s, x, in_coords, counts, in_slot, max_in, out_stride, out_slot, out, out_coords);
   const CtPush push{in_slot, out_slot, out_stride};
   const Grid g = SplitGroups(DispatchGroups(std::max<uint64_t>(max_in, 1) * (cout_ / 4), wg_, 1));
   s.Dispatch(*kernel_, {x, in_coords, *w_, *b_, out, out_coords, counts}, push, g.x, g.y, 1, "conv_transpose");

@@ -21,6 +21,8 @@ class ConvTranspose {
                         bool relu, std::vector<float>& out, std::vector<Coord>& out_coords);
 
  private:
+  void RecordNative(Stream& s, const Buffer& x, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, uint64_t max_in, int32_t out_stride, uint32_t out_slot, Buffer& out, Buffer& out_coords) const;
+  bool relu_ = false;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   std::shared_ptr<Buffer> w_, b_;

@@ -27,8 +27,12 @@ Status Prune::SetWeights(const std::vector<float>& w, float c) {
 
 void Prune::Record(Stream& s, const Buffer& x, const Buffer& coords, Buffer& counts, uint32_t in_slot,
                    uint32_t out_slot, Buffer& logits, Buffer& out_coords, Buffer& out_feat) const {
-  const Grid g = SplitGroups(DispatchGroups(max_in_, wg_, per_));
-  s.Dispatch(*kernel_, {x, *w_, logits, *flags_, counts}, in_slot, g.x, g.y, 1, "prune_classify");
+  if (s.native()) {
+    RecordClassifyNative(s, x, counts, in_slot, logits);
+  } else {
+    const Grid g = SplitGroups(DispatchGroups(max_in_, wg_, per_));
+    s.Dispatch(*kernel_, {x, *w_, logits, *flags_, counts}, in_slot, g.x, g.y, 1, "prune_classify");
+  }
   CompactArgs a;
   a.flags = flags_.get();
   a.counts = &counts;

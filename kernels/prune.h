@@ -22,6 +22,7 @@ class Prune {
                             std::vector<float>& out_feat);
 
  private:
+  void RecordClassifyNative(Stream& s, const Buffer& x, const Buffer& counts, uint32_t in_slot, Buffer& logits) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   std::shared_ptr<Compact> compact_;

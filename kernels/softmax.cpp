@@ -12,11 +12,13 @@ Result<Softmax> Softmax::Create(std::shared_ptr<Context> ctx, uint32_t D, bool l
   Softmax op;
   op.ctx_ = ctx;
   op.d_ = D;
+  op.log_ = log;
   POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"softmax", 2, 4, {op.wg_, D, log ? 1u : 0u}}));
   return op;
 }
 
 void Softmax::Record(Stream& s, BufferView x, BufferView y, uint64_t rows) const {
+  if (s.native()) return RecordNative(s, x, y, rows);
   const uint64_t max_rows = uint64_t{ctx_->caps().max_workgroup_count[0]} * wg_;
   ForEachRowChunk(*ctx_, rows, d_, max_rows, [&](uint64_t r0, uint64_t n) {
     const uint64_t off = r0 * d_ * 4, len = n * d_ * 4;

@@ -15,6 +15,8 @@ class Softmax {
   static void Reference(const float* x, float* y, uint64_t rows, uint32_t D, bool log = false);
 
  private:
+  void RecordNative(Stream& s, BufferView x, BufferView y, uint64_t rows) const;
+  bool log_ = false;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t d_ = 0, wg_ = 64;

@@ -21,9 +21,11 @@ double RunSoftmax(const std::shared_ptr<Context>& ctx, uint64_t rows, uint32_t D
 }
 
 TEST_P(SoftmaxTest, MatchesReference) {
-  auto [rows, D, log] = GetParam();
-  const uint64_t seed = FreshSeed();
-  EXPECT_TRUE(ErrorWithin(RunSoftmax(ctx, rows, D, log, seed), 1e-5)) << "seed " << seed;
+  ForEachBackend([&] {
+    auto [rows, D, log] = GetParam();
+    const uint64_t seed = FreshSeed();
+    EXPECT_TRUE(ErrorWithin(RunSoftmax(ctx, rows, D, log, seed), 1e-5)) << "seed " << seed;
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, SoftmaxTest,
