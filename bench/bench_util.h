@@ -14,9 +14,12 @@
 
 namespace pomona::bench {
 
+// The Vulkan device (the shaders' side of every bench); POMONA_DEVICE picks another.
 inline std::shared_ptr<Context> BenchContext() {
   static std::shared_ptr<Context> ctx = [] {
-    auto r = Context::Create();
+    ContextOptions o;
+    o.vulkan = true;
+    auto r = Context::Create(o);
     if (!r.ok()) {
       std::fprintf(stderr, "pomona_bench: %s\n", r.error().c_str());
       std::exit(2);

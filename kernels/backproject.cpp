@@ -22,6 +22,7 @@ Status Backproject::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer&
   const uint64_t per_group = uint64_t(wg_) * per_;
   const uint32_t n = L.slots;
   if (n == 0) return {};
+  if (s.native()) return RecordNative(s, L, pix, disp, pts);
   s.Dispatch(*kernel_, {BufferView(*L.images), BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pix),
                         BufferView(disp), BufferView(pts)},
              n, static_cast<uint32_t>((n + per_group - 1) / per_group), 1, 1, "backproject");

@@ -20,6 +20,7 @@ class Backproject {
   static bool Reference(const CloudImageGpu& cam, float d, uint32_t pixel, float xyz[3]);
 
  private:
+  Status RecordNative(Stream& s, const CloudLayoutBuffers& L, const Buffer& pix, const Buffer& disp, Buffer& pts) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t wg_ = 64, per_ = 16;

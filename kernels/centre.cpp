@@ -18,6 +18,7 @@ Status Centre::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts,
   if (out_pts.bytes() < L.slots * 16ull || out_inst.bytes() < L.slots * 4ull || seg_out.bytes() < L.nsegs * 16ull ||
       image_out.bytes() < L.nimages * 16ull)
     return Fail("centre: buffers smaller than the layout");
+  if (s.native()) return RecordNative(s, L, pts, keep, kept, out_pts, out_inst, seg_out, image_out);
   struct {
     uint32_t nimages, min_points;
   } push{L.nimages, min_points_};

@@ -33,6 +33,8 @@ class Centre {
                                const float* pts4, const uint32_t* keep, uint32_t min_points);
 
  private:
+  Status RecordNative(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts, const Buffer& keep, const Buffer& kept,
+                      Buffer& out_pts, Buffer& out_inst, Buffer& seg_out, Buffer& image_out) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t min_points_ = 50;

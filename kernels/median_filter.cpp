@@ -20,6 +20,7 @@ Status MedianFilter::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer
   if (L.nsegs > ctx_->caps().max_workgroup_count[0]) return Fail("median_filter: too many segments for one dispatch");
   if (kept.bytes() < L.nsegs * 4ull || medians.bytes() < L.nsegs * 16ull || keep_out.bytes() < L.slots * 4ull)
     return Fail("median_filter: buffers smaller than the layout");
+  if (s.native()) return RecordNative(s, L, pts, counts, keep_in, keep_out, kept, medians);
   struct {
     uint32_t nseg;
     float r2;

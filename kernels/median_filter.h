@@ -24,6 +24,8 @@ class MedianFilter {
                                         std::array<float, 3>* median = nullptr);
 
  private:
+  Status RecordNative(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts, const Buffer& counts,
+                      const Buffer& keep_in, Buffer& keep_out, Buffer& kept, Buffer& medians) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   float r2_ = 0;

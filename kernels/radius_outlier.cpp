@@ -17,6 +17,7 @@ Result<RadiusOutlier> RadiusOutlier::Create(std::shared_ptr<Context> ctx, double
   op.ctx_ = ctx;
   op.r2_ = Threshold(radius);
   op.need_ = static_cast<uint32_t>(min_neighbours) + 1;
+  op.radius_ = radius, op.min_neighbours_ = min_neighbours;
   POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"radius_outlier", 5, 12, {op.wg_, op.per_}}));
   return op;
 }
@@ -27,6 +28,7 @@ Status RadiusOutlier::Record(Stream& s, const CloudLayoutBuffers& L, const Buffe
   if (pts.bytes() < uint64_t(L.slots) * 16 || keep.bytes() < uint64_t(L.slots) * 4 || counts.bytes() < L.nsegs * 4ull)
     return Fail("radius_outlier: buffers smaller than the layout");
   if (L.slots == 0) return {};
+  if (s.native()) return RecordNative(s, L, pts, counts, keep);
   const uint64_t per_group = uint64_t(wg_) * per_;
   struct {
     uint32_t n;

@@ -24,10 +24,13 @@ class RadiusOutlier {
   static std::vector<uint8_t> Reference(const float* pts4, size_t n, double radius, int min_neighbours);
 
  private:
+  Status RecordNative(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts, const Buffer& counts, Buffer& keep) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   float r2_ = 0;
   uint32_t need_ = 21;
+  double radius_ = 0.002;  // as given to Create, for the native path's Reference
+  int min_neighbours_ = 20;
   uint32_t wg_ = 64, per_ = 2;
 };
 

@@ -37,6 +37,7 @@ Status VoxelGrid::Record(Stream& s, const CloudLayoutBuffers& L, VoxelWorkspace&
       counts.bytes() < uint64_t(L.nsegs) * 4)
     return Fail("voxel_grid: buffers smaller than the layout");
   if (L.nsegs == 0 || L.slots == 0) return {};
+  if (s.native()) return RecordNative(s, L, ws, pts_in, pts_out, counts);
   if (L.nsegs > ctx_->caps().max_workgroup_count[0]) return Fail("voxel_grid: too many segments for one dispatch");
   const uint64_t per_group = uint64_t(wg_) * per_;
   const uint32_t n = L.slots, groups = static_cast<uint32_t>((n + per_group - 1) / per_group);

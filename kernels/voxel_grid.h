@@ -39,6 +39,8 @@ class VoxelGrid {
   static std::vector<Voxel> Reference(const float* pts4, size_t n, float leaf, bool* overflow = nullptr);
 
  private:
+  Status RecordNative(Stream& s, const CloudLayoutBuffers& L, VoxelWorkspace& ws, const Buffer& pts_in, Buffer& pts_out,
+                      Buffer& counts) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> bounds_, insert_, compact_;
   float inv_ = 2000.f;

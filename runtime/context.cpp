@@ -64,16 +64,15 @@ DeviceType TypeOf(VkPhysicalDeviceType t) {
   }
 }
 
-// Higher is better: discrete, integrated, virtual, Vulkan CPU driver, then the native CPU
-// backend, which is picked by default only where no Vulkan device exists until every op has a
-// native implementation (POMONA_DEVICE=cpu-native picks it anywhere).
+// Higher is better: a GPU (discrete, integrated, virtual), then the native CPU backend, then a
+// Vulkan CPU driver (lavapipe: one thread, scalarised gathers, a correctness device).
 int Preference(DeviceType t) {
   switch (t) {
     case DeviceType::kDiscrete: return 5;
     case DeviceType::kIntegrated: return 4;
     case DeviceType::kVirtual: return 3;
-    case DeviceType::kCpu: return 2;
-    case DeviceType::kNative: return 1;
+    case DeviceType::kNative: return 2;
+    case DeviceType::kCpu: return 1;
     default: return 0;
   }
 }
@@ -261,7 +260,7 @@ Result<InstanceBundle> MakeInstance(bool validation, const VkDebugUtilsMessenger
   return b;
 }
 
-Result<uint32_t> Select(const std::vector<Capabilities>& caps, const std::string& want) {
+Result<uint32_t> Select(const std::vector<Capabilities>& caps, const std::string& want, bool vulkan_only) {
   if (!want.empty()) {
     bool numeric = std::all_of(want.begin(), want.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
     if (numeric) {
@@ -277,9 +276,12 @@ Result<uint32_t> Select(const std::vector<Capabilities>& caps, const std::string
       return Fail(std::string(kNoDriverHint) + "; POMONA_DEVICE=" + want + " asks for one");
     return Fail("POMONA_DEVICE=" + want + ": no device's name contains it (see `pomona devices`)");
   }
+  auto rank = [&](const Capabilities& c) {
+    return vulkan_only && c.type == DeviceType::kNative ? -1 : Preference(c.type);
+  };
   uint32_t best = 0;
   for (const auto& c : caps)
-    if (Preference(c.type) > Preference(caps[best].type)) best = c.index;
+    if (rank(c) > rank(caps[best])) best = c.index;
   return best;
 }
 
@@ -314,7 +316,7 @@ Result<Context::Listing> Context::ListDevices(const ContextOptions& options) {
     vkDestroyInstance(b->instance, nullptr);
   }
   out.devices.push_back(NativeCapabilities(uint32_t(out.devices.size()), NativeThreads(options.threads)));
-  POMONA_ASSIGN(out.selected, Select(out.devices, WantedDevice(options)));
+  POMONA_ASSIGN(out.selected, Select(out.devices, WantedDevice(options), options.vulkan));
   return out;
 }
 

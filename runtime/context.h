@@ -54,6 +54,9 @@ struct ContextOptions {
   int staged = -1;
   // Threads of the native CPU backend; 0 reads $POMONA_THREADS, then the machine's cores.
   unsigned threads = 0;
+  // Pick the best Vulkan device even where the native backend ranks higher (shader tests and
+  // benches); an explicit device or $POMONA_DEVICE still wins.
+  bool vulkan = false;
 };
 
 class ThreadPool;

@@ -44,15 +44,19 @@ TEST(Cli, DevicesJsonListsTypesAndOneSelected) {
   auto j = nlohmann::json::parse(r.out.substr(r.out.find('[')));
   ASSERT_TRUE(j.is_array());
   ASSERT_FALSE(j.empty());
-  int selected = 0;
+  int selected = 0, natives = 0;
   for (const auto& d : j) {
     for (const char* key : {"index", "name", "type", "subgroup_size", "selected"}) EXPECT_TRUE(d.contains(key)) << key;
     const std::string t = d["type"];
-    EXPECT_TRUE(t == "discrete" || t == "integrated" || t == "virtual" || t == "cpu" || t == "other") << t;
+    EXPECT_TRUE(t == "discrete" || t == "integrated" || t == "virtual" || t == "cpu" || t == "cpu-native" ||
+                t == "other")
+        << t;
     selected += d["selected"].get<bool>();
+    natives += t == "cpu-native";
     if (d["name"].get<std::string>().find("llvmpipe") != std::string::npos) EXPECT_EQ(t, "cpu");
   }
   EXPECT_EQ(selected, 1);
+  EXPECT_EQ(natives, 1);  // the native CPU backend is always listed
 }
 
 TEST(Cli, ForcedDeviceThatDoesNotExistFailsClearly) {

@@ -11,9 +11,15 @@
 
 namespace pomona::test {
 
+ContextOptions VulkanOptions() {
+  ContextOptions o;
+  o.vulkan = true;
+  return o;
+}
+
 std::shared_ptr<Context> SharedContext() {
   static std::shared_ptr<Context> ctx = [] {
-    auto r = Context::Create();
+    auto r = Context::Create(VulkanOptions());
     if (!r.ok()) {
       std::fprintf(stderr, "cannot create a Vulkan context: %s\n", r.error().c_str());
       std::exit(2);
@@ -24,7 +30,7 @@ std::shared_ptr<Context> SharedContext() {
 }
 
 std::shared_ptr<Context> SmallRangeContext(uint64_t range_bytes) {
-  ContextOptions o;
+  ContextOptions o = VulkanOptions();
   o.storage_range_limit = range_bytes;
   auto r = Context::Create(o);
   if (!r.ok()) {

@@ -19,7 +19,11 @@
 
 namespace pomona::test {
 
-// The process-wide context (created on first use; validation per $POMONA_VALIDATION).
+// Options that pick the best Vulkan device (the shader side of every op test), unless
+// $POMONA_DEVICE names another.
+ContextOptions VulkanOptions();
+
+// The process-wide Vulkan context (created on first use; validation per $POMONA_VALIDATION).
 std::shared_ptr<Context> SharedContext();
 
 // The native CPU backend (2 threads whatever the machine, so thread splits are exercised).

@@ -52,7 +52,7 @@ while [[ $# -gt 0 ]]; do
     -n) RUNS=$2; shift 2 ;;
     -j) JOBS=$2; shift 2 ;;
     --no-build) DO_BUILD=0; shift ;;
-    -h|--help) sed -n '2,30p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
     *)
       is_reader "$1" || { echo "fuzz.sh: unknown reader '$1' (known: ${ALL_READERS[*]})" >&2; exit 2; }
       READERS+=("$1"); shift ;;
@@ -128,5 +128,5 @@ for r in "${READERS[@]}"; do
     grep -m3 -E 'ERROR:|runtime error:|==ERROR|Test unit written' "$log" | sed 's/^/    /' || true
   fi
 done
-echo "corpus: $(du -sh "$ROOT/tests/fuzz/corpus" | cut -f1) in $(find "$ROOT/tests/fuzz/corpus" -type f | wc -l) files; logs in $BUILD/fuzz-logs"
+echo "corpus: $(du -sh --apparent-size "$ROOT/tests/fuzz/corpus" | cut -f1) in $(find "$ROOT/tests/fuzz/corpus" -type f | wc -l) files; logs in $BUILD/fuzz-logs"
 exit $status

@@ -7,11 +7,14 @@
 #include <string>
 
 #include "pipeline/assoc/associator.h"
+#include "runtime/context.h"
 #include "runtime/result.h"
 
 namespace pomona {
 
 Result<std::string> ResolveModelPath(const std::string& model, const std::string& ablation);
-Result<std::unique_ptr<Associator>> MakeTransformerAssociator(const std::string& model, const std::string& ablation);
+// ctx: the caller's device context (null: one is made).
+Result<std::unique_ptr<Associator>> MakeTransformerAssociator(const std::string& model, const std::string& ablation,
+                                                              std::shared_ptr<Context> ctx = nullptr);
 
 }  // namespace pomona

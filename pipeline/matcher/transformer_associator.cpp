@@ -68,9 +68,12 @@ class TransformerAssociator : public Associator {
 
 }  // namespace
 
-Result<std::unique_ptr<Associator>> MakeTransformerAssociator(const std::string& model, const std::string& ablation) {
+Result<std::unique_ptr<Associator>> MakeTransformerAssociator(const std::string& model, const std::string& ablation,
+                                                              std::shared_ptr<Context> ctx) {
   POMONA_ASSIGN(std::string path, ResolveModelPath(model, ablation));
-  POMONA_ASSIGN(auto ctx, Context::Create());
+  if (!ctx) {
+    POMONA_ASSIGN(ctx, Context::Create());
+  }
   POMONA_ASSIGN(auto m, Matcher::Load(ctx, path));
   return std::unique_ptr<Associator>(new TransformerAssociator(std::move(m)));
 }

@@ -42,61 +42,67 @@ std::vector<float> RunGpu(const std::shared_ptr<Context>& ctx, const SegmentedPo
 }  // namespace
 
 TEST_F(DeviceTest, VoxelGridMatchesPclOnRandomFruitlets) {
-  const uint64_t seed = FreshSeed();
-  auto data = RandomSegments(seed, {{2500, 30, 900}, {4000, 1}}, 0.05f);
-  CloudLayout L;
-  std::vector<uint32_t> counts;
-  auto got = RunGpu(ctx, data, L, counts);
-  for (size_t j = 0; j < counts.size(); ++j) {
-    const auto& sg = L.segs[j];
-    auto ref = PclVoxels(data.pts4.data() + 4 * sg.start, sg.capacity, 0.0005f);
-    ASSERT_EQ(counts[j], ref.size()) << "segment " << j << " seed " << seed;
-    ExpectSameVoxels(got.data() + 4 * sg.start, counts[j], ref, 1e-6f);
-  }
+  ForEachBackend([&] {
+    const uint64_t seed = FreshSeed();
+    auto data = RandomSegments(seed, {{2500, 30, 900}, {4000, 1}}, 0.05f);
+    CloudLayout L;
+    std::vector<uint32_t> counts;
+    auto got = RunGpu(ctx, data, L, counts);
+    for (size_t j = 0; j < counts.size(); ++j) {
+      const auto& sg = L.segs[j];
+      auto ref = PclVoxels(data.pts4.data() + 4 * sg.start, sg.capacity, 0.0005f);
+      ASSERT_EQ(counts[j], ref.size()) << "segment " << j << " seed " << seed;
+      ExpectSameVoxels(got.data() + 4 * sg.start, counts[j], ref, 1e-6f);
+    }
+  });
 }
 
 // Tie rule: points exactly on voxel boundaries (x = k * leaf in float and its neighbours one
 // ulp away) land in the voxel PCL puts them in: floor(x * (1.0f / leaf)).
 TEST_F(DeviceTest, VoxelGridBoundaryTiesMatchPcl) {
-  const float leaf = 0.0005f;
-  SegmentedPoints data;
-  data.segs_per_image = {1};
-  std::mt19937_64 rng(FreshSeed());
-  std::uniform_int_distribution<int> k(400, 900);
-  for (int i = 0; i < 600; ++i) {
-    float b[3];
-    for (auto& c : b) c = float(k(rng)) * leaf;
-    const int mode = i % 3;
-    for (auto& c : b) c = mode == 0 ? c : (mode == 1 ? std::nextafter(c, 1.f) : std::nextafter(c, 0.f));
-    data.pts4.insert(data.pts4.end(), {b[0], b[1] * 0.5f, b[2], 1.f});
-  }
-  data.capacity = {600};
-  data.ids = {1};
-  CloudLayout L;
-  std::vector<uint32_t> counts;
-  auto got = RunGpu(ctx, data, L, counts);
-  auto ref = PclVoxels(data.pts4.data(), 600, leaf);
-  ASSERT_EQ(counts[0], ref.size());
-  // Centroids: a GPU may sum in another order or fused; 5e-7 m is ~16 ulp at these 0.45 m coordinates.
-  ExpectSameVoxels(got.data(), counts[0], ref, 5e-7f);
+  ForEachBackend([&] {
+    const float leaf = 0.0005f;
+    SegmentedPoints data;
+    data.segs_per_image = {1};
+    std::mt19937_64 rng(FreshSeed());
+    std::uniform_int_distribution<int> k(400, 900);
+    for (int i = 0; i < 600; ++i) {
+      float b[3];
+      for (auto& c : b) c = float(k(rng)) * leaf;
+      const int mode = i % 3;
+      for (auto& c : b) c = mode == 0 ? c : (mode == 1 ? std::nextafter(c, 1.f) : std::nextafter(c, 0.f));
+      data.pts4.insert(data.pts4.end(), {b[0], b[1] * 0.5f, b[2], 1.f});
+    }
+    data.capacity = {600};
+    data.ids = {1};
+    CloudLayout L;
+    std::vector<uint32_t> counts;
+    auto got = RunGpu(ctx, data, L, counts);
+    auto ref = PclVoxels(data.pts4.data(), 600, leaf);
+    ASSERT_EQ(counts[0], ref.size());
+    // Centroids: a GPU may sum in another order or fused; 5e-7 m is ~16 ulp at these 0.45 m coordinates.
+    ExpectSameVoxels(got.data(), counts[0], ref, 5e-7f);
+  });
 }
 
 // PCL passes a cloud through unchanged when its index range overflows int32; so does the shader.
 TEST_F(DeviceTest, VoxelGridOverflowPassesThroughLikePcl) {
-  SegmentedPoints data;
-  data.segs_per_image = {1};
-  std::mt19937_64 rng(FreshSeed());
-  std::uniform_real_distribution<float> u(-2.f, 2.f);
-  for (int i = 0; i < 300; ++i) data.pts4.insert(data.pts4.end(), {u(rng), u(rng), 2.f + u(rng), 1.f});
-  data.capacity = {300};
-  data.ids = {1};
-  CloudLayout L;
-  std::vector<uint32_t> counts;
-  auto got = RunGpu(ctx, data, L, counts);
-  auto ref = PclVoxels(data.pts4.data(), 300, 0.0005f);
-  ASSERT_EQ(ref.size(), 300u);
-  ASSERT_EQ(counts[0], 300u);
-  ExpectSameVoxels(got.data(), counts[0], ref, 0.f);
+  ForEachBackend([&] {
+    SegmentedPoints data;
+    data.segs_per_image = {1};
+    std::mt19937_64 rng(FreshSeed());
+    std::uniform_real_distribution<float> u(-2.f, 2.f);
+    for (int i = 0; i < 300; ++i) data.pts4.insert(data.pts4.end(), {u(rng), u(rng), 2.f + u(rng), 1.f});
+    data.capacity = {300};
+    data.ids = {1};
+    CloudLayout L;
+    std::vector<uint32_t> counts;
+    auto got = RunGpu(ctx, data, L, counts);
+    auto ref = PclVoxels(data.pts4.data(), 300, 0.0005f);
+    ASSERT_EQ(ref.size(), 300u);
+    ASSERT_EQ(counts[0], 300u);
+    ExpectSameVoxels(got.data(), counts[0], ref, 0.f);
+  });
 }
 
 }  // namespace pomona::test

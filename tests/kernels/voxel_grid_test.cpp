@@ -7,25 +7,56 @@
 namespace pomona::test {
 
 TEST_F(DeviceTest, VoxelGridMatchesReferenceForABatch) {
+  ForEachBackend([&] {
+    const uint64_t seed = FreshSeed();
+    auto data = RandomSegments(seed, {{1500, 40, 1}, {3000}, {0, 700}}, 0.1f);
+    CloudLayout L = CloudLayout::Build(data.segs_per_image, data.capacity, data.ids);
+    auto LB = CloudLayoutBuffers::Upload(ctx, L).value();
+    auto op = VoxelGrid::Create(ctx).value();
+    auto ws = op.MakeWorkspace(LB).value();
+    auto in = Upload(ctx, data.pts4);
+    auto out = PoisonedBuffer(ctx, L.slots * 4), counts = PoisonedBuffer(ctx, LB.nsegs);
+    auto s = Stream::Create(ctx).value();
+    ASSERT_TRUE(op.Record(*s, LB, ws, *in, *out, *counts).ok());
+    EXPECT_EQ(s->dispatches(), ctx->native() ? 1u : 3u);  // native: one host task
+    ASSERT_TRUE(s->Run().ok());
+    auto got = Download(*out, L.slots * 4);
+    auto cnt = ReadVec<uint32_t>(*counts, LB.nsegs);
+    for (uint32_t j = 0; j < LB.nsegs; ++j) {
+      const auto& sg = L.segs[j];
+      auto ref = VoxelGrid::Reference(data.pts4.data() + 4 * sg.start, sg.capacity, 0.0005f);
+      ASSERT_EQ(cnt[j], ref.size()) << "segment " << j << " seed " << seed;
+      ExpectSameVoxels(got.data() + 4 * sg.start, cnt[j], ref, 1e-6f);
+    }
+  });
+}
+
+// The native CPU backend writes the same voxels as the Vulkan device, slot for slot: each
+// segment's voxels in its first slots, ordered by the first slot of each voxel.
+TEST_F(DeviceTest, VoxelGridNativeMatchesVulkanSlotForSlot) {
   const uint64_t seed = FreshSeed();
-  auto data = RandomSegments(seed, {{1500, 40, 1}, {3000}, {0, 700}}, 0.1f);
+  auto data = RandomSegments(seed, {{2000, 3, 0}, {900, 4000}}, 0.1f);
   CloudLayout L = CloudLayout::Build(data.segs_per_image, data.capacity, data.ids);
-  auto LB = CloudLayoutBuffers::Upload(ctx, L).value();
-  auto op = VoxelGrid::Create(ctx).value();
-  auto ws = op.MakeWorkspace(LB).value();
-  auto in = Upload(ctx, data.pts4);
-  auto out = PoisonedBuffer(ctx, L.slots * 4), counts = PoisonedBuffer(ctx, LB.nsegs);
-  auto s = Stream::Create(ctx).value();
-  ASSERT_TRUE(op.Record(*s, LB, ws, *in, *out, *counts).ok());
-  EXPECT_EQ(s->dispatches(), 3u);
-  ASSERT_TRUE(s->Run().ok());
-  auto got = Download(*out, L.slots * 4);
-  auto cnt = ReadVec<uint32_t>(*counts, LB.nsegs);
-  for (uint32_t j = 0; j < LB.nsegs; ++j) {
-    const auto& sg = L.segs[j];
-    auto ref = VoxelGrid::Reference(data.pts4.data() + 4 * sg.start, sg.capacity, 0.0005f);
-    ASSERT_EQ(cnt[j], ref.size()) << "segment " << j << " seed " << seed;
-    ExpectSameVoxels(got.data() + 4 * sg.start, cnt[j], ref, 1e-6f);
+  std::vector<std::vector<float>> out;
+  std::vector<std::vector<uint32_t>> cnt;
+  for (const auto& c : {SharedContext(), NativeContext()}) {
+    auto LB = CloudLayoutBuffers::Upload(c, L).value();
+    auto op = VoxelGrid::Create(c).value();
+    auto ws = op.MakeWorkspace(LB).value();
+    auto in = Upload(c, data.pts4);
+    auto o = PoisonedBuffer(c, L.slots * 4), counts = PoisonedBuffer(c, LB.nsegs);
+    auto s = Stream::Create(c).value();
+    ASSERT_TRUE(op.Record(*s, LB, ws, *in, *o, *counts).ok());
+    ASSERT_TRUE(s->Run().ok());
+    out.push_back(Download(*o, L.slots * 4));
+    cnt.push_back(ReadVec<uint32_t>(*counts, L.segs.size()));
+  }
+  for (uint32_t j = 0; j < L.segs.size(); ++j) {
+    ASSERT_EQ(cnt[1][j], cnt[0][j]) << "segment " << j << " seed " << seed;
+    for (uint32_t k = 0; k < 4 * cnt[0][j]; ++k) {
+      const size_t i = 4 * size_t(L.segs[j].start) + k;
+      ASSERT_NEAR(out[1][i], out[0][i], 1e-7f) << "segment " << j << " voxel " << k / 4 << " seed " << seed;
+    }
   }
 }
 

@@ -55,7 +55,7 @@ TEST(MemoryTypes, SharedMemoryDevicesMapStorageBuffers) {
 class StagedTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ContextOptions o;
+    ContextOptions o = VulkanOptions();
     o.staged = 1;
     auto r = Context::Create(o);
     ASSERT_TRUE(r.ok()) << r.error();

@@ -21,13 +21,14 @@ TEST(Context, ListsDevicesAndSelectsOne) {
   }
 }
 
-TEST(Context, PrefersDiscreteThenIntegratedThenVirtualThenCpu) {
+TEST(Context, PrefersGpusThenNativeCpuThenLavapipe) {
   auto l = Context::ListDevices().value();
   auto rank = [](DeviceType t) {
     switch (t) {
-      case DeviceType::kDiscrete: return 4;
-      case DeviceType::kIntegrated: return 3;
-      case DeviceType::kVirtual: return 2;
+      case DeviceType::kDiscrete: return 5;
+      case DeviceType::kIntegrated: return 4;
+      case DeviceType::kVirtual: return 3;
+      case DeviceType::kNative: return 2;
       case DeviceType::kCpu: return 1;
       default: return 0;
     }

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/assoc/associator.h"
+#include "pipeline/methods/methods.h"
 #include "runtime/result.h"
 
 namespace pomona::cli {

@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "pipeline/assoc/associator.h"
+#include "pipeline/methods/methods.h"
 #include "pipeline/assoc/capture_cluster.h"
 #include "pipeline/assoc/viz.h"
 #include "pipeline/capture/file_util.h"
@@ -47,7 +47,7 @@ int Associate(const std::vector<std::string>& argv) {
   auto clusters = CaptureClusters(ctx, {&caps[0], &caps[1]});
   if (!clusters.ok()) return std::fprintf(stderr, "pomona associate: %s\n", clusters.error().c_str()), kExitError;
   const AssociatorOptions o = MethodOptions(args);
-  auto method = MakeAssociator(o);
+  auto method = MakeAssociator(o, ctx);  // one device context for extraction and matching
   if (!method.ok()) return std::fprintf(stderr, "pomona associate: %s\n", method.error().c_str()), ExitCodeFor(method.error());
   auto res = (*method)->Run({{&(*clusters)[0], &(*clusters)[1]}});
   if (!res.ok()) return std::fprintf(stderr, "pomona associate: %s\n", res.error().c_str()), kExitError;

@@ -21,7 +21,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "pipeline/assoc/associator.h"
+#include "pipeline/methods/methods.h"
 #include "pipeline/assoc/dataset_clouds.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"

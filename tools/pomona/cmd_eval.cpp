@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "pipeline/assoc/associator.h"
+#include "pipeline/methods/methods.h"
 #include "pipeline/assoc/dataset_clouds.h"
 #include "pipeline/capture/file_util.h"
 #include "tools/pomona/args.h"

@@ -16,7 +16,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "pipeline/assoc/associator.h"
+#include "pipeline/methods/methods.h"
 #include "pipeline/assoc/capture_cluster.h"
 #include "pipeline/capture/file_util.h"
 #include "pipeline/growth/growth.h"
@@ -272,9 +272,11 @@ int Growth(const std::vector<std::string>& argv) {
       todo.push_back(i);
     }
   }
+  std::shared_ptr<Context> device;  // one per process: extraction and the transformer share it
   if (!todo.empty()) {
     auto ctx = Context::Create();
     if (!ctx.ok()) return std::fprintf(stderr, "pomona: %s\n", ctx.error().c_str()), ExitCodeFor(ctx.error());
+    device = *ctx;
     ProgressBar bar(static_cast<long>(todo.size()), "captures");
     for (size_t s = 0; s < todo.size(); s += batch) {
       std::vector<Capture> full;
@@ -303,7 +305,7 @@ int Growth(const std::vector<std::string>& argv) {
   ao.method = args.get("--method", "transformer");
   ao.model = args.get("--model");
   ao.params = args.get("--params");
-  auto method = MakeAssociator(ao);
+  auto method = MakeAssociator(ao, device);
   if (!method.ok()) return std::fprintf(stderr, "pomona growth: %s\n", method.error().c_str()), ExitCodeFor(method.error());
   auto rep = AnalyseGrowth(gc, labels, **method, go);
   if (!rep.ok()) return std::fprintf(stderr, "pomona growth: %s\n", rep.error().c_str()), kExitError;

@@ -1,0 +1,21 @@
+#include "pipeline/methods/methods.h"
+
+#include "pipeline/baselines/baselines.h"
+#include "pipeline/matcher/model_path.h"
+
+namespace pomona {
+
+Result<std::unique_ptr<Associator>> MakeAssociator(const AssociatorOptions& o, std::shared_ptr<Context> ctx) {
+  if (o.method == "transformer") return MakeTransformerAssociator(o.model, o.ablation, std::move(ctx));
+  if (o.method == "icp") {
+    POMONA_ASSIGN(IcpAssocParams p, LoadIcpParams(o.params));
+    return MakeIcpAssociator(p, o.threads);
+  }
+  if (o.method == "desc") {
+    POMONA_ASSIGN(DescAssocParams p, LoadDescParams(o.params));
+    return MakeDescAssociator(p, o.threads);
+  }
+  return Fail("unknown association method '" + o.method + "' (available: transformer, icp, desc)");
+}
+
+}  // namespace pomona

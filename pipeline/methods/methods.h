@@ -1,0 +1,24 @@
+// Every association method behind one factory: the transformer (pipeline/matcher) and the
+// baselines (pipeline/baselines), chosen by name, so batch runs and evaluation treat them alike.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "pipeline/assoc/associator.h"
+#include "runtime/context.h"
+
+namespace pomona {
+
+struct AssociatorOptions {
+  std::string method = "transformer";  // transformer | icp | desc
+  std::string model;                   // transformer: safetensors file ("" = shipped model)
+  std::string ablation;                // "", no-shape, no-pos, no-pretrain: picks the shipped ablation model
+  std::string params;                  // baselines: JSON file with tuned parameters ("" = defaults)
+  int threads = 0;                     // baselines: 0 = cores
+};
+
+// ctx: the process's device context for the transformer (one per process); null makes one.
+Result<std::unique_ptr<Associator>> MakeAssociator(const AssociatorOptions& options,
+                                                   std::shared_ptr<Context> ctx = nullptr);
+
+}  // namespace pomona
