@@ -94,14 +94,11 @@ double TorchPairsPerSecond(const std::vector<ClusterPair>& v, int reps) {
   return pps;
 }
 
-}  // namespace
-
-static void BM_matcher_vulkan(benchmark::State& state) {
-  auto ctx = BenchContext();
-  const int n = int(state.range(0));
+// Times the matcher on ctx over n synthetic pairs: pairs/s, the summed time of all labelled
+// kernels per batch, and each kernel's time (us_<label>) as counters.
+void RunMatcher(benchmark::State& state, const std::shared_ptr<Context>& ctx, const std::vector<ClusterPair>& pairs) {
   auto m = Matcher::Load(ctx, ModelDir() + "/random.safetensors");
   if (!m.ok()) return state.SkipWithError(m.error().c_str());
-  auto pairs = SyntheticPairs(n, 11);
   MatcherRunOptions o;
   o.timestamps = true;
   (*m)->Run(pairs, o).value();  // warm-up: buffers and ops sized once
@@ -117,15 +114,21 @@ static void BM_matcher_vulkan(benchmark::State& state) {
     }
     ++iters;
   }
-  state.counters["pairs/s"] = benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["pairs/s"] = benchmark::Counter(double(pairs.size()), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["device_ms"] = dev / iters;
   for (const auto& [k, ms] : per) state.counters["us_" + k] = ms * 1e3 / iters;
+}
+
+}  // namespace
+
+static void BM_matcher_vulkan(benchmark::State& state) {
+  RunMatcher(state, BenchContext(), SyntheticPairs(int(state.range(0)), 11));
 }
 BENCHMARK(BM_matcher_vulkan)->Arg(1)->Arg(16)->Arg(256)->Arg(1024)->Unit(benchmark::kMillisecond)
     ->UseRealTime()->Iterations(2);
 
 // The native CPU backend with Threads() threads, beside PyTorch CPU on the same model file, the
-// same pairs and the same thread count, in the same run (ratio = native / torch pairs/s).
+// same pairs and the same thread count, in the same run.
 static void BM_matcher_native(benchmark::State& state) {
   static std::shared_ptr<Context> ctx = [] {
     ContextOptions o;
@@ -133,24 +136,9 @@ static void BM_matcher_native(benchmark::State& state) {
     o.threads = unsigned(Threads());
     return Context::Create(o).value();
   }();
-  const int n = int(state.range(0));
-  auto m = Matcher::Load(ctx, ModelDir() + "/random.safetensors");
-  if (!m.ok()) return state.SkipWithError(m.error().c_str());
-  auto pairs = SyntheticPairs(n, 11);
-  MatcherRunOptions o;
-  o.timestamps = true;
-  (*m)->Run(pairs, o).value();  // warm-up: buffers and ops sized once
-  std::map<std::string, double> per;
-  int iters = 0;
-  for (auto _ : state) {
-    auto r = (*m)->Run(pairs, o);
-    if (!r.ok()) return state.SkipWithError(r.error().c_str());
-    for (const auto& t : (*m)->timings()) per[t.label] += t.ms;
-    ++iters;
-  }
-  state.counters["pairs/s"] = benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate);
-  for (const auto& [k, ms] : per) state.counters["us_" + k] = ms * 1e3 / iters;
-  const double torch = TorchPairsPerSecond(pairs, n >= 1024 ? 1 : 3);
+  const auto pairs = SyntheticPairs(int(state.range(0)), 11);
+  RunMatcher(state, ctx, pairs);
+  const double torch = TorchPairsPerSecond(pairs, pairs.size() >= 1024 ? 1 : 3);
   state.counters["torch_pairs/s"] = torch;
   state.counters["threads"] = Threads();
 }

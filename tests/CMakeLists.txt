@@ -37,7 +37,7 @@ set_tests_properties(Install.FindPackageConsumer PROPERTIES ENVIRONMENT "POMONA_
 # Without any Vulkan driver the native CPU backend is still there; asking for a Vulkan device
 # then gives one clear line and exit code 2.
 add_test(NAME Cli.NoVulkanDriver COMMAND sh -c
-  "out=$(VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json POMONA_DEVICE=llvmpipe \"$0\" devices 2>&1); code=$?; echo \"$out\"; [ $code -eq 2 ] && [ $(echo \"$out\" | wc -l) -eq 1 ] && echo \"$out\" | grep -q 'no Vulkan device found: install' && VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json \"$0\" devices --json | grep -q '\"type\": \"cpu-native\"'"
+  "out=$(VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json POMONA_DEVICE=llvmpipe \"$0\" devices 2>&1); code=$?; echo \"$out\"; [ $code -eq 2 ] && [ $(echo \"$out\" | wc -l) -eq 1 ] && echo \"$out\" | grep -q 'no Vulkan device found: install' && env -u POMONA_DEVICE VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json \"$0\" devices --json | grep -q '\"type\": \"cpu-native\"'"
   $<TARGET_FILE:pomona_cli>)
 
 # The training code (tools/train, PyTorch): a few pre-training and matcher steps on tiny data,
