@@ -1,4 +1,5 @@
 #include "pipeline/growth/diameter.h"
+#include "pipeline/growth/stats.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -8,22 +9,6 @@ namespace pomona {
 namespace {
 
 using V3 = Eigen::Vector3d;
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + m, v.end());
-  return v[m];
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double x = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(x);
-  const double f = x - i;
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v.back();
-}
 
 struct Cap {
   std::vector<V3> p;  // mm, eye at the origin
@@ -153,9 +138,9 @@ DiameterEstimate FitSphere(const Cap& cap, const DiameterOptions& o) {
   // Trim the outliers (3 robust sigmas) and refit once.
   std::vector<double> res(cap.p.size()), absres(cap.p.size());
   for (size_t i = 0; i < cap.p.size(); ++i) res[i] = (cap.p[i] - x.c).norm() - x.r;
-  const double med = Median(res);
+  const double med = UpperMedian(res);
   for (size_t i = 0; i < res.size(); ++i) absres[i] = std::abs(res[i] - med);
-  const double sigma = std::max(1.4826 * Median(absres), 0.02);
+  const double sigma = std::max(1.4826 * UpperMedian(absres), 0.02);
   size_t kept = 0;
   for (size_t i = 0; i < res.size(); ++i) kept += use[i] = std::abs(res[i] - med) <= o.trim_sigmas * sigma;
   if (kept >= o.min_points && kept < cap.p.size()) x = Refine(cap, use, x, o);
@@ -260,9 +245,9 @@ DiameterEstimate FitSpheroid(const Cap& cap, const DiameterOptions& o) {
   std::vector<double> res(cap.p.size()), dev(cap.p.size());
   const double r0 = sphere.diameter_mm / 2;
   for (size_t i = 0; i < cap.p.size(); ++i) res[i] = (cap.p[i] - c0).norm() - r0;
-  const double med = Median(res);
+  const double med = UpperMedian(res);
   for (size_t i = 0; i < res.size(); ++i) dev[i] = std::abs(res[i] - med);
-  const double sigma = std::max(1.4826 * Median(dev), 0.02);
+  const double sigma = std::max(1.4826 * UpperMedian(dev), 0.02);
   size_t kept = 0;
   for (size_t i = 0; i < res.size(); ++i) kept += use[i] = std::abs(res[i] - med) <= o.trim_sigmas * sigma;
   if (kept < o.min_points) std::fill(use.begin(), use.end(), 1), kept = cap.p.size();
@@ -313,7 +298,7 @@ DiameterEstimate FitSilhouette(const Cap& cap, const DiameterOptions& o) {
   const Eigen::Vector2d minor = es.eigenvectors().col(0);  // smallest eigenvalue first
   std::vector<double> t;
   for (const auto& p : q) t.push_back(p.dot(minor));
-  e.diameter_mm = (Quantile(t, 0.98) - Quantile(t, 0.02)) / 0.96;
+  e.diameter_mm = (InterpolatedQuantile(t, 0.98) - InterpolatedQuantile(t, 0.02)) / 0.96;
   e.centre_m = cap.centroid * 1e-3;
   e.ok = e.diameter_mm >= o.min_diameter_mm && e.diameter_mm <= o.max_diameter_mm;
   if (!e.ok) e.why = "silhouette extent out of range";

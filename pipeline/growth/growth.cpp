@@ -6,21 +6,10 @@
 #include <set>
 
 #include "pipeline/capture/capture.h"
+#include "pipeline/growth/stats.h"
 
 namespace pomona {
 namespace {
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n == 0 ? 0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0))];
-}
 
 const Fruitlet* FindFruitlet(const ClusterCloud& c, int id) {
   for (const auto& f : c.fruitlets)
@@ -190,7 +179,7 @@ Result<GrowthReport> AnalyseGrowth(const std::vector<GrowthCapture>& caps, const
       }
     T.dates_measured = static_cast<int>(abserr.size());
     T.median_abs_error_mm = Median(abserr);
-    T.p90_abs_error_mm = Quantile(abserr, 0.9);
+    T.p90_abs_error_mm = NearestRankQuantile(abserr, 0.9);
     double s = 0;
     for (double e : err) s += e;
     T.mean_error_mm = err.empty() ? 0 : s / err.size();
