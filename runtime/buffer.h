@@ -63,7 +63,7 @@ class Buffer {
   // Fill every byte with a pattern (tests poison outputs so unwritten elements show).
   Status Fill(uint32_t word);
 
- // Largest staging buffer one Upload/Download allocates; larger transfers go in pieces.
+  // Largest staging buffer one Upload/Download allocates; larger transfers go in pieces.
   static constexpr uint64_t kStagingChunk = 64ull << 20;
 
  private:

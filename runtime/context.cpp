@@ -285,7 +285,7 @@ Result<uint32_t> Select(const std::vector<Capabilities>& caps, const std::string
   return best;
 }
 
-std::string WantedDevice(const ContextOptions& o) {  // NOLINT: defined before use by Create
+std::string WantedDevice(const ContextOptions& o) {
   if (!o.device.empty()) return o.device;
   const char* env = std::getenv("POMONA_DEVICE");
   return env ? env : "";

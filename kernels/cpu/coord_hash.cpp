@@ -16,13 +16,8 @@ void CoordHash::RecordInsertNative(Stream& s, const Buffer& coords, const Buffer
     const uint32_t mask = static_cast<uint32_t>(slots - 1);
     const uint64_t n = std::min<uint64_t>(C[slot], max_rows);
     std::fill(t, t + slots, kEmpty);
-    for (uint64_t i = 0; i < n; ++i) {  // in index order: the first of equal coordinates stays
-      uint32_t h = HashCoord(c[i]) & mask;
-      bool done = false;
-      for (uint32_t probe = 0; probe < kMaxProbes && !done; ++probe, h = (h + 1) & mask)
-        done = t[h] == kEmpty ? (t[h] = uint32_t(i), true) : c[t[h]] == c[i];
-      if (!done) st[0] |= 1u;
-    }
+    for (uint64_t i = 0; i < n; ++i)  // in index order: the first of equal coordinates stays
+      if (cpu::InsertOrFind(t, mask, c, c[i], uint32_t(i)) == kEmpty) st[0] |= 1u;
   }, "coord_hash");
 }
 

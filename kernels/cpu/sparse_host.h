@@ -21,6 +21,17 @@ inline uint32_t Lookup(const uint32_t* table, uint32_t mask, const Coord* coords
   return kEmpty;
 }
 
+// Finds `key` through `table` (rows of `keys`) or puts `index` in the first free slot; returns
+// the row found or placed, or kEmpty when probing runs out. The shaders' insert, one thread.
+inline uint32_t InsertOrFind(uint32_t* table, uint32_t mask, const Coord* keys, const Coord& key, uint32_t index) {
+  uint32_t s = HashCoord(key) & mask;
+  for (uint32_t probe = 0; probe < CoordHash::kMaxProbes; ++probe, s = (s + 1) & mask) {
+    if (table[s] == kEmpty) return table[s] = index;
+    if (keys[table[s]] == key) return table[s];
+  }
+  return kEmpty;
+}
+
 // Appends the distinct keys of key(0..n-1) to out in first-occurrence order and builds their
 // table (cleared first); returns the count. Sets bit 0 of *status when probing runs out.
 template <typename KeyOf>
@@ -30,23 +41,9 @@ uint32_t UniqueInto(uint32_t n, KeyOf key, Coord* out, uint32_t* table, uint64_t
   uint32_t count = 0;
   for (uint32_t i = 0; i < n; ++i) {
     const Coord k = key(i);
-    uint32_t s = HashCoord(k) & mask;
-    bool placed = false;
-    for (uint32_t probe = 0; probe < CoordHash::kMaxProbes; ++probe) {
-      const uint32_t cur = table[s];
-      if (cur == kEmpty) {
-        out[count] = k;
-        table[s] = count++;
-        placed = true;
-        break;
-      }
-      if (out[cur] == k) {
-        placed = true;
-        break;
-      }
-      s = (s + 1) & mask;
-    }
-    if (!placed) status[0] |= 1u;
+    const uint32_t r = InsertOrFind(table, mask, out, k, count);  // compares only placed rows
+    if (r == count) out[count++] = k;
+    else if (r == kEmpty) status[0] |= 1u;
   }
   return count;
 }
