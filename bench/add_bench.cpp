@@ -17,7 +17,7 @@ static void BM_add_vulkan(benchmark::State& state) {
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
-    op.Record(*s, *da, *db, *out, n);
+    op.Record(*s, *da, *db, *out, n).value();
     s->Run().value();
     timer.Add(*s);
   }

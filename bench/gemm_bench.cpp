@@ -32,7 +32,7 @@ void GemmVulkan(benchmark::State& state, int tiled) {
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
-    op.Record(*s, *x, *w, &bv, *y, M);
+    op.Record(*s, *x, *w, &bv, *y, M).value();
     s->Run().value();
     timer.Add(*s);
   }

@@ -23,7 +23,7 @@ void BM_softmax_vulkan(benchmark::State& state) {
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
-    op.Record(*s, *x, *y, rows);
+    op.Record(*s, *x, *y, rows).value();
     s->Run().value();
     timer.Add(*s);
   }

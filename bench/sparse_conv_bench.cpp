@@ -43,7 +43,7 @@ void BM_sparse_conv_vulkan(benchmark::State& state) {
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
-    op.Record(*s, *x, *nbr, *counts, 0, kRows, *out);
+    op.Record(*s, *x, *nbr, *counts, 0, kRows, *out).value();
     s->Run().value();
     timer.Add(*s);
   }
@@ -90,7 +90,7 @@ void BM_sparse_conv_native(benchmark::State& state) {
   auto s = Stream::Create(ctx).value();
   for (auto _ : state) {
     s->Reset().value();
-    op.Record(*s, *x, *nbr, *counts, 0, kRows, *out);
+    op.Record(*s, *x, *nbr, *counts, 0, kRows, *out).value();
     s->Run().value();
   }
   state.counters["GFLOP/s_wall"] = benchmark::Counter(Flops(l) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);

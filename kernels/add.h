@@ -12,7 +12,7 @@ namespace pomona {
 class Add {
  public:
   static Result<Add> Create(std::shared_ptr<Context> ctx);
-  void Record(Stream& s, const Buffer& a, const Buffer& b, Buffer& out, uint64_t n) const;
+  Status Record(Stream& s, const Buffer& a, const Buffer& b, Buffer& out, uint64_t n) const;
   static void Reference(const float* a, const float* b, float* out, uint64_t n);
 
  private:

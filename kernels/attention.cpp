@@ -5,6 +5,13 @@
 
 namespace pomona {
 
+namespace {
+struct AttentionPush {
+  uint32_t pairs;
+  static constexpr const char* kFields = "pairs";
+};
+}  // namespace
+
 Result<Attention> Attention::Create(std::shared_ptr<Context> ctx, uint32_t D, uint32_t heads, uint32_t T, bool cross) {
   if (heads == 0 || D % heads || (D / heads) % 4)
     return Fail("attention: D=" + std::to_string(D) + " must split into heads of a multiple of 4 channels");
@@ -14,17 +21,15 @@ Result<Attention> Attention::Create(std::shared_ptr<Context> ctx, uint32_t D, ui
   a.H_ = heads;
   a.T_ = T;
   a.cross_ = cross;
-  POMONA_ASSIGN(a.kernel_, Kernel::Create(ctx, {"attention", 3, 4, {a.wg_, D, heads, T, cross ? 1u : 0u}}));
+  POMONA_ASSIGN(a.kernel_, Kernel::Create(ctx, KernelSpec::For<AttentionPush>("attention", 3, {a.wg_, D, heads, T, cross ? 1u : 0u})));
   return a;
 }
 
-void Attention::Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const {
-  if (s.native()) return RecordNative(s, qkv, counts, out, pairs);
+Status Attention::Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const {
+  if (s.native()) { RecordNative(s, qkv, counts, out, pairs); return {}; }
   const uint64_t threads = uint64_t{pairs} * 2 * H_ * T_;
-  uint64_t groups = std::max<uint64_t>(1, (threads + wg_ - 1) / wg_);
-  const uint32_t gx = static_cast<uint32_t>(std::min<uint64_t>(groups, 65535));
-  const uint32_t gy = static_cast<uint32_t>((groups + gx - 1) / gx);
-  s.Dispatch(*kernel_, {qkv, counts, out}, pairs, gx, gy, 1, "attention");
+  s.Dispatch(*kernel_, {qkv, counts, out}, AttentionPush{pairs}, GridFor(threads, wg_), "attention");
+  return {};
 }
 
 void Attention::Reference(const std::vector<float>& qkv, const std::vector<uint32_t>& counts, uint32_t pairs,

@@ -18,7 +18,7 @@ namespace pomona {
 class Attention {
  public:
   static Result<Attention> Create(std::shared_ptr<Context> ctx, uint32_t D, uint32_t heads, uint32_t T, bool cross);
-  void Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const;
+  Status Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const;
   static void Reference(const std::vector<float>& qkv, const std::vector<uint32_t>& counts, uint32_t pairs, uint32_t D,
                         uint32_t heads, uint32_t T, bool cross, std::vector<float>& out);
 

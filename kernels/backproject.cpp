@@ -5,10 +5,17 @@
 
 namespace pomona {
 
+namespace {
+struct BackprojectPush {
+  uint32_t n;
+  static constexpr const char* kFields = "n";
+};
+}  // namespace
+
 Result<Backproject> Backproject::Create(std::shared_ptr<Context> ctx) {
   Backproject op;
   op.ctx_ = ctx;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"backproject", 6, 4, {op.wg_, op.per_}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<BackprojectPush>("backproject", 6, {op.wg_, op.per_})));
   return op;
 }
 
@@ -25,7 +32,7 @@ Status Backproject::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer&
   if (s.native()) return RecordNative(s, L, pix, disp, pts);
   s.Dispatch(*kernel_, {BufferView(*L.images), BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pix),
                         BufferView(disp), BufferView(pts)},
-             n, static_cast<uint32_t>((n + per_group - 1) / per_group), 1, 1, "backproject");
+             BackprojectPush{n}, static_cast<uint32_t>((n + per_group - 1) / per_group), 1, 1, "backproject");
   return {};
 }
 

@@ -5,6 +5,13 @@
 #include <cmath>
 
 namespace pomona {
+
+namespace {
+struct BilateralPush {
+  uint32_t w, h, n, img0;
+  static constexpr const char* kFields = "w h n img0";
+};
+}  // namespace
 namespace {
 
 using Tap = Bilateral::Tap;
@@ -71,7 +78,7 @@ Result<Bilateral> Bilateral::Create(std::shared_ptr<Context> ctx, const Bilatera
   for (const auto& t : taps) t4.insert(t4.end(), {float(t.dx), float(t.dy), t.w, 0.f});
   POMONA_ASSIGN(auto buf, Buffer::FromHost<float>(ctx, t4));
   op.taps_ = std::move(buf);
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"bilateral", 5, 16, {op.wg_, op.per_, op.taps_count_, kBins, kLutStride}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<BilateralPush>("bilateral", 5, {op.wg_, op.per_, op.taps_count_, kBins, kLutStride})));
   return op;
 }
 
@@ -92,47 +99,24 @@ Status Bilateral::Upload(const BilateralTables& t, std::unique_ptr<Buffer>& lut,
   return {};
 }
 
-Status CheckImageBuffers(const char* kernel, uint32_t w, uint32_t h, uint32_t count,
-                         std::initializer_list<const Buffer*> buffers) {
-  const uint64_t bytes = uint64_t(w) * h * count * 4;
-  bool ok = bytes > 0;
-  for (const Buffer* b : buffers) ok = ok && b->bytes() >= bytes;
-  if (ok) return {};
-  return Fail(std::string(kernel) + ": buffers smaller than " + std::to_string(count) + " images of " +
-              std::to_string(w) + "x" + std::to_string(h));
-}
-
-Result<uint64_t> ImagesPerDispatch(const Context& ctx, const char* kernel, uint64_t plane, uint64_t per_group) {
-  const uint64_t imgs = std::min<uint64_t>(std::max<uint64_t>(1, RowsPerBinding(ctx, plane * 4)),
-                                           uint64_t(ctx.caps().max_workgroup_count[0]) * per_group / plane);
-  if (imgs == 0) return Fail(std::string(kernel) + ": one image exceeds a dispatch");
-  return imgs;
-}
-
 Status Bilateral::Record(Stream& s, const Buffer& src, const Buffer& lut, const Buffer& scale, Buffer& dst,
                          uint32_t w, uint32_t h, uint32_t count) const {
   if (w <= uint32_t(radius_) || h <= uint32_t(radius_))
     return Fail("bilateral: image of " + std::to_string(w) + "x" + std::to_string(h) +
                 " is smaller than the filter window (radius " + std::to_string(radius_) + ")");
-  const uint64_t plane = uint64_t(w) * h;
-  POMONA_TRY(CheckImageBuffers("bilateral", w, h, count, {&src, &dst}));
+  const ImageBatch batch{w, h, count};
+  POMONA_TRY(CheckImageBuffers("bilateral", batch, {&src, &dst}));
   if (lut.bytes() < uint64_t(count) * kLutStride * 4 || scale.bytes() < uint64_t(count) * 4)
     return Fail("bilateral: colour tables smaller than " + std::to_string(count) + " images");
   if (s.native()) return RecordNative(s, src, lut, scale, dst, w, h, count);
   const uint64_t per_group = uint64_t(wg_) * per_;
-  POMONA_ASSIGN(const uint64_t imgs, ImagesPerDispatch(*ctx_, "bilateral", plane, per_group));
-  for (uint64_t i0 = 0; i0 < count; i0 += imgs) {
-    const uint64_t c = std::min<uint64_t>(imgs, count - i0);
-    const uint64_t n = c * plane;
-    struct {
-      uint32_t w, h, n, img0;
-    } push{w, h, static_cast<uint32_t>(n), static_cast<uint32_t>(i0)};
+  return ForEachImageRun(*ctx_, "bilateral", batch, per_group, [&](uint64_t i0, uint64_t c) {
+    const uint64_t n = c * batch.plane();
+    const BilateralPush push{w, h, static_cast<uint32_t>(n), static_cast<uint32_t>(i0)};
     s.Dispatch(*kernel_,
-               {BufferView(src, i0 * plane * 4, n * 4), BufferView(*taps_), BufferView(lut), BufferView(scale),
-                BufferView(dst, i0 * plane * 4, n * 4)},
-               push, static_cast<uint32_t>((n + per_group - 1) / per_group), 1, 1, "bilateral");
-  }
-  return {};
+               {batch.Images(src, i0, c), BufferView(*taps_), BufferView(lut), BufferView(scale), batch.Images(dst, i0, c)},
+               push, DispatchGroups(n, per_group), 1, 1, "bilateral");
+  });
 }
 
 // Rows [y0, y1) of one image with its colour table (the rule of the header comment).

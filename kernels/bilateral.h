@@ -9,6 +9,7 @@
 #include <memory>
 #include <vector>
 
+#include "kernels/image_batch.h"
 #include "runtime/buffer.h"
 #include "runtime/kernel.h"
 #include "runtime/stream.h"
@@ -64,16 +65,5 @@ class Bilateral {
   uint32_t taps_count_ = 0;
   uint32_t wg_ = 64, per_ = 4;
 };
-
-// Shared by the stereo kernels: is a disparity valid (> 0 and finite)?
-inline bool ValidDisparity(float v) { return v > 0.f && v < 1e30f && v == v; }
-
-// Shared by the stereo kernels, which take `count` float images of w x h back to back:
-// fails "<kernel>: buffers smaller than ..." unless every buffer holds them all.
-Status CheckImageBuffers(const char* kernel, uint32_t w, uint32_t h, uint32_t count,
-                         std::initializer_list<const Buffer*> buffers);
-// How many whole images one dispatch may take: one binding's range and the group-count limit
-// (per_group pixels a workgroup) bound it; fails if not even one image fits.
-Result<uint64_t> ImagesPerDispatch(const Context& ctx, const char* kernel, uint64_t plane, uint64_t per_group);
 
 }  // namespace pomona

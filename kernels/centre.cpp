@@ -2,11 +2,18 @@
 
 namespace pomona {
 
+namespace {
+struct CentrePush {
+  uint32_t nimages, min_points;
+  static constexpr const char* kFields = "nimages min_points";
+};
+}  // namespace
+
 Result<Centre> Centre::Create(std::shared_ptr<Context> ctx, uint32_t min_points) {
   Centre op;
   op.ctx_ = ctx;
   op.min_points_ = min_points;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"centre", 9, 8, {op.wg_, op.per_, 4096u}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<CentrePush>("centre", 9, {op.wg_, op.per_, 4096u})));
   return op;
 }
 
@@ -19,9 +26,7 @@ Status Centre::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts,
       image_out.bytes() < L.nimages * 16ull)
     return Fail("centre: buffers smaller than the layout");
   if (s.native()) return RecordNative(s, L, pts, keep, kept, out_pts, out_inst, seg_out, image_out);
-  struct {
-    uint32_t nimages, min_points;
-  } push{L.nimages, min_points_};
+  const CentrePush push{L.nimages, min_points_};
   s.Dispatch(*kernel_,
              {BufferView(*L.images), BufferView(*L.segs), BufferView(pts), BufferView(keep), BufferView(kept),
               BufferView(out_pts), BufferView(out_inst), BufferView(seg_out), BufferView(image_out)},

@@ -7,6 +7,7 @@ namespace pomona {
 namespace {
 struct CompactPush {
   uint32_t in_slot, out_slot, n, nblocks;
+  static constexpr const char* kFields = "in_slot out_slot n nblocks";
 };
 }  // namespace
 
@@ -14,9 +15,9 @@ Result<Compact> Compact::Create(std::shared_ptr<Context> ctx, uint32_t channels)
   Compact c;
   c.ctx_ = ctx;
   c.channels_ = channels;
-  POMONA_ASSIGN(c.sums_, Kernel::Create(ctx, {"compact", 8, 16, {c.wg_, c.per_, 0, channels}}));
-  POMONA_ASSIGN(c.scan_, Kernel::Create(ctx, {"compact", 8, 16, {c.wg_, c.per_, 1, channels}}));
-  POMONA_ASSIGN(c.scatter_, Kernel::Create(ctx, {"compact", 8, 16, {c.wg_, c.per_, 2, channels}}));
+  POMONA_ASSIGN(c.sums_, Kernel::Create(ctx, KernelSpec::For<CompactPush>("compact", 8, {c.wg_, c.per_, 0, channels})));
+  POMONA_ASSIGN(c.scan_, Kernel::Create(ctx, KernelSpec::For<CompactPush>("compact", 8, {c.wg_, c.per_, 1, channels})));
+  POMONA_ASSIGN(c.scatter_, Kernel::Create(ctx, KernelSpec::For<CompactPush>("compact", 8, {c.wg_, c.per_, 2, channels})));
   POMONA_ASSIGN(auto d, Buffer::Create(ctx, 16));
   c.dummy_ = std::move(d);
   return c;
@@ -27,8 +28,8 @@ uint64_t Compact::BlockCount(uint64_t capacity) const {
   return std::max<uint64_t>(1, (capacity + b - 1) / b);
 }
 
-void Compact::Record(Stream& s, const CompactArgs& a) const {
-  if (s.native()) return RecordNative(s, a);
+Status Compact::Record(Stream& s, const CompactArgs& a) const {
+  if (s.native()) { RecordNative(s, a); return {}; }
   const uint32_t nb = static_cast<uint32_t>(BlockCount(a.capacity));
   const CompactPush push{a.in_slot, a.out_slot, a.n, nb};
   const Buffer& sf = channels_ && a.src_feat ? *a.src_feat : *dummy_;
@@ -36,9 +37,10 @@ void Compact::Record(Stream& s, const CompactArgs& a) const {
   std::initializer_list<BufferView> binds = {*a.flags, *a.blocks, *a.counts, *a.src_coords, *a.dst_coords, sf, df,
                                              *a.ranks};
   const Grid g = SplitGroups(nb);
-  s.Dispatch(*sums_, binds, push, g.x, g.y, 1, "compact_sums");
+  s.Dispatch(*sums_, binds, push, g, "compact_sums");
   s.Dispatch(*scan_, binds, push, 1, 1, 1, "compact_scan");
-  s.Dispatch(*scatter_, binds, push, g.x, g.y, 1, "compact_scatter");
+  s.Dispatch(*scatter_, binds, push, g, "compact_scatter");
+  return {};
 }
 
 uint32_t Compact::Reference(const std::vector<uint32_t>& flags, const std::vector<Coord>& src_coords,

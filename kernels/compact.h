@@ -28,7 +28,7 @@ class Compact {
  public:
   static Result<Compact> Create(std::shared_ptr<Context> ctx, uint32_t channels);
   uint64_t BlockCount(uint64_t capacity) const;
-  void Record(Stream& s, const CompactArgs& a) const;
+  Status Record(Stream& s, const CompactArgs& a) const;
   uint32_t channels() const { return channels_; }
 
   // CPU reference: returns the kept count; fills dst rows and ranks.

@@ -6,6 +6,7 @@ namespace {
 struct CtPush {
   uint32_t in_slot, out_slot;
   int32_t stride;
+  static constexpr const char* kFields = "in_slot out_slot stride";
 };
 }  // namespace
 
@@ -16,7 +17,7 @@ Result<ConvTranspose> ConvTranspose::Create(std::shared_ptr<Context> ctx, uint32
   c.cin_ = cin;
   c.cout_ = cout;
   c.relu_ = relu;
-  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, {"conv_transpose", 7, 12, {c.wg_, cin, cout, relu ? 1u : 0u}}));
+  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, KernelSpec::For<CtPush>("conv_transpose", 7, {c.wg_, cin, cout, relu ? 1u : 0u})));
   return c;
 }
 
@@ -29,13 +30,14 @@ Status ConvTranspose::SetWeights(const std::vector<float>& W, const std::vector<
   return {};
 }
 
-void ConvTranspose::Record(Stream& s, const Buffer& x, const Buffer& in_coords, Buffer& counts, uint32_t in_slot,
+Status ConvTranspose::Record(Stream& s, const Buffer& x, const Buffer& in_coords, Buffer& counts, uint32_t in_slot,
                            uint64_t max_in, int32_t out_stride, uint32_t out_slot, Buffer& out,
                            Buffer& out_coords) const {
-  if (s.native()) return RecordNative(s, x, in_coords, counts, in_slot, max_in, out_stride, out_slot, out, out_coords);
+  if (s.native()) { RecordNative(s, x, in_coords, counts, in_slot, max_in, out_stride, out_slot, out, out_coords); return {}; }
   const CtPush push{in_slot, out_slot, out_stride};
-  const Grid g = SplitGroups(DispatchGroups(std::max<uint64_t>(max_in, 1) * (cout_ / 4), wg_, 1));
-  s.Dispatch(*kernel_, {x, in_coords, *w_, *b_, out, out_coords, counts}, push, g.x, g.y, 1, "conv_transpose");
+  s.Dispatch(*kernel_, {x, in_coords, *w_, *b_, out, out_coords, counts}, push,
+             GridFor(std::max<uint64_t>(max_in, 1) * (cout_ / 4), wg_), "conv_transpose");
+  return {};
 }
 
 void ConvTranspose::Reference(const std::vector<float>& x, const std::vector<Coord>& in_coords, int32_t out_stride,

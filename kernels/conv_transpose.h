@@ -13,7 +13,7 @@ class ConvTranspose {
   static Result<ConvTranspose> Create(std::shared_ptr<Context> ctx, uint32_t cin, uint32_t cout, bool relu);
   Status SetWeights(const std::vector<float>& W, const std::vector<float>& b);
   // out: 8*max_in rows of cout floats; out_coords: 8*max_in rows. out_stride = S.
-  void Record(Stream& s, const Buffer& x, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, uint64_t max_in,
+  Status Record(Stream& s, const Buffer& x, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, uint64_t max_in,
               int32_t out_stride, uint32_t out_slot, Buffer& out, Buffer& out_coords) const;
 
   static void Reference(const std::vector<float>& x, const std::vector<Coord>& in_coords, int32_t out_stride,

@@ -33,36 +33,37 @@ std::array<int32_t, 3> KernelOffset(uint32_t k, uint32_t K) {
 
 Coord Snap(const Coord& c, int32_t s) { return {c.b, c.x & ~(s - 1), c.y & ~(s - 1), c.z & ~(s - 1)}; }
 
-Result<CoordHash> CoordHash::Create(std::shared_ptr<Context> ctx) {
-  CoordHash h;
-  h.ctx_ = ctx;
-  POMONA_ASSIGN(h.insert_, Kernel::Create(ctx, {"coord_hash", 6, 12, {h.wg_, h.per_, 0, kMaxProbes}}));
-  POMONA_ASSIGN(h.lookup_, Kernel::Create(ctx, {"coord_hash", 6, 12, {h.wg_, h.per_, 1, kMaxProbes}}));
-  return h;
-}
-
 namespace {
 struct HashPush {
   uint32_t slot, nq, mask;
+  static constexpr const char* kFields = "slot nq mask";
 };
-Grid Groups(uint64_t n, uint32_t wg, uint32_t per) { return SplitGroups(DispatchGroups(n, wg, per)); }
 }  // namespace
 
-void CoordHash::RecordInsert(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, Buffer& table,
-                             const Buffer& status, uint64_t max_rows) const {
-  if (s.native()) return RecordInsertNative(s, coords, counts, slot, table, status, max_rows);
-  s.Fill(table, kEmpty);
-  const HashPush push{slot, 0, static_cast<uint32_t>(table.bytes() / 4 - 1)};
-  s.Dispatch(*insert_, {coords, table, counts, coords, table, status}, push, Groups(max_rows, wg_, per_).x, Groups(max_rows, wg_, per_).y, 1,
-             "coord_hash");
+Result<CoordHash> CoordHash::Create(std::shared_ptr<Context> ctx) {
+  CoordHash h;
+  h.ctx_ = ctx;
+  POMONA_ASSIGN(h.insert_, Kernel::Create(ctx, KernelSpec::For<HashPush>("coord_hash", 6, {h.wg_, h.per_, 0, kMaxProbes})));
+  POMONA_ASSIGN(h.lookup_, Kernel::Create(ctx, KernelSpec::For<HashPush>("coord_hash", 6, {h.wg_, h.per_, 1, kMaxProbes})));
+  return h;
 }
 
-void CoordHash::RecordLookup(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, const Buffer& table,
+
+Status CoordHash::RecordInsert(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, Buffer& table,
+                             const Buffer& status, uint64_t max_rows) const {
+  if (s.native()) { RecordInsertNative(s, coords, counts, slot, table, status, max_rows); return {}; }
+  s.Fill(table, kEmpty);
+  const HashPush push{slot, 0, static_cast<uint32_t>(table.bytes() / 4 - 1)};
+  s.Dispatch(*insert_, {coords, table, counts, coords, table, status}, push, GridFor(max_rows, wg_, per_), "coord_hash");
+  return {};
+}
+
+Status CoordHash::RecordLookup(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, const Buffer& table,
                              const Buffer& queries, uint64_t nq, Buffer& out, const Buffer& status) const {
-  if (s.native()) return RecordLookupNative(s, coords, counts, slot, table, queries, nq, out);
+  if (s.native()) { RecordLookupNative(s, coords, counts, slot, table, queries, nq, out); return {}; }
   const HashPush push{slot, static_cast<uint32_t>(nq), static_cast<uint32_t>(table.bytes() / 4 - 1)};
-  s.Dispatch(*lookup_, {coords, table, counts, queries, out, status}, push, Groups(nq, wg_, per_).x, Groups(nq, wg_, per_).y, 1,
-             "coord_lookup");
+  s.Dispatch(*lookup_, {coords, table, counts, queries, out, status}, push, GridFor(nq, wg_, per_), "coord_lookup");
+  return {};
 }
 
 Result<std::unique_ptr<Buffer>> CoordHash::CreateStatus(std::shared_ptr<Context> ctx) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "runtime/buffer.h"
+#include "runtime/dispatch.h"
 #include "runtime/kernel.h"
 #include "runtime/stream.h"
 
@@ -44,29 +45,6 @@ uint64_t HashCapacity(uint64_t n);
 std::array<int32_t, 3> KernelOffset(uint32_t k, uint32_t K);
 // floor(c / s) * s per spatial axis for a power-of-two stride.
 Coord Snap(const Coord& c, int32_t s);
-// Workgroups covering n elements at wg invocations x per elements (at least 1).
-inline uint32_t DispatchGroups(uint64_t n, uint64_t wg, uint64_t per) {
-  const uint64_t g = (n + wg * per - 1) / (wg * per);
-  return static_cast<uint32_t>(g ? g : 1);
-}
-// A dispatch of `groups` workgroups as a 2-D grid (x at most 65535); shaders flatten it.
-struct Grid {
-  uint32_t x = 1, y = 1;
-};
-inline Grid SplitGroups(uint64_t groups) {
-  if (groups == 0) groups = 1;
-  const uint64_t x = std::min<uint64_t>(groups, 65535);
-  return {static_cast<uint32_t>(x), static_cast<uint32_t>((groups + x - 1) / x)};
-}
-// A device buffer of at least 16 bytes holding `v` (tests, weights).
-template <typename T>
-Result<std::unique_ptr<Buffer>> DeviceVector(std::shared_ptr<Context> ctx, const std::vector<T>& v, uint64_t min_count = 0) {
-  const uint64_t bytes = std::max<uint64_t>({16, v.size() * sizeof(T), min_count * sizeof(T)});
-  POMONA_ASSIGN(auto b, Buffer::Create(std::move(ctx), bytes));
-  if (!v.empty()) POMONA_TRY(b->Upload(v.data(), v.size() * sizeof(T)));
-  return b;
-}
-
 class CoordHash {
  public:
   static constexpr uint32_t kMaxProbes = 128;
@@ -74,10 +52,10 @@ class CoordHash {
 
   // Clears `table` (capacity = table.bytes()/4, a power of two) and inserts
   // coords[0 .. counts[slot]); among equal coordinates the smallest index is kept.
-  void RecordInsert(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, Buffer& table,
+  Status RecordInsert(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, Buffer& table,
                     const Buffer& status, uint64_t max_rows) const;
   // out[q] = index in coords[0 .. counts[slot]) of queries[q], or kEmpty.
-  void RecordLookup(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, const Buffer& table,
+  Status RecordLookup(Stream& s, const Buffer& coords, const Buffer& counts, uint32_t slot, const Buffer& table,
                     const Buffer& queries, uint64_t nq, Buffer& out, const Buffer& status) const;
   // Status buffer (4 words, zeroed) and its check after the run.
   static Result<std::unique_ptr<Buffer>> CreateStatus(std::shared_ptr<Context> ctx);

@@ -6,30 +6,33 @@
 
 namespace pomona {
 
+namespace {
+struct DiscontinuityPush {
+  uint32_t w, h, n;
+  float ratio;
+  static constexpr const char* kFields = "w h n ratio";
+};
+}  // namespace
+
 Result<Discontinuity> Discontinuity::Create(std::shared_ptr<Context> ctx) {
   Discontinuity op;
   op.ctx_ = ctx;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"discontinuity", 2, 16, {op.wg_, op.per_}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<DiscontinuityPush>("discontinuity", 2, {op.wg_, op.per_})));
   return op;
 }
 
 Status Discontinuity::Record(Stream& s, const Buffer& in, Buffer& out, uint32_t w, uint32_t h, uint32_t count,
                              float ratio) const {
-  const uint64_t plane = uint64_t(w) * h;
-  POMONA_TRY(CheckImageBuffers("discontinuity", w, h, count, {&in, &out}));
+  const ImageBatch batch{w, h, count};
+  POMONA_TRY(CheckImageBuffers("discontinuity", batch, {&in, &out}));
   if (s.native()) return RecordNative(s, in, out, w, h, count, ratio);
   const uint64_t per_group = uint64_t(wg_) * per_;
-  POMONA_ASSIGN(const uint64_t imgs, ImagesPerDispatch(*ctx_, "discontinuity", plane, per_group));
-  for (uint64_t i0 = 0; i0 < count; i0 += imgs) {
-    const uint64_t c = std::min<uint64_t>(imgs, count - i0), n = c * plane;
-    struct {
-      uint32_t w, h, n;
-      float ratio;
-    } push{w, h, static_cast<uint32_t>(n), ratio};
-    s.Dispatch(*kernel_, {BufferView(in, i0 * plane * 4, n * 4), BufferView(out, i0 * plane * 4, n * 4)}, push,
-               static_cast<uint32_t>((n + per_group - 1) / per_group), 1, 1, "discontinuity");
-  }
-  return {};
+  return ForEachImageRun(*ctx_, "discontinuity", batch, per_group, [&](uint64_t i0, uint64_t c) {
+    const uint64_t n = c * batch.plane();
+    const DiscontinuityPush push{w, h, static_cast<uint32_t>(n), ratio};
+    s.Dispatch(*kernel_, {batch.Images(in, i0, c), batch.Images(out, i0, c)}, push, DispatchGroups(n, per_group), 1, 1,
+               "discontinuity");
+  });
 }
 
 void Discontinuity::Reference(const float* in, float* out, int w, int h, float ratio, std::vector<uint8_t>* mask_out) {

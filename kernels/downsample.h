@@ -10,7 +10,7 @@ class Downsample {
  public:
   static Result<Downsample> Create(std::shared_ptr<Context> ctx, uint64_t max_in);
   // in_coords: rows 0 .. counts[in_slot]; out_coords: max_in rows; out_table: HashCapacity(max_in).
-  void Record(Stream& s, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, int32_t out_stride,
+  Status Record(Stream& s, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, int32_t out_stride,
               uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const;
   static std::vector<Coord> Reference(const std::vector<Coord>& in, int32_t out_stride);
 

@@ -9,6 +9,7 @@ namespace {
 struct DsPush {
   uint32_t pairs;
   float log_threshold;
+  static constexpr const char* kFields = "pairs log_threshold";
 };
 double LogSigmoid(double x) { return std::min(x, 0.0) - std::log1p(std::exp(-std::fabs(x))); }
 }  // namespace
@@ -18,17 +19,16 @@ Result<DualSoftmax> DualSoftmax::Create(std::shared_ptr<Context> ctx, uint32_t D
   d.ctx_ = ctx;
   d.D_ = D;
   d.T_ = T;
-  POMONA_ASSIGN(d.kernel_, Kernel::Create(ctx, {"dual_softmax", 5, 8, {d.wg_, D, T}}));
+  POMONA_ASSIGN(d.kernel_, Kernel::Create(ctx, KernelSpec::For<DsPush>("dual_softmax", 5, {d.wg_, D, T})));
   return d;
 }
 
-void DualSoftmax::Record(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
+Status DualSoftmax::Record(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
                          BufferView scores, uint32_t pairs, float threshold) const {
-  if (s.native()) return RecordNative(s, f, counts, log_assign, matches, scores, pairs, threshold);
+  if (s.native()) { RecordNative(s, f, counts, log_assign, matches, scores, pairs, threshold); return {}; }
   const DsPush push{pairs, static_cast<float>(std::log(double(threshold)))};
-  const uint32_t gx = std::max<uint32_t>(1, std::min<uint32_t>(pairs, 65535));
-  const uint32_t gy = (std::max<uint32_t>(pairs, 1) + gx - 1) / gx;
-  s.Dispatch(*kernel_, {f, counts, log_assign, matches, scores}, push, gx, gy, 1, "dual_softmax");
+  s.Dispatch(*kernel_, {f, counts, log_assign, matches, scores}, push, SplitGroups(pairs), "dual_softmax");
+  return {};
 }
 
 void DualSoftmax::Reference(const std::vector<float>& f, const std::vector<uint32_t>& counts, uint32_t pairs,

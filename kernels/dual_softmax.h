@@ -19,7 +19,7 @@ class DualSoftmax {
   static Result<DualSoftmax> Create(std::shared_ptr<Context> ctx, uint32_t D, uint32_t T);
   // log_assign: pairs*(T+1)^2 floats; matches: pairs*2*T int32 (A's partner in B, then B's in A,
   // -1 = none); scores: pairs*T floats (exp(P) of A's match, 0 if none).
-  void Record(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
+  Status Record(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
               BufferView scores, uint32_t pairs, float threshold) const;
   static void Reference(const std::vector<float>& f, const std::vector<uint32_t>& counts, uint32_t pairs, uint32_t D,
                         uint32_t T, float threshold, std::vector<float>& log_assign, std::vector<int32_t>& matches,

@@ -6,6 +6,13 @@
 
 namespace pomona {
 
+namespace {
+struct GemmPush {
+  uint32_t M, N, K;
+  static constexpr const char* kFields = "M N K";
+};
+}  // namespace
+
 Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, GemmOptions o) {
   if (N == 0 || K == 0) return Fail("gemm: N and K must be positive");
   Gemm g;
@@ -35,18 +42,15 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   }
   if (g.wg_ > ctx->caps().max_workgroup_invocations) return Fail("gemm: workgroup too large for this device");
   const bool vec4 = K % 4 == 0;
-  POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, {"gemm", 6, 12,
+  POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, KernelSpec::For<GemmPush>("gemm", 6,
                                                 {g.wg_, g.rm_, g.rn_, static_cast<uint32_t>(o.act), o.bias ? 1u : 0u,
-                                                 vec4 ? 1u : 0u, g.tiled_ ? 1u : 0u, g.bm_, g.bn_, bk}}));
+                                                 vec4 ? 1u : 0u, g.tiled_ ? 1u : 0u, g.bm_, g.bn_, bk})));
   return g;
 }
 
-void Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {
-  if (M == 0) return;
-  if (s.native()) return RecordNative(s, x, w, bias, y, M);
-  struct Push {
-    uint32_t M, N, K;
-  };
+Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {
+  if (M == 0) return {};
+  if (s.native()) { RecordNative(s, x, w, bias, y, M); return {}; }
   // Rows per dispatch: both X and Y chunks must fit one binding and start aligned, and the
   // workgroup count must stay within the device limit.
   const uint64_t align = std::max<uint64_t>(ctx_->caps().min_storage_buffer_offset_alignment, 4);
@@ -68,11 +72,12 @@ void Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bias,
     const uint64_t m = std::min(rows, M - m0);
     BufferView xc(*x.buffer, x.offset + m0 * k_ * 4, m * k_ * 4);
     BufferView yc(*y.buffer, y.offset + m0 * n_ * 4, m * n_ * 4);
-    Push p{static_cast<uint32_t>(m), n_, k_};
+    const GemmPush p{static_cast<uint32_t>(m), n_, k_};
     const auto gx = static_cast<uint32_t>((m + bm_ - 1) / bm_);
     const auto gy = (n_ + bn_ - 1) / bn_;
     s.Dispatch(*kernel_, {xc, xc, w, w, b, yc}, p, gx, gy, 1, "gemm");
   }
+  return {};
 }
 
 void Gemm::Reference(const float* x, const float* w, const float* bias, float* y, uint64_t M, uint32_t N,

@@ -24,7 +24,7 @@ class Gemm {
  public:
   static Result<Gemm> Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, GemmOptions opts = {});
   // bias may be null when opts.bias is false.
-  void Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
+  Status Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
   uint32_t N() const { return n_; }
   uint32_t K() const { return k_; }
   bool tiled() const { return tiled_; }

@@ -6,6 +6,7 @@ namespace {
 struct MapPush {
   uint32_t out_slot, in_slot, mask;
   int32_t stride;
+  static constexpr const char* kFields = "out_slot in_slot mask stride";
 };
 }  // namespace
 
@@ -13,17 +14,18 @@ Result<KernelMap> KernelMap::Create(std::shared_ptr<Context> ctx, uint32_t K) {
   KernelMap m;
   m.ctx_ = ctx;
   m.K_ = K;
-  POMONA_ASSIGN(m.kernel_, Kernel::Create(ctx, {"kernel_map", 5, 16, {m.wg_, m.per_, K, CoordHash::kMaxProbes}}));
+  POMONA_ASSIGN(m.kernel_, Kernel::Create(ctx, KernelSpec::For<MapPush>("kernel_map", 5, {m.wg_, m.per_, K, CoordHash::kMaxProbes})));
   return m;
 }
 
-void KernelMap::Record(Stream& s, const Buffer& out_coords, const Buffer& counts, uint32_t out_slot, uint64_t max_out,
+Status KernelMap::Record(Stream& s, const Buffer& out_coords, const Buffer& counts, uint32_t out_slot, uint64_t max_out,
                        const Buffer& in_coords, uint32_t in_slot, const Buffer& in_table, int32_t in_stride,
                        Buffer& nbr) const {
-  if (s.native()) return RecordNative(s, out_coords, counts, out_slot, max_out, in_coords, in_slot, in_table, in_stride, nbr);
+  if (s.native()) { RecordNative(s, out_coords, counts, out_slot, max_out, in_coords, in_slot, in_table, in_stride, nbr); return {}; }
   const MapPush push{out_slot, in_slot, static_cast<uint32_t>(in_table.bytes() / 4 - 1), in_stride};
-  const Grid g = SplitGroups(DispatchGroups(max_out * volume(), wg_, per_));
-  s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, push, g.x, g.y, 1, "kernel_map");
+  s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, push, GridFor(max_out * volume(), wg_, per_),
+             "kernel_map");
+  return {};
 }
 
 std::vector<uint32_t> KernelMap::Reference(const std::vector<Coord>& out_coords, const std::vector<Coord>& in_coords,

@@ -2,9 +2,16 @@
 
 #include <cmath>
 
-#include "kernels/row_split.h"
+#include "runtime/dispatch.h"
 
 namespace pomona {
+
+namespace {
+struct LayerNormPush {
+  uint32_t rows;
+  static constexpr const char* kFields = "rows";
+};
+}  // namespace
 
 Result<LayerNorm> LayerNorm::Create(std::shared_ptr<Context> ctx, uint32_t D, float eps) {
   if (D == 0) return Fail("layernorm: D must be positive");
@@ -12,21 +19,22 @@ Result<LayerNorm> LayerNorm::Create(std::shared_ptr<Context> ctx, uint32_t D, fl
   op.ctx_ = ctx;
   op.d_ = D;
   op.eps_ = eps;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"layernorm", 4, 4, {op.wg_, D, FloatBits(eps)}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<LayerNormPush>("layernorm", 4, {op.wg_, D, FloatBits(eps)})));
   return op;
 }
 
-void LayerNorm::Record(Stream& s, BufferView x, BufferView gamma, BufferView beta, BufferView y,
+Status LayerNorm::Record(Stream& s, BufferView x, BufferView gamma, BufferView beta, BufferView y,
                        uint64_t rows) const {
-  if (s.native()) return RecordNative(s, x, gamma, beta, y, rows);
+  if (s.native()) { RecordNative(s, x, gamma, beta, y, rows); return {}; }
   const uint64_t max_rows = uint64_t{ctx_->caps().max_workgroup_count[0]} * wg_;
   ForEachRowChunk(*ctx_, rows, d_, max_rows, [&](uint64_t r0, uint64_t n) {
     const uint64_t off = r0 * d_ * 4, len = n * d_ * 4;
     const auto count = static_cast<uint32_t>(n);
     s.Dispatch(*kernel_, {BufferView(*x.buffer, x.offset + off, len), gamma, beta,
                           BufferView(*y.buffer, y.offset + off, len)},
-               count, (count + wg_ - 1) / wg_, 1, 1, "layernorm");
+               LayerNormPush{count}, (count + wg_ - 1) / wg_, 1, 1, "layernorm");
   });
+  return {};
 }
 
 void LayerNorm::Reference(const float* x, const float* gamma, const float* beta, float* y, uint64_t rows,

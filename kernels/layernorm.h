@@ -11,7 +11,7 @@ namespace pomona {
 class LayerNorm {
  public:
   static Result<LayerNorm> Create(std::shared_ptr<Context> ctx, uint32_t D, float eps = 1e-5f);
-  void Record(Stream& s, BufferView x, BufferView gamma, BufferView beta, BufferView y, uint64_t rows) const;
+  Status Record(Stream& s, BufferView x, BufferView gamma, BufferView beta, BufferView y, uint64_t rows) const;
   static void Reference(const float* x, const float* gamma, const float* beta, float* y, uint64_t rows,
                         uint32_t D, float eps = 1e-5f);
 

@@ -7,32 +7,33 @@
 
 namespace pomona {
 
+namespace {
+struct LrCheckPush {
+  uint32_t w, h, n;
+  float max_diff;
+  static constexpr const char* kFields = "w h n max_diff";
+};
+}  // namespace
+
 Result<LrCheck> LrCheck::Create(std::shared_ptr<Context> ctx) {
   LrCheck op;
   op.ctx_ = ctx;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"lr_check", 3, 16, {op.wg_, op.per_}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<LrCheckPush>("lr_check", 3, {op.wg_, op.per_})));
   return op;
 }
 
 Status LrCheck::Record(Stream& s, const Buffer& left, const Buffer& right, Buffer& out, uint32_t w, uint32_t h,
                        uint32_t count, float max_diff) const {
-  const uint64_t plane = uint64_t(w) * h;
-  POMONA_TRY(CheckImageBuffers("lr_check", w, h, count, {&left, &right, &out}));
+  const ImageBatch batch{w, h, count};
+  POMONA_TRY(CheckImageBuffers("lr_check", batch, {&left, &right, &out}));
   if (s.native()) return RecordNative(s, left, right, out, w, h, count, max_diff);
   const uint64_t per_group = uint64_t(wg_) * per_;
-  POMONA_ASSIGN(const uint64_t imgs, ImagesPerDispatch(*ctx_, "lr_check", plane, per_group));
-  for (uint64_t i0 = 0; i0 < count; i0 += imgs) {
-    const uint64_t c = std::min<uint64_t>(imgs, count - i0), n = c * plane;
-    struct {
-      uint32_t w, h, n;
-      float max_diff;
-    } push{w, h, static_cast<uint32_t>(n), max_diff};
-    s.Dispatch(*kernel_,
-               {BufferView(left, i0 * plane * 4, n * 4), BufferView(right, i0 * plane * 4, n * 4),
-                BufferView(out, i0 * plane * 4, n * 4)},
-               push, static_cast<uint32_t>((n + per_group - 1) / per_group), 1, 1, "lr_check");
-  }
-  return {};
+  return ForEachImageRun(*ctx_, "lr_check", batch, per_group, [&](uint64_t i0, uint64_t c) {
+    const uint64_t n = c * batch.plane();
+    const LrCheckPush push{w, h, static_cast<uint32_t>(n), max_diff};
+    s.Dispatch(*kernel_, {batch.Images(left, i0, c), batch.Images(right, i0, c), batch.Images(out, i0, c)}, push,
+               DispatchGroups(n, per_group), 1, 1, "lr_check");
+  });
 }
 
 void LrCheck::Reference(const float* left, const float* right, float* out, int w, int h, float max_diff) {

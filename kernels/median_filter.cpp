@@ -4,12 +4,20 @@
 
 namespace pomona {
 
+namespace {
+struct MedianPush {
+  uint32_t nseg;
+  float r2;
+  static constexpr const char* kFields = "nseg r2";
+};
+}  // namespace
+
 Result<MedianFilter> MedianFilter::Create(std::shared_ptr<Context> ctx, double radius) {
   if (!(radius > 0)) return Fail("median_filter: radius must be > 0");
   MedianFilter op;
   op.ctx_ = ctx;
   op.r2_ = static_cast<float>(radius * radius);
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"median_filter", 7, 8, {op.wg_, op.per_}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<MedianPush>("median_filter", 7, {op.wg_, op.per_})));
   return op;
 }
 
@@ -21,10 +29,7 @@ Status MedianFilter::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer
   if (kept.bytes() < L.nsegs * 4ull || medians.bytes() < L.nsegs * 16ull || keep_out.bytes() < L.slots * 4ull)
     return Fail("median_filter: buffers smaller than the layout");
   if (s.native()) return RecordNative(s, L, pts, counts, keep_in, keep_out, kept, medians);
-  struct {
-    uint32_t nseg;
-    float r2;
-  } push{L.nsegs, r2_};
+  const MedianPush push{L.nsegs, r2_};
   s.Dispatch(*kernel_,
              {BufferView(*L.segs), BufferView(pts), BufferView(counts), BufferView(keep_in), BufferView(keep_out),
               BufferView(kept), BufferView(medians)},

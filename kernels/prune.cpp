@@ -2,12 +2,19 @@
 
 namespace pomona {
 
+namespace {
+struct PrunePush {
+  uint32_t slot;
+  static constexpr const char* kFields = "slot";
+};
+}  // namespace
+
 Result<Prune> Prune::Create(std::shared_ptr<Context> ctx, uint32_t channels, uint64_t max_in) {
   Prune p;
   p.ctx_ = ctx;
   p.channels_ = channels;
   p.max_in_ = std::max<uint64_t>(max_in, 1);
-  POMONA_ASSIGN(p.kernel_, Kernel::Create(ctx, {"prune", 5, 4, {p.wg_, p.per_, channels}}));
+  POMONA_ASSIGN(p.kernel_, Kernel::Create(ctx, KernelSpec::For<PrunePush>("prune", 5, {p.wg_, p.per_, channels})));
   POMONA_ASSIGN(auto c, Compact::Create(ctx, channels));
   p.compact_ = std::make_shared<Compact>(std::move(c));
   POMONA_ASSIGN(p.flags_, Buffer::Create(ctx, p.max_in_ * 4));
@@ -25,13 +32,12 @@ Status Prune::SetWeights(const std::vector<float>& w, float c) {
   return {};
 }
 
-void Prune::Record(Stream& s, const Buffer& x, const Buffer& coords, Buffer& counts, uint32_t in_slot,
+Status Prune::Record(Stream& s, const Buffer& x, const Buffer& coords, Buffer& counts, uint32_t in_slot,
                    uint32_t out_slot, Buffer& logits, Buffer& out_coords, Buffer& out_feat) const {
   if (s.native()) {
     RecordClassifyNative(s, x, counts, in_slot, logits);
   } else {
-    const Grid g = SplitGroups(DispatchGroups(max_in_, wg_, per_));
-    s.Dispatch(*kernel_, {x, *w_, logits, *flags_, counts}, in_slot, g.x, g.y, 1, "prune_classify");
+    s.Dispatch(*kernel_, {x, *w_, logits, *flags_, counts}, PrunePush{in_slot}, GridFor(max_in_, wg_, per_), "prune_classify");
   }
   CompactArgs a;
   a.flags = flags_.get();
@@ -45,7 +51,8 @@ void Prune::Record(Stream& s, const Buffer& x, const Buffer& coords, Buffer& cou
   a.dst_feat = &out_feat;
   a.ranks = ranks_.get();
   a.blocks = blocks_.get();
-  compact_->Record(s, a);
+  POMONA_TRY(compact_->Record(s, a));
+  return {};
 }
 
 uint32_t Prune::Reference(const std::vector<float>& x, const std::vector<Coord>& coords, const std::vector<float>& w,

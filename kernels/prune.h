@@ -12,7 +12,7 @@ class Prune {
   static Result<Prune> Create(std::shared_ptr<Context> ctx, uint32_t channels, uint64_t max_in);
   // w: C weights, c: the bias.
   Status SetWeights(const std::vector<float>& w, float c);
-  void Record(Stream& s, const Buffer& x, const Buffer& coords, Buffer& counts, uint32_t in_slot, uint32_t out_slot,
+  Status Record(Stream& s, const Buffer& x, const Buffer& coords, Buffer& counts, uint32_t in_slot, uint32_t out_slot,
               Buffer& logits, Buffer& out_coords, Buffer& out_feat) const;
   const Buffer& ranks() const { return *ranks_; }
 

@@ -4,6 +4,15 @@
 
 namespace pomona {
 
+namespace {
+struct RadiusPush {
+  uint32_t n;
+  float r2;
+  uint32_t need;
+  static constexpr const char* kFields = "n r2 need";
+};
+}  // namespace
+
 float RadiusOutlier::Threshold(double radius) {
   const double r2 = radius * radius;
   float f = static_cast<float>(r2);
@@ -18,7 +27,7 @@ Result<RadiusOutlier> RadiusOutlier::Create(std::shared_ptr<Context> ctx, double
   op.r2_ = Threshold(radius);
   op.need_ = static_cast<uint32_t>(min_neighbours) + 1;
   op.radius_ = radius, op.min_neighbours_ = min_neighbours;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"radius_outlier", 5, 12, {op.wg_, op.per_}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<RadiusPush>("radius_outlier", 5, {op.wg_, op.per_})));
   return op;
 }
 
@@ -30,11 +39,7 @@ Status RadiusOutlier::Record(Stream& s, const CloudLayoutBuffers& L, const Buffe
   if (L.slots == 0) return {};
   if (s.native()) return RecordNative(s, L, pts, counts, keep);
   const uint64_t per_group = uint64_t(wg_) * per_;
-  struct {
-    uint32_t n;
-    float r2;
-    uint32_t need;
-  } push{L.slots, r2_, need_};
+  const RadiusPush push{L.slots, r2_, need_};
   s.Dispatch(*kernel_, {BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pts), BufferView(counts), BufferView(keep)},
              push, static_cast<uint32_t>((L.slots + per_group - 1) / per_group), 1, 1, "radius_outlier");
   return {};

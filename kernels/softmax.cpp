@@ -3,9 +3,16 @@
 #include <algorithm>
 #include <cmath>
 
-#include "kernels/row_split.h"
+#include "runtime/dispatch.h"
 
 namespace pomona {
+
+namespace {
+struct SoftmaxPush {
+  uint32_t rows;
+  static constexpr const char* kFields = "rows";
+};
+}  // namespace
 
 Result<Softmax> Softmax::Create(std::shared_ptr<Context> ctx, uint32_t D, bool log) {
   if (D == 0) return Fail("softmax: D must be positive");
@@ -13,19 +20,20 @@ Result<Softmax> Softmax::Create(std::shared_ptr<Context> ctx, uint32_t D, bool l
   op.ctx_ = ctx;
   op.d_ = D;
   op.log_ = log;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, {"softmax", 2, 4, {op.wg_, D, log ? 1u : 0u}}));
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<SoftmaxPush>("softmax", 2, {op.wg_, D, log ? 1u : 0u})));
   return op;
 }
 
-void Softmax::Record(Stream& s, BufferView x, BufferView y, uint64_t rows) const {
-  if (s.native()) return RecordNative(s, x, y, rows);
+Status Softmax::Record(Stream& s, BufferView x, BufferView y, uint64_t rows) const {
+  if (s.native()) { RecordNative(s, x, y, rows); return {}; }
   const uint64_t max_rows = uint64_t{ctx_->caps().max_workgroup_count[0]} * wg_;
   ForEachRowChunk(*ctx_, rows, d_, max_rows, [&](uint64_t r0, uint64_t n) {
     const uint64_t off = r0 * d_ * 4, len = n * d_ * 4;
     const auto count = static_cast<uint32_t>(n);
     s.Dispatch(*kernel_, {BufferView(*x.buffer, x.offset + off, len), BufferView(*y.buffer, y.offset + off, len)},
-               count, (count + wg_ - 1) / wg_, 1, 1, "softmax");
+               SoftmaxPush{count}, (count + wg_ - 1) / wg_, 1, 1, "softmax");
   });
+  return {};
 }
 
 void Softmax::Reference(const float* x, float* y, uint64_t rows, uint32_t D, bool log) {

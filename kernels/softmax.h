@@ -11,7 +11,7 @@ namespace pomona {
 class Softmax {
  public:
   static Result<Softmax> Create(std::shared_ptr<Context> ctx, uint32_t D, bool log = false);
-  void Record(Stream& s, BufferView x, BufferView y, uint64_t rows) const;
+  Status Record(Stream& s, BufferView x, BufferView y, uint64_t rows) const;
   static void Reference(const float* x, float* y, uint64_t rows, uint32_t D, bool log = false);
 
  private:

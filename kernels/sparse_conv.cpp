@@ -2,6 +2,13 @@
 
 namespace pomona {
 
+namespace {
+struct SparseConvPush {
+  uint32_t out_slot;
+  static constexpr const char* kFields = "out_slot";
+};
+}  // namespace
+
 Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin, uint32_t cout, uint32_t kv,
                                       bool relu, SparseConvTile tile) {
   if (cout % 4) return Fail("sparse_conv: Cout " + std::to_string(cout) + " is not a multiple of 4");
@@ -17,7 +24,7 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   const uint32_t cg = cout / 4;
   c.gpt_ = tile.groups ? tile.groups : (cg % 4 == 0 ? 4 : cg % 2 == 0 ? 2 : 1);
   if (cg % c.gpt_) return Fail("sparse_conv: " + std::to_string(c.gpt_) + " channel groups do not divide Cout/4");
-  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, {"sparse_conv", 6, 4, {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_}}));
+  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, KernelSpec::For<SparseConvPush>("sparse_conv", 6, {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_})));
   return c;
 }
 
@@ -30,12 +37,12 @@ Status SparseConv::SetWeights(const std::vector<float>& W, const std::vector<flo
   return {};
 }
 
-void SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
+Status SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
                         uint64_t max_out, Buffer& out) const {
-  if (s.native()) return RecordNative(s, x, nbr, counts, out_slot, max_out, out);
+  if (s.native()) { RecordNative(s, x, nbr, counts, out_slot, max_out, out); return {}; }
   const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cout_ / 4 / gpt_);
-  const Grid g = SplitGroups(DispatchGroups(threads, wg_, 1));
-  s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts}, out_slot, g.x, g.y, 1, "sparse_conv");
+  s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts}, SparseConvPush{out_slot}, GridFor(threads, wg_), "sparse_conv");
+  return {};
 }
 
 void SparseConv::Reference(const std::vector<float>& x, const std::vector<uint32_t>& nbr, uint64_t n_out,

@@ -18,7 +18,7 @@ class SparseConv {
                                    SparseConvTile tile = {});
   // W: kv*cin*cout floats, b: cout floats.
   Status SetWeights(const std::vector<float>& W, const std::vector<float>& b);
-  void Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
+  Status Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
               uint64_t max_out, Buffer& out) const;
   uint32_t cin() const { return cin_; }
   uint32_t cout() const { return cout_; }

@@ -17,9 +17,11 @@ Result<UniqueCoords> UniqueCoords::Create(std::shared_ptr<Context> ctx, uint64_t
   return u;
 }
 
-void UniqueCoords::RecordClear(Stream& s) const { s.Fill(*table_, kEmpty); }
+Status UniqueCoords::RecordClear(Stream& s) const { s.Fill(*table_, kEmpty);
+  return {};
+}
 
-void UniqueCoords::RecordCompact(Stream& s, Buffer& counts, uint32_t in_slot, uint32_t n, uint32_t out_slot,
+Status UniqueCoords::RecordCompact(Stream& s, Buffer& counts, uint32_t in_slot, uint32_t n, uint32_t out_slot,
                                  Buffer& out_coords, Buffer& out_table, const Buffer& status) const {
   // A known count sizes the dispatches by itself; a device-side count needs the upper bound.
   const uint64_t rows = in_slot == kEmpty ? n : capacity_;
@@ -34,8 +36,9 @@ void UniqueCoords::RecordCompact(Stream& s, Buffer& counts, uint32_t in_slot, ui
   a.dst_coords = &out_coords;
   a.ranks = ranks_.get();
   a.blocks = blocks_.get();
-  compact_->Record(s, a);
-  hash_->RecordInsert(s, out_coords, counts, out_slot, out_table, status, rows);
+  POMONA_TRY(compact_->Record(s, a));
+  POMONA_TRY(hash_->RecordInsert(s, out_coords, counts, out_slot, out_table, status, rows));
+  return {};
 }
 
 }  // namespace pomona

@@ -17,10 +17,10 @@ class UniqueCoords {
   Buffer& keys() const { return *keys_; }
   Buffer& flags() const { return *flags_; }
   uint32_t table_mask() const { return static_cast<uint32_t>(table_->bytes() / 4 - 1); }
-  void RecordClear(Stream& s) const;
+  Status RecordClear(Stream& s) const;
   // After the flag pass: owners' keys -> out_coords rows 0 .. counts[out_slot], then out_table.
   // The input row count is counts[in_slot], or n when in_slot is kEmpty.
-  void RecordCompact(Stream& s, Buffer& counts, uint32_t in_slot, uint32_t n, uint32_t out_slot, Buffer& out_coords,
+  Status RecordCompact(Stream& s, Buffer& counts, uint32_t in_slot, uint32_t n, uint32_t out_slot, Buffer& out_coords,
                      Buffer& out_table, const Buffer& status) const;
 
  private:

@@ -7,14 +7,31 @@
 
 namespace pomona {
 
+namespace {
+struct BoundsPush {
+  uint32_t n;
+  static constexpr const char* kFields = "n";
+};
+struct InsertPush {
+  uint32_t n;
+  float inv;
+  static constexpr const char* kFields = "n inv";
+};
+struct CompactPush {
+  uint32_t nseg;
+  float inv;
+  static constexpr const char* kFields = "nseg inv";
+};
+}  // namespace
+
 Result<VoxelGrid> VoxelGrid::Create(std::shared_ptr<Context> ctx, float leaf) {
   if (!(leaf > 0.f)) return Fail("voxel_grid: leaf size must be positive");
   VoxelGrid op;
   op.ctx_ = ctx;
   op.inv_ = 1.0f / leaf;  // as Eigen::Array4f::Ones() / leaf_size_ in pcl::VoxelGrid
-  POMONA_ASSIGN(op.bounds_, Kernel::Create(ctx, {"voxel_bounds", 4, 4, {op.wg_, op.per_}}));
-  POMONA_ASSIGN(op.insert_, Kernel::Create(ctx, {"voxel_insert", 8, 8, {op.wg_, op.per_}}));
-  POMONA_ASSIGN(op.compact_, Kernel::Create(ctx, {"voxel_compact", 9, 8, {op.cwg_, op.cper_}}));
+  POMONA_ASSIGN(op.bounds_, Kernel::Create(ctx, KernelSpec::For<BoundsPush>("voxel_bounds", 4, {op.wg_, op.per_})));
+  POMONA_ASSIGN(op.insert_, Kernel::Create(ctx, KernelSpec::For<InsertPush>("voxel_insert", 8, {op.wg_, op.per_})));
+  POMONA_ASSIGN(op.compact_, Kernel::Create(ctx, KernelSpec::For<CompactPush>("voxel_compact", 9, {op.cwg_, op.cper_})));
   return op;
 }
 
@@ -45,20 +62,14 @@ Status VoxelGrid::Record(Stream& s, const CloudLayoutBuffers& L, VoxelWorkspace&
   s.Fill(*ws.bmax, 0u);
   s.Fill(*ws.tkey, 0xffffffffu);
   s.Fill(*ws.tacc, 0u);
-  s.Dispatch(*bounds_, {BufferView(*L.seg_of), BufferView(pts_in), BufferView(*ws.bmin), BufferView(*ws.bmax)}, n,
-             groups, 1, 1, "voxel_bounds");
-  struct {
-    uint32_t n;
-    float inv;
-  } push{n, inv_};
+  s.Dispatch(*bounds_, {BufferView(*L.seg_of), BufferView(pts_in), BufferView(*ws.bmin), BufferView(*ws.bmax)},
+             BoundsPush{n}, groups, 1, 1, "voxel_bounds");
+  const InsertPush push{n, inv_};
   s.Dispatch(*insert_,
              {BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pts_in), BufferView(*ws.bmin), BufferView(*ws.bmax),
               BufferView(*ws.tkey), BufferView(*ws.tacc), BufferView(*ws.slot_of)},
              push, groups, 1, 1, "voxel_insert");
-  struct {
-    uint32_t nseg;
-    float inv;
-  } cpush{L.nsegs, inv_};
+  const CompactPush cpush{L.nsegs, inv_};
   s.Dispatch(*compact_,
              {BufferView(*L.segs), BufferView(pts_in), BufferView(*ws.bmin), BufferView(*ws.bmax), BufferView(*ws.tkey),
               BufferView(*ws.tacc), BufferView(*ws.slot_of), BufferView(pts_out), BufferView(counts)},

@@ -5,6 +5,7 @@ namespace pomona {
 namespace {
 struct PoolPush {
   uint32_t slot, F;
+  static constexpr const char* kFields = "slot F";
 };
 }  // namespace
 
@@ -12,15 +13,15 @@ Result<VoxelPool> VoxelPool::Create(std::shared_ptr<Context> ctx, uint32_t chann
   VoxelPool p;
   p.ctx_ = ctx;
   p.channels_ = channels;
-  POMONA_ASSIGN(p.kernel_, Kernel::Create(ctx, {"voxel_pool", 5, 8, {p.wg_, channels}}));
+  POMONA_ASSIGN(p.kernel_, Kernel::Create(ctx, KernelSpec::For<PoolPush>("voxel_pool", 5, {p.wg_, channels})));
   return p;
 }
 
-void VoxelPool::Record(Stream& s, const Buffer& x, const Buffer& coords, const Buffer& counts, uint32_t slot,
+Status VoxelPool::Record(Stream& s, const Buffer& x, const Buffer& coords, const Buffer& counts, uint32_t slot,
                        uint32_t F, const Buffer& rows, Buffer& out) const {
-  if (s.native()) return RecordNative(s, x, coords, counts, slot, F, rows, out);
-  const Grid g = SplitGroups(DispatchGroups(uint64_t{F} * channels_, wg_, 1));
-  s.Dispatch(*kernel_, {x, coords, rows, out, counts}, PoolPush{slot, F}, g.x, g.y, 1, "voxel_pool");
+  if (s.native()) { RecordNative(s, x, coords, counts, slot, F, rows, out); return {}; }
+  s.Dispatch(*kernel_, {x, coords, rows, out, counts}, PoolPush{slot, F}, GridFor(uint64_t{F} * channels_, wg_), "voxel_pool");
+  return {};
 }
 
 void VoxelPool::Reference(const std::vector<float>& x, const std::vector<Coord>& coords, uint32_t C, uint32_t F,

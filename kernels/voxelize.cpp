@@ -8,6 +8,7 @@ namespace pomona {
 namespace {
 struct VoxPush {
   uint32_t n, mask;
+  static constexpr const char* kFields = "n mask";
 };
 }  // namespace
 
@@ -18,8 +19,8 @@ Result<Voxelize> Voxelize::Create(std::shared_ptr<Context> ctx, uint64_t max_poi
   v.voxel_ = voxel;
   const float vhi = static_cast<float>(voxel), vlo = static_cast<float>(voxel - double(vhi));
   const uint32_t bh = FloatBits(vhi), bl = FloatBits(vlo);
-  POMONA_ASSIGN(v.insert_, Kernel::Create(ctx, {"voxelize", 6, 8, {v.wg_, v.per_, 0, CoordHash::kMaxProbes, bh, bl}}));
-  POMONA_ASSIGN(v.flag_, Kernel::Create(ctx, {"voxelize", 6, 8, {v.wg_, v.per_, 1, CoordHash::kMaxProbes, bh, bl}}));
+  POMONA_ASSIGN(v.insert_, Kernel::Create(ctx, KernelSpec::For<VoxPush>("voxelize", 6, {v.wg_, v.per_, 0, CoordHash::kMaxProbes, bh, bl})));
+  POMONA_ASSIGN(v.flag_, Kernel::Create(ctx, KernelSpec::For<VoxPush>("voxelize", 6, {v.wg_, v.per_, 1, CoordHash::kMaxProbes, bh, bl})));
   POMONA_ASSIGN(v.zero_lo_, Buffer::Create(ctx, v.max_points_ * 16));
   POMONA_TRY(v.zero_lo_->Fill(0));
   POMONA_ASSIGN(auto u, UniqueCoords::Create(ctx, v.max_points_));
@@ -27,17 +28,18 @@ Result<Voxelize> Voxelize::Create(std::shared_ptr<Context> ctx, uint64_t max_poi
   return v;
 }
 
-void Voxelize::Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts,
+Status Voxelize::Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts,
                       uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const {
-  if (s.native()) return RecordNative(s, points, lo, n, counts, out_slot, out_coords, out_table, status);
+  if (s.native()) { RecordNative(s, points, lo, n, counts, out_slot, out_coords, out_table, status); return {}; }
   const Buffer& l = lo ? *lo : *zero_lo_;
   const UniqueCoords& u = *unique_;
-  u.RecordClear(s);
+  POMONA_TRY(u.RecordClear(s));
   const VoxPush push{n, u.table_mask()};
-  const Grid g = SplitGroups(DispatchGroups(n, wg_, per_));
-  s.Dispatch(*insert_, {points, u.table(), u.keys(), u.flags(), status, l}, push, g.x, g.y, 1, "voxelize_insert");
-  s.Dispatch(*flag_, {points, u.table(), u.keys(), u.flags(), status, l}, push, g.x, g.y, 1, "voxelize_flag");
-  u.RecordCompact(s, counts, kEmpty, n, out_slot, out_coords, out_table, status);
+  const Grid g = GridFor(n, wg_, per_);
+  s.Dispatch(*insert_, {points, u.table(), u.keys(), u.flags(), status, l}, push, g, "voxelize_insert");
+  s.Dispatch(*flag_, {points, u.table(), u.keys(), u.flags(), status, l}, push, g, "voxelize_flag");
+  POMONA_TRY(u.RecordCompact(s, counts, kEmpty, n, out_slot, out_coords, out_table, status));
+  return {};
 }
 
 void Voxelize::SplitPoints(const std::vector<std::array<double, 3>>& xyz, const std::vector<int32_t>& batch,

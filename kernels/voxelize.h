@@ -16,7 +16,7 @@ class Voxelize {
   // points: vec4 rows (x, y, z, batch), the first n used; lo: their low parts (x, y, z, 0)
   // (double = hi + lo), or null for plain float points. out_coords: max_points rows;
   // out_table: HashCapacity(max_points) uint32.
-  void Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts, uint32_t out_slot,
+  Status Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts, uint32_t out_slot,
               Buffer& out_coords, Buffer& out_table, const Buffer& status) const;
   uint64_t max_points() const { return max_points_; }
   double voxel() const { return voxel_; }

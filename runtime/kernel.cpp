@@ -2,6 +2,9 @@
 
 #include <cstring>
 #include <map>
+#include <sstream>
+
+#include "runtime/spirv_reflect.h"
 
 namespace pomona {
 namespace detail {
@@ -27,9 +30,44 @@ uint32_t FloatBits(float f) {
   return u;
 }
 
+std::vector<std::string> KernelSpec::SplitFields(const char* names) {
+  std::vector<std::string> out;
+  std::istringstream in(names ? names : "");
+  for (std::string f; in >> f;) out.push_back(f);
+  return out;
+}
+
+namespace {
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& f : v) s += (s.empty() ? "" : " ") + f;
+  return s;
+}
+
+// The spec against what the shader declares: a binding the spec does not provide, or a push
+// block of another size or field order, would read garbage on the device.
+Status CheckInterface(const KernelSpec& spec, std::span<const uint32_t> words) {
+  POMONA_ASSIGN(auto iface, ReflectShader(words));
+  for (uint32_t b : iface.bindings)
+    if (b >= spec.bindings)
+      return Fail(spec.shader + ": the shader uses binding " + std::to_string(b) + ", the op provides " +
+                  std::to_string(spec.bindings));
+  if (iface.push_bytes != spec.push_constant_bytes)
+    return Fail(spec.shader + ": the shader's push constants are " + std::to_string(iface.push_bytes) +
+                " bytes, the op's " + std::to_string(spec.push_constant_bytes));
+  if (!spec.push_fields.empty() && !iface.push_fields.empty() && spec.push_fields != iface.push_fields)
+    return Fail(spec.shader + ": push constant fields '" + Join(iface.push_fields) + "' in the shader, '" +
+                Join(spec.push_fields) + "' in the op");
+  return {};
+}
+
+}  // namespace
+
 Result<std::shared_ptr<Kernel>> Kernel::Create(std::shared_ptr<Context> ctx, const KernelSpec& spec) {
   if (spec.push_constant_bytes > 128) return Fail(spec.shader + ": push constants over 128 bytes");
   POMONA_ASSIGN(auto words, EmbeddedShader(spec.shader));
+  POMONA_TRY(CheckInterface(spec, words));
   std::shared_ptr<Kernel> k(new Kernel());
   k->ctx_ = ctx;
   k->spec_ = spec;

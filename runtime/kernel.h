@@ -1,10 +1,13 @@
 // Kernel: one compute pipeline made from an embedded SPIR-V shader, with its specialization
 // constants (workgroup size, shapes) fixed at creation and its storage-buffer bindings
-// 0..bindings-1 filled per dispatch by a Stream.
+// 0..bindings-1 filled per dispatch by a Stream. Creation checks the spec against the shader's
+// own interface (bindings, push-constant size and member names) on every backend.
 #pragma once
 #include <vulkan/vulkan.h>
 
+#include <concepts>
 #include <cstdint>
+#include <type_traits>
 #include <memory>
 #include <span>
 #include <string>
@@ -18,11 +21,27 @@ namespace pomona {
 Result<std::span<const uint32_t>> EmbeddedShader(const std::string& name);
 std::vector<std::string> EmbeddedShaderNames();
 
+// An op's push constants are a struct of 32-bit fields that names them, in order, for the check
+// against the shader's block:
+//   struct Push { uint32_t n; float r2; uint32_t need; static constexpr const char* kFields = "n r2 need"; };
+template <typename P>
+concept PushConstants = std::is_trivially_copyable_v<P> && sizeof(P) % 4 == 0 && sizeof(P) <= 128 &&
+                        requires { { P::kFields } -> std::convertible_to<const char*>; };
+
 struct KernelSpec {
   std::string shader;               // file stem under shaders/
   uint32_t bindings = 1;            // storage buffers at binding 0..bindings-1
   uint32_t push_constant_bytes = 0; // at most 128
   std::vector<uint32_t> constants;  // specialization constants, constant_id 0..n-1 (32-bit each)
+  std::vector<std::string> push_fields;  // the C++ struct's field names, in order
+
+  // The spec of an op whose push constants are P: size and field names come from the type, and
+  // Kernel::Create rejects a shader whose push block or bindings differ.
+  template <PushConstants P>
+  static KernelSpec For(std::string shader, uint32_t bindings, std::vector<uint32_t> constants = {}) {
+    return {std::move(shader), bindings, uint32_t(sizeof(P)), std::move(constants), SplitFields(P::kFields)};
+  }
+  static std::vector<std::string> SplitFields(const char* names);
 };
 
 class Kernel {

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "runtime/buffer.h"
+#include "runtime/dispatch.h"
 #include "runtime/kernel.h"
 
 namespace pomona {
@@ -55,6 +56,10 @@ class Stream {
   void Dispatch(const Kernel& k, std::initializer_list<BufferView> bindings, const P& push, uint32_t gx,
                 uint32_t gy = 1, uint32_t gz = 1, const char* label = nullptr) {
     Dispatch(k, bindings, &push, sizeof(P), gx, gy, gz, label);
+  }
+  template <typename P>
+  void Dispatch(const Kernel& k, std::initializer_list<BufferView> bindings, const P& push, Grid g, const char* label) {
+    Dispatch(k, bindings, &push, sizeof(P), g.x, g.y, 1, label);
   }
   // Native CPU backend: records one host task (an op's native implementation); tasks run in
   // recording order at Submit, each free to use ctx.pool(). On Vulkan streams it is an error.

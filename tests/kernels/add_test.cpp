@@ -15,7 +15,7 @@ TEST_P(AddTest, MatchesReference) {
     auto op = Add::Create(ctx).value();
     auto da = Upload(ctx, a), db = Upload(ctx, b), dout = PoisonedBuffer(ctx, n);
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *da, *db, *dout, n);
+    op.Record(*s, *da, *db, *dout, n).value();
     ASSERT_TRUE(s->Run().ok());
     EXPECT_TRUE(WithinRel(Download(*dout, n), ref, 1e-7)) << "seed " << seed;
   });
@@ -33,7 +33,7 @@ TEST_F(DeviceTest, AddSplitsAcrossBindings) {
   auto op = Add::Create(small).value();
   auto da = Upload(small, a), db = Upload(small, b), dout = PoisonedBuffer(small, n);
   auto s = Stream::Create(small).value();
-  op.Record(*s, *da, *db, *dout, n);
+  op.Record(*s, *da, *db, *dout, n).value();
   EXPECT_GE(s->dispatches(), 7u);
   ASSERT_TRUE(s->Run().ok());
   EXPECT_TRUE(WithinRel(Download(*dout, n), ref, 1e-7));

@@ -25,7 +25,7 @@ TEST_P(AttentionTest, MatchesReference) {
     auto dc = UploadVec(ctx, counts);
     auto out = PoisonedBuffer(ctx, ref.size());
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dq, *dc, *out, P);
+    op.Record(*s, *dq, *dc, *out, P).value();
     ASSERT_TRUE(s->Run().ok());
     EXPECT_TRUE(WithinRel(Download(*out, ref.size()), ref, 1e-5)) << "seed " << seed;
   });

@@ -41,7 +41,7 @@ TEST_P(CompactTest, MatchesReference) {
     a.ranks = ranks.get();
     a.blocks = blocks.get();
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, a);
+    op.Record(*s, a).value();
     ASSERT_TRUE(s->Run().ok());
     EXPECT_EQ(ReadVec<uint32_t>(*counts, 2)[1], kept);
     EXPECT_EQ(ReadVec<Coord>(*oc, kept), rc) << "seed " << seed;

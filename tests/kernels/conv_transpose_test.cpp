@@ -21,7 +21,7 @@ TEST_F(DeviceTest, ConvTransposeMatchesReferenceAndTorch) {
     auto out = PoisonedBuffer(ctx, in.size() * 8 * cout);
     auto oc = Buffer::Create(ctx, in.size() * 8 * 16).value();
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dx, *din, *counts, 0, in.size(), s_in / 2, 2, *out, *oc);
+    op.Record(*s, *dx, *din, *counts, 0, in.size(), s_in / 2, 2, *out, *oc).value();
     ASSERT_TRUE(s->Run().ok());
     ASSERT_EQ(ReadVec<uint32_t>(*counts, 3)[2], in.size() * 8);
     std::vector<float> rf;

@@ -26,8 +26,8 @@ TEST_F(DeviceTest, CoordHashInsertLookupMatchesReference) {
     out->Fill(0x12345678).value();
     auto status = CoordHash::CreateStatus(ctx).value();
     auto s = Stream::Create(ctx).value();
-    hash.RecordInsert(*s, *dcoords, *counts, 1, *table, *status, coords.size());
-    hash.RecordLookup(*s, *dcoords, *counts, 1, *table, *dq, queries.size(), *out, *status);
+    hash.RecordInsert(*s, *dcoords, *counts, 1, *table, *status, coords.size()).value();
+    hash.RecordLookup(*s, *dcoords, *counts, 1, *table, *dq, queries.size(), *out, *status).value();
     ASSERT_TRUE(s->Run().ok());
     ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
     EXPECT_EQ(ReadVec<uint32_t>(*out, queries.size()), ref) << "seed " << seed;
@@ -43,7 +43,7 @@ TEST_F(DeviceTest, CoordHashReportsOverflow) {
   auto table = Buffer::Create(ctx, 64 * 4).value();
   auto status = CoordHash::CreateStatus(ctx).value();
   auto s = Stream::Create(ctx).value();
-  hash.RecordInsert(*s, *dcoords, *counts, 0, *table, *status, coords.size());
+  hash.RecordInsert(*s, *dcoords, *counts, 0, *table, *status, coords.size()).value();
   ASSERT_TRUE(s->Run().ok());
   auto st = CoordHash::CheckStatus(*status);
   ASSERT_FALSE(st.ok());

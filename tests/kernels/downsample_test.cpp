@@ -20,7 +20,7 @@ TEST_P(DownsampleTest, MatchesReference) {
     auto table = Buffer::Create(ctx, HashCapacity(in.size()) * 4).value();
     auto status = CoordHash::CreateStatus(ctx).value();
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dc, *counts, 0, s_out, 1, *oc, *table, *status);
+    op.Record(*s, *dc, *counts, 0, s_out, 1, *oc, *table, *status).value();
     ASSERT_TRUE(s->Run().ok());
     ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
     const uint32_t m = ReadVec<uint32_t>(*counts, 2)[1];

@@ -33,7 +33,7 @@ TEST_F(DeviceTest, DualSoftmaxMatchesReference) {
     auto dc = UploadVec(ctx, counts);
     auto dP = PoisonedBuffer(ctx, rP.size()), dm = PoisonedBuffer(ctx, rm.size()), ds = PoisonedBuffer(ctx, rs.size());
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *df, *dc, *dP, *dm, *ds, P, threshold);
+    op.Record(*s, *df, *dc, *dP, *dm, *ds, P, threshold).value();
     ASSERT_TRUE(s->Run().ok());
     EXPECT_TRUE(WithinRel(Download(*dP, rP.size()), rP, 1e-5)) << "seed " << seed;
     // Matches are argmaxes: a GPU may round a near-tie (or a score next to the threshold) the

@@ -32,7 +32,7 @@ double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t 
   auto dx = Upload(ctx, x), dw = Upload(ctx, w), db = Upload(ctx, b), dy = PoisonedBuffer(ctx, c.M * c.N);
   auto s = Stream::Create(ctx).value();
   BufferView bv(*db);
-  op->Record(*s, *dx, *dw, c.bias ? &bv : nullptr, *dy, c.M);
+  op->Record(*s, *dx, *dw, c.bias ? &bv : nullptr, *dy, c.M).value();
   auto st = s->Run();
   EXPECT_TRUE(st.ok()) << (st.ok() ? "" : st.error());
   if (dispatches) *dispatches = s->dispatches();

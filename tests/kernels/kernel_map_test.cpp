@@ -22,9 +22,9 @@ TEST_F(DeviceTest, KernelMapMatchesReference) {
     n3->Fill(0x1234).value();
     n2->Fill(0x1234).value();
     auto s = Stream::Create(ctx).value();
-    hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size());
-    m3.Record(*s, *din, *counts, 0, in.size(), *din, 0, *table, 2, *n3);
-    m2.Record(*s, *dout, *counts, 1, down.size(), *din, 0, *table, 2, *n2);
+    hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
+    m3.Record(*s, *din, *counts, 0, in.size(), *din, 0, *table, 2, *n3).value();
+    m2.Record(*s, *dout, *counts, 1, down.size(), *din, 0, *table, 2, *n2).value();
     ASSERT_TRUE(s->Run().ok());
     ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
     EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, 2)) << "seed " << seed;

@@ -15,7 +15,7 @@ double RunLayerNorm(const std::shared_ptr<Context>& ctx, uint64_t rows, uint32_t
   auto op = LayerNorm::Create(ctx, D).value();
   auto dx = Upload(ctx, x), dg = Upload(ctx, g), db = Upload(ctx, b), dy = PoisonedBuffer(ctx, rows * D);
   auto s = Stream::Create(ctx).value();
-  op.Record(*s, *dx, *dg, *db, *dy, rows);
+  op.Record(*s, *dx, *dg, *db, *dy, rows).value();
   EXPECT_TRUE(s->Run().ok());
   return RelError(Download(*dy, rows * D), ref);
 }

@@ -15,7 +15,7 @@ double RunSoftmax(const std::shared_ptr<Context>& ctx, uint64_t rows, uint32_t D
   auto op = Softmax::Create(ctx, D, log).value();
   auto dx = Upload(ctx, x), dy = PoisonedBuffer(ctx, rows * D);
   auto s = Stream::Create(ctx).value();
-  op.Record(*s, *dx, *dy, rows);
+  op.Record(*s, *dx, *dy, rows).value();
   EXPECT_TRUE(s->Run().ok());
   return RelError(Download(*dy, rows * D), ref);
 }

@@ -30,18 +30,18 @@ void RunDevice(const std::shared_ptr<Context>& ctx, const ConvCase& c, const std
   ASSERT_TRUE(conv.SetWeights(W, b).ok());
   auto out = PoisonedBuffer(ctx, in.size() * c.cout);
   auto s = Stream::Create(ctx).value();
-  hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size());
+  hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
   uint32_t out_slot = 0;
   const Buffer* outc = din.get();
   std::unique_ptr<Downsample> down;
   if (c.stride == 2) {
     down = std::make_unique<Downsample>(Downsample::Create(ctx, in.size()).value());
-    down->Record(*s, *din, *counts, 0, int32_t(c.s_in * 2), 1, *oc, *otable, *status);
+    down->Record(*s, *din, *counts, 0, int32_t(c.s_in * 2), 1, *oc, *otable, *status).value();
     out_slot = 1;
     outc = oc.get();
   }
-  map.Record(*s, *outc, *counts, out_slot, in.size(), *din, 0, *table, int32_t(c.s_in), *nbr);
-  conv.Record(*s, *dx, *nbr, *counts, out_slot, in.size(), *out);
+  map.Record(*s, *outc, *counts, out_slot, in.size(), *din, 0, *table, int32_t(c.s_in), *nbr).value();
+  conv.Record(*s, *dx, *nbr, *counts, out_slot, in.size(), *out).value();
   ASSERT_TRUE(s->Run().ok());
   ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
   const uint32_t n = ReadVec<uint32_t>(*counts, 2)[out_slot];

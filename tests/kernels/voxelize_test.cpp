@@ -45,7 +45,7 @@ TEST_F(DeviceTest, VoxelizeMatchesFloat64Reference) {
     auto table = Buffer::Create(ctx, HashCapacity(n) * 4).value();
     auto status = CoordHash::CreateStatus(ctx).value();
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dhi, dlo.get(), n, *counts, 3, *oc, *table, *status);
+    op.Record(*s, *dhi, dlo.get(), n, *counts, 3, *oc, *table, *status).value();
     ASSERT_TRUE(s->Run().ok());
     ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
     const uint32_t m = ReadVec<uint32_t>(*counts, 4)[3];
@@ -65,7 +65,7 @@ TEST_F(DeviceTest, VoxelizeMatchesFloat64Reference) {
     auto q = UploadVec(ctx, ref);
     auto out = Buffer::Create(ctx, uint64_t{m} * 4).value();
     auto s2 = Stream::Create(ctx).value();
-    hash.RecordLookup(*s2, *oc, *counts, 3, *table, *q, m, *out, *status);
+    hash.RecordLookup(*s2, *oc, *counts, 3, *table, *q, m, *out, *status).value();
     ASSERT_TRUE(s2->Run().ok());
     auto idx = ReadVec<uint32_t>(*out, m);
     for (uint32_t i = 0; i < m; ++i) ASSERT_EQ(idx[i], i);

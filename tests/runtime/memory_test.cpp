@@ -106,7 +106,7 @@ TEST_F(StagedTest, KernelsRunOnUnmappedBuffers) {
   auto out = PoisonedBuffer(ctx, n);
   EXPECT_FALSE(out->mapped());
   auto s = Stream::Create(ctx).value();
-  op.Record(*s, *ba, *bc, *out, n);
+  op.Record(*s, *ba, *bc, *out, n).value();
   ASSERT_TRUE(s->Run().ok());
   std::vector<float> ref(n);
   for (size_t i = 0; i < n; ++i) ref[i] = a[i] + c[i];

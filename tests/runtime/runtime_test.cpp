@@ -3,6 +3,8 @@
 
 #include "kernels/add.h"
 #include "runtime/kernel.h"
+#include "runtime/spirv_reflect.h"
+#include "runtime/tensor.h"
 #include "tests/harness.h"
 
 namespace pomona::test {
@@ -67,6 +69,73 @@ TEST_F(DeviceTest, EveryEmbeddedShaderBuildsAPipeline) {
   }
 }
 
+// Every shader's declared interface is readable: bindings and a push block of 32-bit fields.
+TEST(ShaderInterface, EveryShaderReflects) {
+  for (const auto& name : EmbeddedShaderNames()) {
+    auto iface = ReflectShader(EmbeddedShader(name).value());
+    ASSERT_TRUE(iface.ok()) << name << ": " << iface.error();
+    EXPECT_FALSE(iface->bindings.empty()) << name;
+    EXPECT_EQ(iface->push_bytes, 4 * iface->push_fields.size()) << name;
+  }
+  auto add = ReflectShader(EmbeddedShader("add").value()).value();
+  EXPECT_EQ(add.bindings, (std::vector<uint32_t>{0, 1, 2}));
+  EXPECT_EQ(add.push_bytes, 4u);
+  EXPECT_EQ(add.push_fields, (std::vector<std::string>{"n"}));
+  auto gemm = ReflectShader(EmbeddedShader("gemm").value()).value();
+  EXPECT_EQ(gemm.push_fields, (std::vector<std::string>{"M", "N", "K"}));
+  EXPECT_FALSE(ReflectShader(std::vector<uint32_t>{1, 2, 3, 4, 5, 6}).ok());
+}
+
+struct TwoFields {
+  uint32_t n, m;
+  static constexpr const char* kFields = "n m";
+};
+struct Renamed {
+  uint32_t count;
+  static constexpr const char* kFields = "count";
+};
+struct Right {
+  uint32_t n;
+  static constexpr const char* kFields = "n";
+};
+
+// A Push struct that drifted from its shader's block is refused at creation, on every backend.
+TEST_F(DeviceTest, PushStructMustMatchTheShader) {
+  ForEachBackend([&] {
+    auto c = ctx;
+    auto size = Kernel::Create(c, KernelSpec::For<TwoFields>("add", 3, {64, 16}));
+    ASSERT_FALSE(size.ok());
+    EXPECT_NE(size.error().find("push constants are 4 bytes, the op's 8"), std::string::npos) << size.error();
+    auto name = Kernel::Create(c, KernelSpec::For<Renamed>("add", 3, {64, 16}));
+    ASSERT_FALSE(name.ok());
+    EXPECT_NE(name.error().find("fields 'n' in the shader, 'count' in the op"), std::string::npos) << name.error();
+    auto few = Kernel::Create(c, KernelSpec::For<Right>("add", 2, {64, 16}));
+    ASSERT_FALSE(few.ok());
+    EXPECT_NE(few.error().find("uses binding 2"), std::string::npos) << few.error();
+    EXPECT_TRUE(Kernel::Create(c, KernelSpec::For<Right>("add", 3, {64, 16})).ok());
+  });
+}
+
+TEST_F(DeviceTest, TensorViewsShareTheBuffer) {
+  ForEachBackend([&] {
+    auto c = ctx;
+    std::vector<float> v(6 * 5);
+    for (size_t i = 0; i < v.size(); ++i) v[i] = 0.5f * float(i) - 3.f;
+    auto t = Tensor::FromHost(c, v, {6, 5}).value();
+    EXPECT_EQ(t.ShapeString(), "[6, 5]");
+    auto rows = t.Rows(2, 3);
+    EXPECT_EQ(rows.shape(), (std::vector<uint64_t>{3, 5}));
+    EXPECT_EQ(rows.view().offset, 2u * 5 * 4);
+    EXPECT_EQ(rows.view().range, 3u * 5 * 4);
+    auto got = rows.Read<float>().value();
+    EXPECT_EQ(got, std::vector<float>(v.begin() + 10, v.begin() + 25));
+    EXPECT_FALSE(rows.Read<int32_t>().ok());
+    EXPECT_FALSE(t.Reshape({7, 5}).ok());
+    EXPECT_EQ(t.Reshape({30}).value().numel(), 30u);
+    EXPECT_FALSE(Tensor::FromHost(c, v, {4, 4}).ok());
+  });
+}
+
 TEST_F(DeviceTest, StreamReportsMisuseOnSubmit) {
   auto op = Kernel::Create(ctx, {"add", 3, 4, {64, 16}}).value();
   auto a = PoisonedBuffer(ctx, 16);
@@ -96,7 +165,7 @@ TEST_F(DeviceTest, TimestampsGiveEachLabelledDispatch) {
   const uint64_t n = 1 << 16;
   auto a = Upload(ctx, Random(n, FreshSeed())), out = PoisonedBuffer(ctx, n);
   auto s = Stream::Create(ctx, {.timestamps = true}).value();
-  for (int i = 0; i < 3; ++i) op.Record(*s, *a, *a, *out, n);
+  for (int i = 0; i < 3; ++i) op.Record(*s, *a, *a, *out, n).value();
   ASSERT_TRUE(s->Run().ok());
   auto t = s->timings();
   ASSERT_EQ(t.size(), 3u);
@@ -105,7 +174,7 @@ TEST_F(DeviceTest, TimestampsGiveEachLabelledDispatch) {
     EXPECT_GT(k.ms, 0.0);
   }
   ASSERT_TRUE(s->Reset().ok());  // reusable
-  op.Record(*s, *a, *a, *out, n);
+  op.Record(*s, *a, *a, *out, n).value();
   ASSERT_TRUE(s->Run().ok());
   EXPECT_EQ(s->timings().size(), 1u);
 }

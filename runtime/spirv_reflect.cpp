@@ -1,0 +1,93 @@
+#include "runtime/spirv_reflect.h"
+
+#include <algorithm>
+#include <map>
+#include <set>
+
+namespace pomona {
+namespace {
+
+// The SPIR-V opcodes, decorations and storage classes read here (SPIR-V spec, section 3).
+enum : uint32_t {
+  kOpName = 5, kOpMemberName = 6, kOpTypeInt = 21, kOpTypeFloat = 22, kOpTypeVector = 23,
+  kOpTypeStruct = 30, kOpTypePointer = 32, kOpVariable = 59, kOpDecorate = 71, kOpMemberDecorate = 72,
+  kDecorationBinding = 33, kDecorationOffset = 35, kStoragePushConstant = 9,
+};
+
+std::string LiteralString(std::span<const uint32_t> w) {
+  std::string s;
+  for (uint32_t word : w)
+    for (int b = 0; b < 4; ++b) {
+      const char c = char((word >> (8 * b)) & 0xFF);
+      if (!c) return s;
+      s.push_back(c);
+    }
+  return s;
+}
+
+}  // namespace
+
+Result<ShaderInterface> ReflectShader(std::span<const uint32_t> words) {
+  if (words.size() < 5 || words[0] != 0x07230203u) return Fail("not SPIR-V (bad magic number)");
+  std::map<uint32_t, uint32_t> scalar_bytes;                 // type id -> bytes (scalars, vectors)
+  std::map<uint32_t, std::vector<uint32_t>> struct_members;  // struct id -> member type ids
+  std::map<uint32_t, uint32_t> pointee;                      // pointer type id -> pointee id
+  std::map<std::pair<uint32_t, uint32_t>, uint32_t> offsets; // (struct, member) -> byte offset
+  std::map<std::pair<uint32_t, uint32_t>, std::string> names;
+  std::set<uint32_t> bindings;
+  uint32_t push_pointer_type = 0;
+  for (size_t i = 5; i < words.size();) {
+    const uint32_t op = words[i] & 0xFFFF, n = words[i] >> 16;
+    if (n == 0 || i + n > words.size()) return Fail("truncated SPIR-V instruction");
+    const auto a = words.subspan(i + 1, n - 1);
+    switch (op) {
+      case kOpMemberName:
+        if (a.size() >= 3) names[{a[0], a[1]}] = LiteralString(a.subspan(2));
+        break;
+      case kOpTypeInt:
+      case kOpTypeFloat:
+        if (a.size() >= 2) scalar_bytes[a[0]] = a[1] / 8;
+        break;
+      case kOpTypeVector:
+        if (a.size() >= 3 && scalar_bytes.count(a[1])) scalar_bytes[a[0]] = scalar_bytes[a[1]] * a[2];
+        break;
+      case kOpTypeStruct:
+        if (!a.empty()) struct_members[a[0]] = std::vector<uint32_t>(a.begin() + 1, a.end());
+        break;
+      case kOpTypePointer:
+        if (a.size() >= 3) pointee[a[0]] = a[2];
+        break;
+      case kOpVariable:
+        if (a.size() >= 3 && a[2] == kStoragePushConstant) push_pointer_type = a[0];
+        break;
+      case kOpDecorate:
+        if (a.size() >= 3 && a[1] == kDecorationBinding) bindings.insert(a[2]);
+        break;
+      case kOpMemberDecorate:
+        if (a.size() >= 4 && a[2] == kDecorationOffset) offsets[{a[0], a[1]}] = a[3];
+        break;
+      default:
+        break;
+    }
+    i += n;
+  }
+  ShaderInterface out;
+  out.bindings.assign(bindings.begin(), bindings.end());
+  if (!push_pointer_type) return out;
+  const uint32_t block = pointee.count(push_pointer_type) ? pointee[push_pointer_type] : 0;
+  if (!struct_members.count(block)) return Fail("push-constant variable is not a struct");
+  const auto& members = struct_members[block];
+  std::vector<std::pair<uint32_t, std::string>> by_offset;
+  for (uint32_t m = 0; m < members.size(); ++m) {
+    if (!scalar_bytes.count(members[m])) return Fail("push-constant member " + std::to_string(m) + " is not a scalar or vector");
+    const uint32_t off = offsets.count({block, m}) ? offsets[{block, m}] : 0;
+    out.push_bytes = std::max(out.push_bytes, off + scalar_bytes[members[m]]);
+    by_offset.push_back({off, names.count({block, m}) ? names[{block, m}] : std::string()});
+  }
+  std::sort(by_offset.begin(), by_offset.end());
+  for (auto& [off, name] : by_offset) out.push_fields.push_back(name);
+  if (std::any_of(out.push_fields.begin(), out.push_fields.end(), [](auto& s) { return s.empty(); })) out.push_fields.clear();
+  return out;
+}
+
+}  // namespace pomona
