@@ -5,6 +5,8 @@
 
 namespace pomona {
 
+bool UsesDevice(const AssociatorOptions& o) { return o.method == "transformer"; }
+
 Result<std::unique_ptr<Associator>> MakeAssociator(const AssociatorOptions& o, std::shared_ptr<Context> ctx) {
   if (o.method == "transformer") return MakeTransformerAssociator(o.model, o.ablation, std::move(ctx));
   if (o.method == "icp") {

@@ -17,6 +17,9 @@ struct AssociatorOptions {
   int threads = 0;                     // baselines: 0 = cores
 };
 
+// Whether the method runs on a device (the transformer) and so wants the process's Context.
+bool UsesDevice(const AssociatorOptions& options);
+
 // ctx: the process's device context for the transformer (one per process); null makes one.
 Result<std::unique_ptr<Associator>> MakeAssociator(const AssociatorOptions& options,
                                                    std::shared_ptr<Context> ctx = nullptr);

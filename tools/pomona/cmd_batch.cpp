@@ -152,7 +152,13 @@ int Batch(const std::vector<std::string>& argv) {
     return kExitError;
   }
   const AssociatorOptions o = MethodOptions(args);
-  auto method = MakeAssociator(o);
+  std::shared_ptr<Context> ctx;  // one per process, made here and handed to the method
+  if (UsesDevice(o)) {
+    auto c = Context::Create();
+    if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
+    ctx = *c;
+  }
+  auto method = MakeAssociator(o, ctx);
   if (!method.ok()) return std::fprintf(stderr, "pomona batch: %s\n", method.error().c_str()), ExitCodeFor(method.error());
   const auto batch_opt = args.integer("--batch-size", 256, 1);
   if (!batch_opt.ok()) return std::fprintf(stderr, "pomona batch: %s\n", batch_opt.error().c_str()), kExitUsage;
