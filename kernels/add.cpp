@@ -18,18 +18,17 @@ Result<Add> Add::Create(std::shared_ptr<Context> ctx) {
   return op;
 }
 
-Status Add::Record(Stream& s, const Buffer& a, const Buffer& b, Buffer& out, uint64_t n) const {
-  if (s.native()) { RecordNative(s, a, b, out, n); return {}; }
-  const uint64_t per_group = uint64_t{wg_} * per_;
-  const uint64_t chunk = std::min<uint64_t>(RowsPerBinding(*ctx_, 4),
-                                            uint64_t{ctx_->caps().max_workgroup_count[0]} * per_group);
-  for (uint64_t start = 0; start < n; start += chunk) {
-    const uint64_t len = std::min(chunk, n - start);
-    const uint32_t count = static_cast<uint32_t>(len);
-    s.Dispatch(*kernel_, {BufferView(a, start * 4, len * 4), BufferView(b, start * 4, len * 4),
-                          BufferView(out, start * 4, len * 4)},
-               AddPush{count}, static_cast<uint32_t>((len + per_group - 1) / per_group), 1, 1, "add");
+Status Add::Record(Stream& s, BufferView a, BufferView b, BufferView out, uint64_t n) const {
+  if (s.native()) {
+    RecordNative(s, a, b, out, n);
+    return {};
   }
+  // Pieces that fit one binding (128 MiB on lavapipe) and one dispatch's group count.
+  const uint64_t chunk = std::min(RowsPerBinding(*ctx_, 4), uint64_t{ctx_->caps().max_workgroup_count[0]} * wg_ * per_);
+  ForEachChunk(n, chunk, [&](uint64_t i0, uint64_t len) {
+    s.Dispatch(*kernel_, {a.Sub(i0 * 4, len * 4), b.Sub(i0 * 4, len * 4), out.Sub(i0 * 4, len * 4)},
+               AddPush{static_cast<uint32_t>(len)}, DispatchGroups(len, wg_, per_), 1, 1, "add");
+  });
   return {};
 }
 

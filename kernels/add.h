@@ -12,11 +12,11 @@ namespace pomona {
 class Add {
  public:
   static Result<Add> Create(std::shared_ptr<Context> ctx);
-  Status Record(Stream& s, const Buffer& a, const Buffer& b, Buffer& out, uint64_t n) const;
+  Status Record(Stream& s, BufferView a, BufferView b, BufferView out, uint64_t n) const;
   static void Reference(const float* a, const float* b, float* out, uint64_t n);
 
  private:
-  void RecordNative(Stream& s, const Buffer& a, const Buffer& b, Buffer& out, uint64_t n) const;
+  void RecordNative(Stream& s, BufferView a, BufferView b, BufferView out, uint64_t n) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t wg_ = 64, per_ = 16;

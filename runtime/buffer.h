@@ -85,6 +85,8 @@ struct BufferView {
   BufferView() = default;
   BufferView(const Buffer& b) : buffer(&b), offset(0), range(b.bytes()) {}  // NOLINT: implicit by design
   BufferView(const Buffer& b, uint64_t off, uint64_t r) : buffer(&b), offset(off), range(r) {}
+  // Bytes [off, off + bytes) of this view.
+  BufferView Sub(uint64_t off, uint64_t bytes) const { return BufferView(*buffer, offset + off, bytes); }
 };
 
 // Typed host pointer into a view (native CPU backend: every buffer is host memory).

@@ -4,7 +4,7 @@
 
 namespace pomona {
 
-void Add::RecordNative(Stream& s, const Buffer& a, const Buffer& b, Buffer& out, uint64_t n) const {
+void Add::RecordNative(Stream& s, BufferView a, BufferView b, BufferView out, uint64_t n) const {
   const float* A = HostPtr<const float>(a);
   const float* Bv = HostPtr<const float>(b);
   float* O = HostPtr<float>(out);
