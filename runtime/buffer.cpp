@@ -82,6 +82,19 @@ Buffer::~Buffer() {
 }
 
 namespace {
+// One staging buffer of at most kStagingChunk bytes carries a transfer piece by piece, so a
+// tensor larger than the host-visible heap can still be moved: step(stream, staging, done, len).
+template <typename Step>
+Status InPieces(const std::shared_ptr<Context>& ctx, uint64_t n, MemoryUse use, Step&& step) {
+  POMONA_ASSIGN(auto staging, Buffer::Create(ctx, std::min(n, Buffer::kStagingChunk), use));
+  POMONA_ASSIGN(auto s, Stream::Create(ctx));
+  for (uint64_t done = 0; done < n; done += Buffer::kStagingChunk) {
+    if (done > 0) POMONA_TRY(s->Reset());
+    POMONA_TRY(step(*s, *staging, done, std::min(n - done, Buffer::kStagingChunk)));
+  }
+  return {};
+}
+
 Status CheckRange(uint64_t off, uint64_t n, uint64_t size) {
   if (off > size || n > size - off)
     return Fail("buffer access of " + std::to_string(n) + " bytes at offset " + std::to_string(off) +
@@ -97,7 +110,11 @@ Status Buffer::Upload(const void* src, uint64_t n, uint64_t offset) {
     std::memcpy(static_cast<char*>(mapped_) + offset, src, n);
     return {};
   }
-  return Staged(MemoryUse::kUpload, const_cast<void*>(src), n, offset);
+  return InPieces(ctx_, n, MemoryUse::kUpload, [&](Stream& s, Buffer& staging, uint64_t done, uint64_t len) -> Status {
+    std::memcpy(staging.host(), static_cast<const char*>(src) + done, len);
+    s.Copy(staging, 0, *this, offset + done, len);
+    return s.Run();
+  });
 }
 
 Status Buffer::Download(void* dst, uint64_t n, uint64_t offset) const {
@@ -107,32 +124,14 @@ Status Buffer::Download(void* dst, uint64_t n, uint64_t offset) const {
     std::memcpy(dst, static_cast<const char*>(mapped_) + offset, n);
     return {};
   }
-  return Staged(MemoryUse::kReadback, dst, n, offset);
+  return InPieces(ctx_, n, MemoryUse::kReadback, [&](Stream& s, Buffer& staging, uint64_t done, uint64_t len) -> Status {
+    s.Copy(*this, offset + done, staging, 0, len);
+    POMONA_TRY(s.Run());
+    std::memcpy(static_cast<char*>(dst) + done, staging.host(), len);
+    return Status{};
+  });
 }
 
-// One staging buffer of at most kStagingChunk bytes carries the transfer piece by piece, so a
-// tensor larger than the host-visible heap can still be moved.
-Status Buffer::Staged(MemoryUse use, void* host, uint64_t n, uint64_t offset) const {
-  POMONA_ASSIGN(auto staging, Buffer::Create(ctx_, std::min(n, kStagingChunk), use));
-  POMONA_ASSIGN(auto s, Stream::Create(ctx_));
-  auto* self = const_cast<Buffer*>(this);
-  for (uint64_t done = 0; done < n;) {
-    const uint64_t len = std::min(n - done, kStagingChunk);
-    char* h = static_cast<char*>(host) + done;
-    if (done > 0) POMONA_TRY(s->Reset());
-    if (use == MemoryUse::kUpload) {
-      std::memcpy(staging->mapped_, h, len);
-      s->Copy(*staging, 0, *self, offset + done, len);
-      POMONA_TRY(s->Run());
-    } else {
-      s->Copy(*this, offset + done, *staging, 0, len);
-      POMONA_TRY(s->Run());
-      std::memcpy(h, staging->mapped_, len);
-    }
-    done += len;
-  }
-  return {};
-}
 
 Status Buffer::Fill(uint32_t word) {
   if (mapped_) {

@@ -68,7 +68,6 @@ class Buffer {
 
  private:
   Buffer() = default;
-  Status Staged(MemoryUse use, void* host, uint64_t bytes, uint64_t offset) const;
   std::shared_ptr<Context> ctx_;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;

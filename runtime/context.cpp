@@ -331,8 +331,14 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
   dbg.pfnUserCallback = &Context::OnMessage;
   dbg.pUserData = ctx.get();
 
-  // The native CPU backend needs no Vulkan at all: decide on it before making an instance.
-  POMONA_ASSIGN(Listing listing, ListDevices(options));
+  // The native CPU backend needs no Vulkan at all: decide on it before making an instance, and
+  // when it is asked for by name, without even listing the Vulkan devices (no driver is loaded).
+  Listing listing;
+  if (!options.vulkan && Lower(WantedDevice(options)).rfind(Lower(kNativeName), 0) == 0) {
+    listing.devices.push_back(NativeCapabilities(0, NativeThreads(options.threads)));
+  } else {
+    POMONA_ASSIGN(listing, ListDevices(options));
+  }
   if (listing.devices[listing.selected].type == DeviceType::kNative) {
     ctx->caps_ = listing.devices[listing.selected];
     ctx->range_limit_ = options.storage_range_limit;

@@ -128,10 +128,10 @@ Result<std::unique_ptr<Weights>> Weights::Open(const std::string& path) {
     const auto dtype = v["dtype"].is_string() ? v["dtype"].get<std::string>() : std::string("?");
     size_t elem = 0;
     if (dtype == "F32") {
-      info.dtype = DType::kF32;
+      info.dtype = WeightDType::kF32;
       elem = 4;
     } else if (dtype == "F16") {
-      info.dtype = DType::kF16;
+      info.dtype = WeightDType::kF16;
       elem = 2;
     } else {
       return Fail(t + "unknown dtype '" + dtype + "' (F32 and F16 are supported)");
@@ -186,7 +186,7 @@ Result<std::vector<float>> Weights::Get(const std::string& name, const std::vect
     return Fail(path_ + ": tensor '" + name + "' has shape " + ShapeString(info->shape) + ", expected " +
                 ShapeString(shape));
   std::vector<float> out(static_cast<size_t>(info->numel()));
-  if (info->dtype == DType::kF32) {
+  if (info->dtype == WeightDType::kF32) {
     if (info->bytes) std::memcpy(out.data(), info->data, info->bytes);  // an empty tensor has no data to copy
   } else {
     for (size_t i = 0; i < out.size(); ++i) {

@@ -11,11 +11,12 @@
 
 namespace pomona {
 
-enum class DType { kF32, kF16 };
+// The stored element type (distinct from runtime/tensor.h's DType, which device tensors use).
+enum class WeightDType { kF32, kF16 };
 
 struct TensorInfo {
   std::string name;
-  DType dtype = DType::kF32;
+  WeightDType dtype = WeightDType::kF32;
   std::vector<int64_t> shape;
   const uint8_t* data = nullptr;
   uint64_t bytes = 0;

@@ -1,13 +1,15 @@
-// Matcher: the association model (paper Sec. III-B..III-D) on the device, for a batch of many
-// cluster pairs in one stream with one readback at the end.
-//   shape encoder  voxelize (GPU hash) -> stem conv K=3 1->16 -> 4 x [conv K=2 s2, conv K=3]
-//                  (gather-GEMM over GPU kernel maps) -> mean pool per fruitlet, written
-//                  straight into the padded token layout [pairs, 2, T, 256]
-//   tokens         shape_proj(d) + positional_encoder(pos_scale * corners) (gemm)
-//   4 layers       self block then cross block, pre-norm (layernorm, q|k|v gemm, attention,
-//                  out gemm, residual add; layernorm, ffn gemm gelu, gemm, residual add)
-//   assignment     [final_proj; matchability] gemm -> dual_softmax (log assignment + mutual
-//                  argmax + threshold) for the last layer's head.
+// Matcher: the association model (paper Sec. III-B..III-E) on the device, for a batch of many
+// cluster pairs in one stream with one readback at the end. Its modules, named as in
+// tools/train/model.py (FruitletMatcher):
+//   ShapeEncoder       shape_encoder.h: voxelize (GPU hash) -> stem conv K=3 -> one block
+//                      [conv K=2 s2, conv K=3] per further encoder level -> mean pool per
+//                      fruitlet, written straight into the padded token layout [pairs, 2, T, 256]
+//   tokens             shape_proj(d) + PositionalEncoder (positional_encoder.h) of the corners
+//   TransformerLayer   transformer_layer.h: self block then cross block, each pre-norm
+//                      (layernorm, q|k|v gemm, attention, out gemm, residual add; layernorm,
+//                      ffn gemm gelu, gemm, residual add), n_layers of them
+//   MatchAssignment    match_assignment.h: [final_proj; matchability] gemm -> dual_softmax (log
+//                      assignment + mutual argmax + threshold), the last layer's head only.
 // Weights come only from the exported safetensors file (tools/train/export.py, names of
 // FruitletMatcher.state_dict()); every tensor is checked against the config and a mismatch is
 // rejected naming the tensor. Geometry on the host is float64 as in tools/train/model.py
@@ -75,12 +77,11 @@ class Matcher {
   // 12 numbers (median_z) or, with box, 24: tools/train/model.py position_corners.
   static std::vector<double> PositionCorners(const Cloud& c, bool box = false);
 
-  struct Impl;
-
  private:
+  struct FruitletMatcher;  // the modules and their activations (matcher.cpp)
   Matcher() = default;
   MatcherConfig cfg_;
-  std::unique_ptr<Impl> impl_;
+  std::unique_ptr<FruitletMatcher> model_;
   std::vector<KernelTiming> timings_;
 };
 

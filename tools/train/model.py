@@ -166,13 +166,14 @@ class EncoderBlock(nn.Module):
 
 
 class ShapeEncoder(nn.Module):
-    """stem conv K=3 (1->16) + ReLU; 4 x [conv K=2 s2 + ReLU, conv K=3 + ReLU] (32,64,128,256);
-    descriptor = mean over the fruitlet's voxels of the last level (tensor stride 16)."""
+    """stem conv K=3 (1->channels[0]) + ReLU; then one block per further entry of channels,
+    [conv K=2 s2 + ReLU, conv K=3 + ReLU] (default 32,64,128,256); descriptor = mean over the
+    fruitlet's voxels of the last level (tensor stride 2^(len(channels)-1), 16 by default)."""
 
     def __init__(self, channels=(16, 32, 64, 128, 256)):
         super().__init__()
         self.stem = SparseConv(1, channels[0], 3, 1)
-        self.blocks = nn.ModuleList(EncoderBlock(channels[i], channels[i + 1]) for i in range(4))
+        self.blocks = nn.ModuleList(EncoderBlock(channels[i], channels[i + 1]) for i in range(len(channels) - 1))
 
     def forward(self, x, n_batch):
         h = sparse.relu(self.stem(x))

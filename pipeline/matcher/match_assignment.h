@@ -1,0 +1,29 @@
+// MatchAssignment (paper Sec. III-E, model.py): [final_proj; matchability] of each token as one
+// stacked gemm, then DualSoftmax: score matrix, log dual-softmax with matchability and dustbins,
+// mutual argmax kept above the threshold. Only the last layer's head runs at inference.
+#pragma once
+#include <string>
+
+#include "kernels/dual_softmax.h"
+#include "pipeline/matcher/linear.h"
+#include "pipeline/matcher/matcher.h"
+
+namespace pomona {
+
+class MatchAssignment {
+ public:
+  // `prefix`: match_assignment.<l>.
+  static Result<MatchAssignment> Load(std::shared_ptr<Context> ctx, const Weights& w, const std::string& prefix,
+                                      const MatcherConfig& cfg);
+  // x [M, d] (M = pairs * 2 * T) -> projected [M, d + 1] (scratch) -> log_assign [pairs, (T+1)^2],
+  // matches [pairs, 2T], scores [pairs, T]; counts [pairs, 2].
+  Status Record(Stream& s, BufferView x, BufferView projected, BufferView counts, BufferView log_assign,
+                BufferView matches, BufferView scores, uint32_t pairs, uint64_t M) const;
+
+ private:
+  Linear proj_;
+  DualSoftmax dual_softmax_;
+  float threshold_ = 0.1f;
+};
+
+}  // namespace pomona

@@ -1,0 +1,173 @@
+#include "pipeline/matcher/shape_encoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace pomona {
+
+namespace {
+
+Result<SparseConv> LoadConv(const std::shared_ptr<Context>& ctx, const Weights& w, const std::string& name,
+                            uint32_t kv, uint32_t cin, uint32_t cout) {
+  POMONA_ASSIGN(auto W, w.Get(name + ".weight", {kv, cin, cout}));
+  POMONA_ASSIGN(auto b, w.Get(name + ".bias", {cout}));
+  POMONA_ASSIGN(auto op, SparseConv::Create(ctx, cin, cout, kv, true));
+  POMONA_TRY(op.SetWeights(W, b));
+  return op;
+}
+
+}  // namespace
+
+Result<ShapeEncoder> ShapeEncoder::Load(std::shared_ptr<Context> ctx, const Weights& w, const MatcherConfig& cfg) {
+  const auto& C = cfg.encoder_channels;
+  // Level strides are int32 powers of two; the counts buffer has a slot per level.
+  if (C.size() < 2 || C.size() > 30) return Fail("config: encoder_channels must have 2 to 30 entries");
+  ShapeEncoder e;
+  e.ctx_ = ctx;
+  e.channels_ = C;
+  e.voxel_size_ = cfg.voxel_size;
+  POMONA_ASSIGN(e.stem_, LoadConv(ctx, w, "shape_encoder.stem", 27, 1, C[0]));
+  for (size_t i = 0; i + 1 < C.size(); ++i) {
+    const std::string b = "shape_encoder.blocks." + std::to_string(i);
+    POMONA_ASSIGN(auto down, LoadConv(ctx, w, b + ".down", 8, C[i], C[i + 1]));
+    POMONA_ASSIGN(auto conv, LoadConv(ctx, w, b + ".conv", 27, C[i + 1], C[i + 1]));
+    e.down_.push_back(std::move(down));
+    e.conv_.push_back(std::move(conv));
+  }
+  POMONA_ASSIGN(e.map2_, KernelMap::Create(ctx, 2));
+  POMONA_ASSIGN(e.map3_, KernelMap::Create(ctx, 3));
+  POMONA_ASSIGN(e.pool_, VoxelPool::Create(ctx, C.back()));
+  POMONA_ASSIGN(e.counts_, Tensor::Create(ctx, DType::kU32, {std::max<uint64_t>(C.size(), 16)}));
+  POMONA_ASSIGN(auto st, CoordHash::CreateStatus(ctx));
+  e.status_ = std::move(st);
+  return e;
+}
+
+std::vector<EncoderChunk> ShapeEncoder::Plan(const std::vector<const Cloud*>& clouds,
+                                             const std::vector<uint32_t>& rows, uint64_t chunk_points) const {
+  const uint32_t L = levels();
+  std::vector<EncoderChunk> chunks;
+  EncoderChunk cur;
+  std::vector<uint64_t> boxes(L, 0);
+  auto flush = [&](size_t end) {
+    cur.f1 = end;
+    cur.caps = boxes;
+    if (cur.f1 > cur.f0) chunks.push_back(std::move(cur));
+    cur = EncoderChunk{};
+    cur.f0 = end;
+    std::fill(boxes.begin(), boxes.end(), 0);
+  };
+  for (size_t f = 0; f < clouds.size(); ++f) {
+    const Cloud& c = *clouds[f];
+    if (!cur.hi.empty() && cur.hi.size() / 4 + c.size() > chunk_points) flush(f);
+    const uint32_t local = uint32_t(f - cur.f0);
+    cur.rows.push_back(rows[f]);
+    if (c.empty()) continue;
+    const auto u = Matcher::ShapeNormalize(c);
+    std::vector<std::array<double, 3>> xyz(u.begin(), u.end());
+    std::vector<int32_t> b(u.size(), int32_t(local));
+    std::vector<float> h, l;
+    Voxelize::SplitPoints(xyz, b, h, l);
+    cur.hi.insert(cur.hi.end(), h.begin(), h.end());
+    cur.lo.insert(cur.lo.end(), l.begin(), l.end());
+    // Exact per-level bounds: voxels at stride s lie in the fruitlet's box of stride-s cells.
+    int64_t mn[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, mx[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+    for (const auto& p : u)
+      for (int a = 0; a < 3; ++a) {
+        const int64_t v = int64_t(std::floor(p[a] / voxel_size_));
+        mn[a] = std::min(mn[a], v);
+        mx[a] = std::max(mx[a], v);
+      }
+    boxes[0] += u.size();
+    for (uint32_t lv = 1; lv < L; ++lv) {
+      const int64_t s = int64_t{1} << lv;
+      uint64_t cells = 1;
+      for (int a = 0; a < 3; ++a) {
+        auto fl = [&](int64_t v) { return v >= 0 ? v / s : -((-v + s - 1) / s); };
+        cells *= uint64_t(fl(mx[a]) - fl(mn[a]) + 1);
+      }
+      boxes[lv] += std::min<uint64_t>(cells, u.size());
+    }
+  }
+  flush(clouds.size());
+  for (auto& ch : chunks) {
+    for (uint32_t l = 1; l < L; ++l) ch.caps[l] = std::max<uint64_t>(1, std::min(ch.caps[l], ch.caps[l - 1]));
+    ch.caps[0] = std::max<uint64_t>(ch.caps[0], 1);
+  }
+  return chunks;
+}
+
+Status ShapeEncoder::Reserve(const std::vector<uint64_t>& caps) {
+  uint64_t feat = 0;
+  for (size_t i = 0; i < caps.size(); ++i) feat = std::max<uint64_t>(feat, caps[i] * channels_[i]);
+  if (feat > feature_cap_) {
+    feature_cap_ = std::max<uint64_t>(feat, 4096);
+    for (auto& f : features_) {
+      POMONA_ASSIGN(f, Tensor::Create(ctx_, DType::kF32, {feature_cap_}));
+    }
+  }
+  if (caps[0] <= points_cap_) return {};
+  const uint64_t n = points_cap_ = std::max<uint64_t>(caps[0], 1024);
+  POMONA_ASSIGN(voxelize_, Voxelize::Create(ctx_, n, voxel_size_));
+  downsample_.clear();
+  for (size_t i = 0; i + 1 < caps.size(); ++i) {
+    POMONA_ASSIGN(auto d, Downsample::Create(ctx_, n));
+    downsample_.push_back(std::move(d));
+  }
+  for (int i = 0; i < 2; ++i) {
+    POMONA_ASSIGN(coords_[i], Tensor::Create(ctx_, DType::kI32, {n, 4}));
+    POMONA_ASSIGN(tables_[i], Tensor::Create(ctx_, DType::kU32, {HashCapacity(n)}));
+  }
+  POMONA_ASSIGN(nbr_, Tensor::Create(ctx_, DType::kU32, {n, 27}));
+  POMONA_ASSIGN(ones_, Tensor::Create(ctx_, DType::kF32, {n}));
+  POMONA_TRY(ones_.buffer().Fill(FloatBits(1.f)));
+  return {};
+}
+
+Status ShapeEncoder::RecordChunk(Stream& s, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo,
+                               const Tensor& rows, Buffer& desc) {
+  Buffer &counts = counts_.buffer(), &nbr = nbr_.buffer(), &fa = features_[0].buffer(), &fb = features_[1].buffer();
+  auto coords = [&](uint32_t level) -> Buffer& { return coords_[level % 2].buffer(); };
+  auto table = [&](uint32_t level) -> Buffer& { return tables_[level % 2].buffer(); };
+  const auto n = uint32_t(ch.hi.size() / 4), F = uint32_t(ch.f1 - ch.f0);
+  POMONA_TRY(voxelize_.Record(s, hi.buffer(), &lo.buffer(), n, counts, 0, coords(0), table(0), *status_));
+  POMONA_TRY(map3_.Record(s, coords(0), counts, 0, ch.caps[0], coords(0), 0, table(0), 1, nbr));
+  POMONA_TRY(stem_.Record(s, ones_.buffer(), nbr, counts, 0, ch.caps[0], fa));
+  for (uint32_t i = 0; i + 1 < levels(); ++i) {
+    const int32_t s_in = 1 << i, s_out = 2 << i;
+    const uint32_t o = i + 1;
+    POMONA_TRY(downsample_[i].Record(s, coords(i), counts, i, s_out, o, coords(o), table(o), *status_));
+    POMONA_TRY(map2_.Record(s, coords(o), counts, o, ch.caps[o], coords(i), i, table(i), s_in, nbr));
+    POMONA_TRY(down_[i].Record(s, fa, nbr, counts, o, ch.caps[o], fb));
+    POMONA_TRY(map3_.Record(s, coords(o), counts, o, ch.caps[o], coords(o), o, table(o), s_out, nbr));
+    POMONA_TRY(conv_[i].Record(s, fb, nbr, counts, o, ch.caps[o], fa));
+  }
+  POMONA_TRY(pool_.Record(s, fa, coords(levels() - 1), counts, levels() - 1, F, rows.buffer(), desc));
+  return {};
+}
+
+Status ShapeEncoder::Record(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows,
+                            Buffer& desc, uint64_t chunk_points, std::vector<Tensor>& keep) {
+  POMONA_TRY(status_->Fill(0));
+  const auto chunks = Plan(clouds, rows, chunk_points);
+  std::vector<uint64_t> caps(levels(), 1);
+  for (const auto& ch : chunks)
+    for (size_t l = 0; l < caps.size(); ++l) caps[l] = std::max(caps[l], ch.caps[l]);
+  POMONA_TRY(Reserve(caps));
+  // Each chunk has its own uploads, so that one submission holds every chunk.
+  for (const auto& ch : chunks) {
+    const uint64_t n = ch.hi.size() / 4;
+    POMONA_ASSIGN(auto hi, Tensor::FromHost(ctx_, ch.hi, {n, 4}));
+    POMONA_ASSIGN(auto lo, Tensor::FromHost(ctx_, ch.lo, {n, 4}));
+    POMONA_ASSIGN(auto r, Tensor::FromHost(ctx_, ch.rows));
+    s.Fill(counts_.buffer(), 0);
+    POMONA_TRY(RecordChunk(s, ch, hi, lo, r, desc));
+    keep.insert(keep.end(), {hi, lo, r});
+  }
+  return {};
+}
+
+Status ShapeEncoder::CheckStatus() const { return CoordHash::CheckStatus(*status_); }
+
+}  // namespace pomona

@@ -1,0 +1,70 @@
+// ShapeEncoder (paper Sec. III-B, model.py): sparse voxel convolutions on the device.
+//   voxelize (GPU hash) -> stem conv K=3 (1 -> C[0]) -> one block per further level,
+//   [conv K=2 s2 (C[i] -> C[i+1]), conv K=3], ReLU after each -> mean over each fruitlet's voxels
+// of the last level (tensor stride 2^(levels-1)), C = cfg.encoder_channels, levels = C.size().
+// Each conv gathers over a kernel map of the level's coordinates; coordinates, hash tables and
+// counts stay on the device, so a whole batch records into one stream.
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "kernels/downsample.h"
+#include "kernels/kernel_map.h"
+#include "kernels/sparse_conv.h"
+#include "kernels/voxel_pool.h"
+#include "kernels/voxelize.h"
+#include "pipeline/matcher/matcher.h"
+#include "runtime/tensor.h"
+
+namespace pomona {
+
+// Fruitlets [f0, f1) of one encoder pass: their points and each level's voxel capacity.
+struct EncoderChunk {
+  size_t f0 = 0, f1 = 0;
+  std::vector<uint64_t> caps;    // per level: an upper bound on the chunk's voxels
+  std::vector<float> hi, lo;     // points, double split into float pairs (batch = local index)
+  std::vector<uint32_t> rows;    // descriptor row of each fruitlet
+};
+
+class ShapeEncoder {
+ public:
+  // shape_encoder.stem, shape_encoder.blocks.<i>.down / .conv.
+  static Result<ShapeEncoder> Load(std::shared_ptr<Context> ctx, const Weights& w, const MatcherConfig& cfg);
+  uint32_t levels() const { return uint32_t(channels_.size()); }
+
+  // Chunks of whole fruitlets, a new one before the points would exceed chunk_points. Points go
+  // to the host's float64 shape normalisation first (as model.py).
+  std::vector<EncoderChunk> Plan(const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows,
+                                 uint64_t chunk_points) const;
+  // Records the descriptor of clouds[i] into row rows[i] of desc [*, C.back()]. The chunks'
+  // uploads go to `keep`, which must outlive the stream; run CheckStatus after it ran.
+  Status Record(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows, Buffer& desc,
+                uint64_t chunk_points, std::vector<Tensor>& keep);
+  // The hash tables' overflow flag of the last recorded run (zeroed by Record).
+  Status CheckStatus() const;
+
+ private:
+  // Grow-only: ops and buffers for per-level capacities caps.
+  Status Reserve(const std::vector<uint64_t>& caps);
+  Status RecordChunk(Stream& s, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo, const Tensor& rows,
+                   Buffer& desc);
+
+  std::shared_ptr<Context> ctx_;
+  std::vector<uint32_t> channels_;
+  double voxel_size_ = 0.03;
+  SparseConv stem_;
+  std::vector<SparseConv> down_, conv_;  // block i: level i -> i + 1
+  KernelMap map2_, map3_;
+  VoxelPool pool_;
+  Tensor counts_;  // voxels per level (one slot each)
+  std::shared_ptr<Buffer> status_;
+  // Sized by Reserve.
+  uint64_t points_cap_ = 0, feature_cap_ = 0;
+  Voxelize voxelize_;
+  std::vector<Downsample> downsample_;  // block i's output coordinates
+  Tensor coords_[2], tables_[2];        // ping-pong between levels: level l in [l % 2]
+  Tensor features_[2];                  // conv input / output
+  Tensor nbr_, ones_;                   // kernel map; the stem's input feature 1.0
+};
+
+}  // namespace pomona

@@ -1,0 +1,62 @@
+// TransformerLayer (paper Sec. III-D, model.py): a self-attention block (one set of weights for
+// both images of a pair) then a cross-attention block, each pre-norm (model.py TransformerBlock):
+//   x += out(attention(q|k|v(LN1(x))));  x += fc2(gelu(fc1(LN2(x))))
+// over the tokens of a chunk of pairs, rows (pair * 2 + image) * T + t.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "kernels/add.h"
+#include "kernels/attention.h"
+#include "kernels/layernorm.h"
+#include "pipeline/matcher/linear.h"
+#include "pipeline/matcher/matcher.h"
+
+namespace pomona {
+
+// Scratch of the blocks, rows for the largest chunk (names as in TransformerBlock.forward).
+struct BlockActivations {
+  Tensor normed;    // LN(x)                              [rows, d]
+  Tensor qkv;       // q | k | v                          [rows, 3d]
+  Tensor attended;  // attention before the out gemm      [rows, d]
+  Tensor update;    // the branch's output, added to x    [rows, d]
+  Tensor hidden;    // ffn hidden layer                   [rows, ffn_mult * d]
+  static Result<BlockActivations> Create(std::shared_ptr<Context> ctx, uint64_t rows, const MatcherConfig& cfg);
+};
+
+// The weightless kernels, shared by every block (one pipeline each).
+struct BlockKernels {
+  LayerNorm norm;
+  Attention self_attention, cross_attention;
+  Add add;
+  static Result<std::shared_ptr<const BlockKernels>> Create(std::shared_ptr<Context> ctx, const MatcherConfig& cfg);
+};
+
+class AttentionBlock {
+ public:
+  // `prefix`: layers.<l>.self_block or .cross_block (norm1, attn.q|k|v|out, norm2, ffn.fc1|fc2).
+  static Result<AttentionBlock> Load(std::shared_ptr<Context> ctx, const Weights& w, const std::string& prefix,
+                                     const MatcherConfig& cfg, bool cross, std::shared_ptr<const BlockKernels> k);
+  // x: [M, d] tokens of `pairs` pairs (M = pairs * 2 * T), updated in place; counts [pairs, 2].
+  Status Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs, uint64_t M) const;
+
+ private:
+  std::shared_ptr<const BlockKernels> k_;
+  bool cross_ = false;
+  uint32_t d_ = 0;
+  Tensor norm1_weight_, norm1_bias_, norm2_weight_, norm2_bias_;
+  Linear qkv_, out_, fc1_, fc2_;
+};
+
+class TransformerLayer {
+ public:
+  // `prefix`: layers.<l>.
+  static Result<TransformerLayer> Load(std::shared_ptr<Context> ctx, const Weights& w, const std::string& prefix,
+                                       const MatcherConfig& cfg, std::shared_ptr<const BlockKernels> k);
+  Status Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs, uint64_t M) const;
+
+ private:
+  AttentionBlock self_block_, cross_block_;
+};
+
+}  // namespace pomona
