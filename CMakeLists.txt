@@ -65,6 +65,12 @@ file(GLOB_RECURSE POMONA_PCL_SOURCES CONFIGURE_DEPENDS pipeline/*_pcl.cpp)
 add_library(pomona SHARED ${POMONA_SOURCES} ${POMONA_SHADER_SOURCES})
 set_target_properties(pomona PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 add_library(Pomona::pomona ALIAS pomona)
+# Eigen's alignment must be one value in every translation unit and library that shares Eigen
+# objects or frees Eigen memory: Debian's PCL (and OpenCV) are built for baseline x86-64, where
+# it is 16 bytes; under -march=x86-64-v3 Eigen would use 32, and structs holding fixed-size
+# matrices (ICP's Matrix4f) or memory freed across the libraries would disagree (wrong fields,
+# double frees). PUBLIC, so consumers of the installed headers agree too.
+target_compile_definitions(pomona PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
 target_include_directories(pomona PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pomona>)
@@ -94,7 +100,14 @@ if(POMONA_PCL_SOURCES)
   add_library(pomona_pcl OBJECT ${POMONA_PCL_SOURCES})
   target_include_directories(pomona_pcl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PCL_INCLUDE_DIRS})
   target_link_libraries(pomona_pcl PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
-  target_compile_definitions(pomona_pcl PRIVATE ${PCL_DEFINITIONS})
+  target_compile_definitions(pomona_pcl PRIVATE ${PCL_DEFINITIONS} EIGEN_MAX_ALIGN_BYTES=16)
+  # PCL's headers also take other paths under __AVX__ than the baseline x86-64 libpcl was built
+  # with (pcl::VoxelGrid double-frees when its header is compiled for x86-64-v3): code that
+  # includes them is compiled for PCL's instruction set. Only the ICP baseline is here.
+  if(POMONA_CPU_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    set(POMONA_PCL_ARCH -march=x86-64)
+    target_compile_options(pomona_pcl PRIVATE ${POMONA_PCL_ARCH})
+  endif()
   target_sources(pomona PRIVATE $<TARGET_OBJECTS:pomona_pcl>)
   target_link_libraries(pomona PRIVATE ${PCL_LIBRARIES})
 endif()

@@ -19,6 +19,7 @@ if(POMONA_PCL_BENCH_SOURCES)
   find_package(PCL REQUIRED COMPONENTS common filters kdtree search)
   add_executable(pomona_pcl_bench ${POMONA_PCL_BENCH_SOURCES})
   target_link_libraries(pomona_pcl_bench PRIVATE pomona benchmark::benchmark benchmark::benchmark_main ${PCL_LIBRARIES} Threads::Threads)
+  target_compile_options(pomona_pcl_bench PRIVATE ${POMONA_PCL_ARCH})  # PCL's instruction set
   target_include_directories(pomona_pcl_bench PRIVATE ${CMAKE_SOURCE_DIR} ${PCL_INCLUDE_DIRS})
   target_compile_definitions(pomona_pcl_bench PRIVATE ${PCL_DEFINITIONS})
 endif()

@@ -1,4 +1,5 @@
-// Elementwise add on the device beside a plain loop, same data, same run.
+// Elementwise add on both backends (Vulkan device, native CPU) beside a plain loop, same data,
+// same run.
 #include <benchmark/benchmark.h>
 
 #include "bench/bench_util.h"
@@ -6,14 +7,14 @@
 
 namespace pomona::bench {
 
-static void BM_add_vulkan(benchmark::State& state) {
-  auto ctx = BenchContext();
+static void BM_add(benchmark::State& state, ContextFn make_ctx) {
+  auto ctx = make_ctx();
   const uint64_t n = static_cast<uint64_t>(state.range(0));
   auto a = RandomVec(n, 1), b = RandomVec(n, 2);
   auto da = Buffer::FromHost<float>(ctx, a).value(), db = Buffer::FromHost<float>(ctx, b).value();
   auto out = Buffer::Create(ctx, n * 4).value();
   auto op = Add::Create(ctx).value();
-  auto s = Stream::Create(ctx, {.timestamps = true}).value();
+  auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
@@ -22,9 +23,12 @@ static void BM_add_vulkan(benchmark::State& state) {
     timer.Add(*s);
   }
   timer.Report(state, 0.0, 12.0 * n);
+  LabelBackend(state, *ctx);
 }
-BENCHMARK(BM_add_vulkan)->Arg(1 << 20)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_add, vulkan, &BenchContext)->Arg(1 << 20)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_add, native, &NativeBenchContext)->Arg(1 << 20)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The plain reference loop: single-threaded (not threadable as written).
 static void BM_add_cpu_loop(benchmark::State& state) {
   const uint64_t n = static_cast<uint64_t>(state.range(0));
   auto a = RandomVec(n, 1), b = RandomVec(n, 2);

@@ -1,5 +1,10 @@
-// Shared benchmark helpers: one device context per process, random data, and counters that
+// Shared benchmark helpers: one context per backend per process, random data, and counters that
 // report both wall-clock rates and device-timestamp rates beside each other.
+//
+// Every per-op bench is one body taking the context, registered once per backend beside its
+// peer, so that e.g. --benchmark_filter=add shows BM_add/vulkan, BM_add/native and the peer:
+//   BENCHMARK_CAPTURE(BM_add, vulkan, &BenchContext);
+//   BENCHMARK_CAPTURE(BM_add, native, &NativeBenchContext);
 #pragma once
 #include <benchmark/benchmark.h>
 
@@ -11,6 +16,7 @@
 
 #include "runtime/context.h"
 #include "runtime/stream.h"
+#include "runtime/thread_pool.h"
 
 namespace pomona::bench {
 
@@ -29,6 +35,34 @@ inline std::shared_ptr<Context> BenchContext() {
   return ctx;
 }
 
+// The native CPU backend ("cpu-native") on every core: threads = 0 reads $POMONA_THREADS, then
+// the machine's core count (tests/harness.cpp's NativeContext() pins 2 instead).
+inline std::shared_ptr<Context> NativeBenchContext() {
+  static std::shared_ptr<Context> ctx = [] {
+    ContextOptions o;
+    o.device = Context::kNativeName;
+    auto r = Context::Create(o);
+    if (!r.ok()) {
+      std::fprintf(stderr, "pomona_bench: %s\n", r.error().c_str());
+      std::exit(2);
+    }
+    return r.value();
+  }();
+  return ctx;
+}
+
+// The native backend's thread count: threaded peers (Eigen, OpenCV) are set to the same.
+inline int NativeBenchThreads() { return static_cast<int>(NativeBenchContext()->pool().size()); }
+
+// What a per-op bench body takes: &BenchContext or &NativeBenchContext.
+using ContextFn = std::shared_ptr<Context> (*)();
+
+// Labels the run with the backend ("llvmpipe ...", "cpu-native (N threads)").
+inline void LabelBackend(benchmark::State& state, const Context& ctx) {
+  state.SetLabel(ctx.caps().name);
+  if (ctx.native()) state.counters["threads"] = ctx.pool().size();
+}
+
 inline std::vector<float> RandomVec(size_t n, uint64_t seed, float lo = -1.f, float hi = 1.f) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<float> d(lo, hi);
@@ -37,18 +71,25 @@ inline std::vector<float> RandomVec(size_t n, uint64_t seed, float lo = -1.f, fl
   return v;
 }
 
-// Sums the device time of every labelled dispatch per iteration.
+// Sums the device time of every labelled dispatch per iteration. On the native backend a
+// stream's "timestamps" are the host clock around each task (runtime/stream.cpp), not a device
+// counter, so there it reports the wall-clock counters only.
 struct DeviceTimer {
   double total_ms = 0;
   int iters = 0;
+  bool native = false;
   void Add(const Stream& s) {
-    for (const auto& t : s.timings()) total_ms += t.ms;
     ++iters;
+    if (s.native()) {
+      native = true;
+      return;
+    }
+    for (const auto& t : s.timings()) total_ms += t.ms;
   }
   // flops/bytes: work per iteration (0 to skip that counter).
   void Report(benchmark::State& state, double flops, double bytes) const {
     using C = benchmark::Counter;
-    if (iters && total_ms > 0) {
+    if (!native && iters && total_ms > 0) {
       const double per_iter_s = total_ms * 1e-3 / iters;
       state.counters["device_ms"] = total_ms / iters;
       if (flops > 0) state.counters["GFLOP/s_device"] = flops / per_iter_s * 1e-9;

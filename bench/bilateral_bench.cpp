@@ -1,6 +1,8 @@
-// The bilateral shader beside cv::bilateralFilter(CV_32F, 15, 1, 10) on the same disparity.
+// The bilateral filter on both backends (Vulkan shader, native CPU) beside
+// cv::bilateralFilter(CV_32F, 15, 1, 10) on the same disparity, same run.
 #include <benchmark/benchmark.h>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "bench/bench_util.h"
@@ -15,8 +17,8 @@ static std::vector<float> Disp(int w, int h) {
   return v;
 }
 
-static void BM_bilateral_vulkan(benchmark::State& state) {
-  auto ctx = BenchContext();
+static void BM_bilateral(benchmark::State& state, ContextFn make_ctx) {
+  auto ctx = make_ctx();
   const int w = int(state.range(0)), h = int(state.range(1));
   auto d = Disp(w, h);
   auto op = Bilateral::Create(ctx).value();
@@ -24,7 +26,7 @@ static void BM_bilateral_vulkan(benchmark::State& state) {
   op.Upload(op.Tables(d.data(), 1, w, h), lut, scale).value();
   auto src = Buffer::FromHost<float>(ctx, d).value();
   auto dst = Buffer::Create(ctx, d.size() * 4).value();
-  auto s = Stream::Create(ctx, {.timestamps = true}).value();
+  auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
@@ -34,17 +36,24 @@ static void BM_bilateral_vulkan(benchmark::State& state) {
   }
   timer.Report(state, 0, 8.0 * w * h);
   state.counters["Mpix/s_wall"] = benchmark::Counter(1e-6 * w * h, benchmark::Counter::kIsIterationInvariantRate);
+  LabelBackend(state, *ctx);
 }
-BENCHMARK(BM_bilateral_vulkan)->Args({640, 480})->Args({1440, 400})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_bilateral, vulkan, &BenchContext)->Args({640, 480})->Args({1440, 400})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_bilateral, native, &NativeBenchContext)->Args({640, 480})->Args({1440, 400})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_bilateral_opencv(benchmark::State& state) {
   const int w = int(state.range(0)), h = int(state.range(1));
   auto d = Disp(w, h);
   cv::Mat1f src(h, w, d.data()), dst;
+  // OpenCV's parallel_for_ on the native backend's thread count, so both run on the same threads.
+  const int cv_threads = cv::getNumThreads();
+  cv::setNumThreads(NativeBenchThreads());
   for (auto _ : state) {
     cv::bilateralFilter(src, dst, 15, 1.0, 10.0);
     benchmark::DoNotOptimize(dst.data);
   }
+  state.counters["threads"] = cv::getNumThreads();
+  cv::setNumThreads(cv_threads);
   state.counters["Mpix/s_wall"] = benchmark::Counter(1e-6 * w * h, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_bilateral_opencv)->Args({640, 480})->Args({1440, 400})->Unit(benchmark::kMillisecond)->UseRealTime();

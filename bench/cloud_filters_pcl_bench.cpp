@@ -1,5 +1,6 @@
-// Voxel grid and radius outlier removal on the device beside pcl::VoxelGrid and
-// pcl::RadiusOutlierRemoval, same fruitlet-like clouds (8 fruitlets), same run.
+// Voxel grid and radius outlier removal on both backends (Vulkan device, native CPU) beside
+// pcl::VoxelGrid and pcl::RadiusOutlierRemoval, same fruitlet-like clouds (8 fruitlets), same
+// run. Both PCL filters are single-threaded (they have no thread count to set).
 #include <benchmark/benchmark.h>
 #include <pcl/filters/radius_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
@@ -42,8 +43,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr Cloud(const float* p, size_t n) {
 
 }  // namespace
 
-static void BM_voxel_grid_vulkan(benchmark::State& state) {
-  auto ctx = BenchContext();
+static void BM_voxel_grid(benchmark::State& state, ContextFn make_ctx) {
+  auto ctx = make_ctx();
   const size_t n = size_t(state.range(0));
   auto pts = Fruitlets(n, 0.0003f);
   auto L = CloudLayout::Build({kFruitlets}, std::vector<uint32_t>(kFruitlets, uint32_t(n)), {});
@@ -53,7 +54,7 @@ static void BM_voxel_grid_vulkan(benchmark::State& state) {
   auto in = Buffer::FromHost<float>(ctx, pts).value();
   auto out = Buffer::Create(ctx, pts.size() * 4).value();
   auto counts = Buffer::Create(ctx, kFruitlets * 4).value();
-  auto s = Stream::Create(ctx, {.timestamps = true}).value();
+  auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
@@ -63,8 +64,10 @@ static void BM_voxel_grid_vulkan(benchmark::State& state) {
   }
   timer.Report(state, 0, 16.0 * n * kFruitlets);
   state.counters["Mpts/s_wall"] = benchmark::Counter(1e-6 * n * kFruitlets, benchmark::Counter::kIsIterationInvariantRate);
+  LabelBackend(state, *ctx);
 }
-BENCHMARK(BM_voxel_grid_vulkan)->Arg(6000)->Arg(40000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_voxel_grid, vulkan, &BenchContext)->Arg(6000)->Arg(40000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_voxel_grid, native, &NativeBenchContext)->Arg(6000)->Arg(40000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_voxel_grid_pcl(benchmark::State& state) {
   const size_t n = size_t(state.range(0));
@@ -86,8 +89,8 @@ static void BM_voxel_grid_pcl(benchmark::State& state) {
 BENCHMARK(BM_voxel_grid_pcl)->Arg(6000)->Arg(40000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Radius outlier removal runs on voxel centroids: ~n points per fruitlet after the grid.
-static void BM_radius_outlier_vulkan(benchmark::State& state) {
-  auto ctx = BenchContext();
+static void BM_radius_outlier(benchmark::State& state, ContextFn make_ctx) {
+  auto ctx = make_ctx();
   const size_t n = size_t(state.range(0));
   auto pts = Fruitlets(n, 0.0002f);
   auto L = CloudLayout::Build({kFruitlets}, std::vector<uint32_t>(kFruitlets, uint32_t(n)), {});
@@ -96,7 +99,7 @@ static void BM_radius_outlier_vulkan(benchmark::State& state) {
   auto in = Buffer::FromHost<float>(ctx, pts).value();
   auto counts = Buffer::FromHost<uint32_t>(ctx, std::vector<uint32_t>(kFruitlets, uint32_t(n))).value();
   auto keep = Buffer::Create(ctx, pts.size()).value();
-  auto s = Stream::Create(ctx, {.timestamps = true}).value();
+  auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
@@ -106,8 +109,10 @@ static void BM_radius_outlier_vulkan(benchmark::State& state) {
   }
   timer.Report(state, 0, 16.0 * n * kFruitlets);
   state.counters["Mpts/s_wall"] = benchmark::Counter(1e-6 * n * kFruitlets, benchmark::Counter::kIsIterationInvariantRate);
+  LabelBackend(state, *ctx);
 }
-BENCHMARK(BM_radius_outlier_vulkan)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_radius_outlier, vulkan, &BenchContext)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_radius_outlier, native, &NativeBenchContext)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_radius_outlier_pcl(benchmark::State& state) {
   const size_t n = size_t(state.range(0));

@@ -1,5 +1,6 @@
 // GEMM at the matcher's shapes (M = pairs x 16 tokens, K x N = 256x256 and 256x512) on the
-// device beside Eigen on the same data in the same run. Eigen uses every core (OpenMP).
+// Vulkan device and the native CPU backend beside Eigen on the same data in the same run. Eigen
+// (OpenMP) runs on as many threads as the native backend.
 #include <Eigen/Core>
 
 #include "bench/bench_util.h"
@@ -16,8 +17,10 @@ void Args(benchmark::internal::Benchmark* b) {
   b->ArgNames({"pairs", "N"})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 
-void GemmVulkan(benchmark::State& state, int tiled) {
-  auto ctx = BenchContext();
+// One body for both backends; tiled picks the Vulkan shader variant (the native backend has one
+// implementation, Eigen blocks on its thread pool, and ignores it).
+void BM_gemm(benchmark::State& state, ContextFn make_ctx, int tiled) {
+  auto ctx = make_ctx();
   const uint64_t M = static_cast<uint64_t>(state.range(0)) * kTokensPerPair;
   const uint32_t N = static_cast<uint32_t>(state.range(1)), K = 256;
   auto x = Buffer::FromHost<float>(ctx, RandomVec(M * K, 1)).value();
@@ -27,7 +30,7 @@ void GemmVulkan(benchmark::State& state, int tiled) {
   GemmOptions o;
   o.tiled = tiled;
   auto op = Gemm::Create(ctx, N, K, o).value();
-  auto s = Stream::Create(ctx, {.timestamps = true}).value();
+  auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   BufferView bv(*b);
   DeviceTimer timer;
   for (auto _ : state) {
@@ -37,12 +40,12 @@ void GemmVulkan(benchmark::State& state, int tiled) {
     timer.Add(*s);
   }
   timer.Report(state, 2.0 * M * N * K, 0);
+  LabelBackend(state, *ctx);
 }
 
-void BM_gemm_vulkan_direct(benchmark::State& s) { GemmVulkan(s, 0); }
-void BM_gemm_vulkan_tiled(benchmark::State& s) { GemmVulkan(s, 1); }
-BENCHMARK(BM_gemm_vulkan_direct)->Apply(Args);
-BENCHMARK(BM_gemm_vulkan_tiled)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, vulkan_direct, &BenchContext, 0)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, vulkan_tiled, &BenchContext, 1)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, native, &NativeBenchContext, -1)->Apply(Args);
 
 void BM_gemm_eigen(benchmark::State& state) {
   const uint64_t M = static_cast<uint64_t>(state.range(0)) * kTokensPerPair;
@@ -52,13 +55,17 @@ void BM_gemm_eigen(benchmark::State& state) {
   Eigen::Map<const Mat> X(xv.data(), static_cast<Eigen::Index>(M), K), W(wv.data(), N, K);
   Eigen::Map<const Eigen::RowVectorXf> B(bv.data(), N);
   Mat Y(static_cast<Eigen::Index>(M), N);
-  // Compiled here with OpenMP, so Eigen uses every core.
+  // Compiled here with OpenMP; set to the native backend's thread count (every core unless
+  // $POMONA_THREADS says otherwise) so that peer and native run on the same threads.
+  const int eigen_threads = Eigen::nbThreads();
+  Eigen::setNbThreads(NativeBenchThreads());
   for (auto _ : state) {
     Y.noalias() = X * W.transpose();
     Y.rowwise() += B;
     benchmark::DoNotOptimize(Y.data());
   }
   state.counters["threads"] = Eigen::nbThreads();
+  Eigen::setNbThreads(eigen_threads);
   state.counters["GFLOP/s_wall"] =
       benchmark::Counter(2.0 * M * N * K * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }

@@ -1,5 +1,5 @@
-// Row softmax over the matcher's score rows (pairs x 12 rows of 12) on the device beside the
-// CPU reference on the same data.
+// Row softmax over the matcher's score rows (pairs x 12 rows of 12) on both backends (Vulkan
+// device, native CPU) beside the CPU reference on the same data, same run.
 #include "bench/bench_util.h"
 #include "kernels/softmax.h"
 
@@ -13,13 +13,13 @@ void Args(benchmark::internal::Benchmark* b) {
   b->ArgName("pairs")->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 
-void BM_softmax_vulkan(benchmark::State& state) {
-  auto ctx = BenchContext();
+void BM_softmax(benchmark::State& state, ContextFn make_ctx) {
+  auto ctx = make_ctx();
   const uint64_t rows = static_cast<uint64_t>(state.range(0)) * kD;
   auto x = Buffer::FromHost<float>(ctx, RandomVec(rows * kD, 1, -5, 5)).value();
   auto y = Buffer::Create(ctx, rows * kD * 4).value();
   auto op = Softmax::Create(ctx, kD).value();
-  auto s = Stream::Create(ctx, {.timestamps = true}).value();
+  auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
@@ -28,9 +28,12 @@ void BM_softmax_vulkan(benchmark::State& state) {
     timer.Add(*s);
   }
   timer.Report(state, 0, 8.0 * rows * kD);
+  LabelBackend(state, *ctx);
 }
-BENCHMARK(BM_softmax_vulkan)->Apply(Args);
+BENCHMARK_CAPTURE(BM_softmax, vulkan, &BenchContext)->Apply(Args);
+BENCHMARK_CAPTURE(BM_softmax, native, &NativeBenchContext)->Apply(Args);
 
+// The plain reference: single-threaded (not threadable as written).
 void BM_softmax_cpu(benchmark::State& state) {
   const uint64_t rows = static_cast<uint64_t>(state.range(0)) * kD;
   auto x = RandomVec(rows * kD, 1, -5, 5);

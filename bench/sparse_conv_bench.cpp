@@ -1,5 +1,6 @@
-// Sparse conv gather-GEMM (the shape encoder's cost) at the encoder's widest layers, for
-// per-invocation tiles (rows x channel groups of 4) beside the plain CPU reference, in one run.
+// Sparse conv gather-GEMM (the shape encoder's cost) on both backends in one run: the Vulkan
+// shader at the encoder's widest layers for per-invocation tiles (rows x channel groups of 4), the
+// native CPU backend on every encoder layer, beside the plain CPU reference.
 // A random kernel map with 30 % of the neighbours present, as on the encoder's voxel shells.
 #include "bench/bench_util.h"
 #include "kernels/coord_hash.h"
@@ -14,7 +15,8 @@ constexpr uint64_t kRows = 4096;
 struct Layer {
   uint32_t cin, cout, kv;
 };
-constexpr Layer kLayers[] = {{128, 256, 8}, {256, 256, 27}};
+// Every layer shape of the shipped encoder (16-32-64-128-256 channels); 4 and 5 are its widest.
+constexpr Layer kEncoder[] = {{1, 16, 27}, {16, 32, 8}, {32, 32, 27}, {64, 64, 27}, {128, 256, 8}, {256, 256, 27}};
 
 std::vector<uint32_t> RandomMap(uint64_t rows, uint32_t kv, uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -27,19 +29,21 @@ std::vector<uint32_t> RandomMap(uint64_t rows, uint32_t kv, uint64_t seed) {
 
 double Flops(const Layer& l) { return 2.0 * kRows * l.kv * 0.3 * l.cin * l.cout; }
 
-// range(0): layer, range(1): rows per invocation, range(2): channel groups per invocation.
-void BM_sparse_conv_vulkan(benchmark::State& state) {
-  auto ctx = BenchContext();
-  const Layer l = kLayers[state.range(0)];
+// range(0): layer of kEncoder; with tiles, range(1): rows per invocation and range(2): channel
+// groups per invocation (the Vulkan shader's tile; the native backend has none).
+void BM_sparse_conv(benchmark::State& state, ContextFn make_ctx, bool tiles) {
+  auto ctx = make_ctx();
+  const Layer l = kEncoder[state.range(0)];
+  const SparseConvTile tile =
+      tiles ? SparseConvTile{uint32_t(state.range(1)), uint32_t(state.range(2)), 64} : SparseConvTile{};
   auto x = Buffer::FromHost<float>(ctx, RandomVec(kRows * l.cin, 1)).value();
   auto nbr = Buffer::FromHost<uint32_t>(ctx, RandomMap(kRows, l.kv, 2)).value();
   const std::vector<uint32_t> count_words = {uint32_t(kRows), 0};
   auto counts = Buffer::FromHost<uint32_t>(ctx, count_words).value();
   auto out = Buffer::Create(ctx, kRows * l.cout * 4).value();
-  auto op = SparseConv::Create(ctx, l.cin, l.cout, l.kv, true,
-                               {uint32_t(state.range(1)), uint32_t(state.range(2)), 64}).value();
+  auto op = SparseConv::Create(ctx, l.cin, l.cout, l.kv, true, tile).value();
   op.SetWeights(RandomVec(uint64_t{l.kv} * l.cin * l.cout, 3, -0.1f, 0.1f), RandomVec(l.cout, 4)).value();
-  auto s = Stream::Create(ctx, {.timestamps = true}).value();
+  auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
@@ -48,15 +52,19 @@ void BM_sparse_conv_vulkan(benchmark::State& state) {
     timer.Add(*s);
   }
   timer.Report(state, Flops(l), 0);
+  LabelBackend(state, *ctx);
 }
-BENCHMARK(BM_sparse_conv_vulkan)
+BENCHMARK_CAPTURE(BM_sparse_conv, vulkan, &BenchContext, true)
     ->ArgNames({"layer", "rows", "groups"})
-    ->Args({0, 8, 1})->Args({0, 8, 2})->Args({0, 8, 4})->Args({0, 4, 4})
-    ->Args({1, 8, 1})->Args({1, 8, 2})->Args({1, 8, 4})->Args({1, 4, 4})
+    ->Args({4, 8, 1})->Args({4, 8, 2})->Args({4, 8, 4})->Args({4, 4, 4})
+    ->Args({5, 8, 1})->Args({5, 8, 2})->Args({5, 8, 4})->Args({5, 4, 4})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_sparse_conv, native, &NativeBenchContext, false)
+    ->ArgName("layer")->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The plain reference at the two widest layers: single-threaded (not threadable as written).
 void BM_sparse_conv_cpu(benchmark::State& state) {
-  const Layer l = kLayers[state.range(0)];
+  const Layer l = kEncoder[state.range(0)];
   const auto x = RandomVec(kRows * l.cin, 1);
   const auto nbr = RandomMap(kRows, l.kv, 2);
   const auto W = RandomVec(uint64_t{l.kv} * l.cin * l.cout, 3, -0.1f, 0.1f), b = RandomVec(l.cout, 4);
@@ -67,36 +75,7 @@ void BM_sparse_conv_cpu(benchmark::State& state) {
   }
   state.counters["GFLOP/s_wall"] = benchmark::Counter(Flops(l) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_sparse_conv_cpu)->ArgName("layer")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-
-// The native CPU backend on every layer shape of the shipped encoder (16-32-64-128-256
-// channels), the two above among them (layers 4 and 5 here), in the same run as the reference.
-constexpr Layer kEncoder[] = {{1, 16, 27}, {16, 32, 8}, {32, 32, 27}, {64, 64, 27}, {128, 256, 8}, {256, 256, 27}};
-
-void BM_sparse_conv_native(benchmark::State& state) {
-  static std::shared_ptr<Context> ctx = [] {
-    ContextOptions o;
-    o.device = Context::kNativeName;
-    return Context::Create(o).value();
-  }();
-  const Layer l = kEncoder[state.range(0)];
-  auto x = Buffer::FromHost<float>(ctx, RandomVec(kRows * l.cin, 1)).value();
-  auto nbr = Buffer::FromHost<uint32_t>(ctx, RandomMap(kRows, l.kv, 2)).value();
-  const std::vector<uint32_t> count_words = {uint32_t(kRows), 0};
-  auto counts = Buffer::FromHost<uint32_t>(ctx, count_words).value();
-  auto out = Buffer::Create(ctx, kRows * l.cout * 4).value();
-  auto op = SparseConv::Create(ctx, l.cin, l.cout, l.kv, true).value();
-  op.SetWeights(RandomVec(uint64_t{l.kv} * l.cin * l.cout, 3, -0.1f, 0.1f), RandomVec(l.cout, 4)).value();
-  auto s = Stream::Create(ctx).value();
-  for (auto _ : state) {
-    s->Reset().value();
-    op.Record(*s, *x, *nbr, *counts, 0, kRows, *out).value();
-    s->Run().value();
-  }
-  state.counters["GFLOP/s_wall"] = benchmark::Counter(Flops(l) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["threads"] = ctx->pool().size();
-}
-BENCHMARK(BM_sparse_conv_native)->ArgName("layer")->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_sparse_conv_cpu)->ArgName("layer")->Arg(4)->Arg(5)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace pomona::bench

@@ -21,6 +21,7 @@ if(POMONA_PCL_TEST_SOURCES)
   add_executable(pomona_pcl_tests ${POMONA_PCL_TEST_SOURCES} harness.cpp)
   target_link_libraries(pomona_pcl_tests PRIVATE pomona GTest::gtest GTest::gtest_main ${PCL_LIBRARIES})
   target_include_directories(pomona_pcl_tests PRIVATE ${CMAKE_SOURCE_DIR} ${PCL_INCLUDE_DIRS})
+  target_compile_options(pomona_pcl_tests PRIVATE ${POMONA_PCL_ARCH})  # PCL's instruction set
   target_compile_definitions(pomona_pcl_tests PRIVATE ${PCL_DEFINITIONS} POMONA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(pomona_pcl_tests DISCOVERY_MODE PRE_TEST
     PROPERTIES ENVIRONMENT "POMONA_VALIDATION=1" TIMEOUT 600)

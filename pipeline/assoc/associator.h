@@ -17,11 +17,19 @@ namespace pomona {
 
 using CloudPair = std::pair<const ClusterCloud*, const ClusterCloud*>;  // (earlier A, later B)
 
+// Wall time a method spent in one of its stages over the runs so far (`batch` reports them).
+struct StageTime {
+  std::string stage;
+  double ms = 0;
+  std::string note;  // e.g. "830 fruitlets encoded, 4200 reused"
+};
+
 class Associator {
  public:
   virtual ~Associator() = default;
   virtual std::string name() const = 0;
   virtual Result<std::vector<Association>> Run(const std::vector<CloudPair>& pairs) = 0;
+  virtual std::vector<StageTime> StageTimes() const { return {}; }
 };
 
 }  // namespace pomona

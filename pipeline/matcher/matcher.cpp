@@ -3,10 +3,12 @@
 #include "pipeline/matcher/matcher.h"
 
 #include <algorithm>
+#include <chrono>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <unordered_map>
 
+#include "pipeline/matcher/fruitlet_cache.h"
 #include "pipeline/matcher/match_assignment.h"
 #include "pipeline/matcher/positional_encoder.h"
 #include "pipeline/matcher/shape_encoder.h"
@@ -16,24 +18,18 @@ namespace pomona {
 
 namespace {
 
-// FNV-1a over a cloud's bytes: finds repeated clouds in a batch (equality is still checked).
-uint64_t HashCloud(const Cloud& c) {
-  uint64_t h = 1469598103934665603ull;
-  const auto* b = reinterpret_cast<const unsigned char*>(c.data());
-  for (size_t i = 0; i < c.size() * sizeof(c[0]); ++i) h = (h ^ b[i]) * 1099511628211ull;
-  return h;
-}
-
-// The host side of a batch: token counts [P, 2], each fruitlet's cloud and token row
-// ((p * 2 + image) * T + t), and the box corners [P * 2 * T, corner_values] (zero padding).
+// The host side of a batch: token counts [P, 2], each fruitlet's cloud, token row
+// ((p * 2 + image) * T + t) and cache entry, and the box corners [P * 2 * T, corner_values]
+// (zero padding; each cloud's computed once, in the cache).
 struct Inputs {
   std::vector<uint32_t> counts;
   std::vector<const Cloud*> clouds;
   std::vector<uint32_t> rows;
+  std::vector<FruitletCache::Entry*> entries;
   std::vector<float> corners;
 };
 
-Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const MatcherConfig& cfg) {
+Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const MatcherConfig& cfg, FruitletCache& cache) {
   const uint32_t T = cfg.max_tokens, nc = cfg.corner_values();
   Inputs in;
   in.counts.resize(pairs.size() * 2);
@@ -46,11 +42,14 @@ Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Matcher
       for (uint32_t t = 0; t < side.size(); ++t) {
         if (side[t].empty()) return Fail("pair " + std::to_string(p) + ": fruitlet without points");
         const uint32_t row = (p * 2 + g) * T + t;
+        FruitletCache::Entry& e = cache.Get(side[t]);
         in.clouds.push_back(&side[t]);
         in.rows.push_back(row);
+        in.entries.push_back(&e);
         if (cfg.use_pos) {
-          const auto c = Matcher::PositionCorners(side[t], cfg.pos_box);
-          for (uint32_t k = 0; k < nc; ++k) in.corners[uint64_t(row) * nc + k] = float(c[k]);
+          if (e.corners.empty())
+            for (double v : Matcher::PositionCorners(side[t], cfg.pos_box)) e.corners.push_back(float(v));
+          std::copy(e.corners.begin(), e.corners.end(), in.corners.begin() + uint64_t(row) * nc);
         }
       }
     }
@@ -96,6 +95,8 @@ struct Matcher::FruitletMatcher {
   uint32_t chunk_pairs = 0;
   Tensor tokens, projected;
   BlockActivations act;
+  FruitletCache cache;
+  MatcherStats stats;
 
   Status Reserve(uint32_t pairs) {
     if (pairs <= chunk_pairs) return {};
@@ -107,34 +108,32 @@ struct Matcher::FruitletMatcher {
     return {};
   }
 
-  // Descriptors of `clouds` on `rows` of desc. A capture's fruitlets recur in every pair of
-  // that capture: each distinct cloud is encoded once, and one multi-region copy puts its
-  // descriptor on every row that holds it.
-  Status EncodeShapes(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows,
-                      Tensor& desc, uint64_t chunk_points, std::vector<Tensor>& keep) {
-    const uint64_t row_bytes = uint64_t{cfg.shape_dim} * 4;
-    std::vector<const Cloud*> unique;
-    std::vector<uint32_t> unique_rows;
-    std::vector<Stream::CopyRegion> gather;
-    std::unordered_map<uint64_t, std::vector<uint32_t>> by_hash;
-    for (size_t i = 0; i < clouds.size(); ++i) {
-      auto& same = by_hash[HashCloud(*clouds[i])];
-      uint32_t u = UINT32_MAX;
-      for (uint32_t c : same)
-        if (*unique[c] == *clouds[i]) u = c;
-      if (u == UINT32_MAX) {
-        u = uint32_t(unique.size());
-        same.push_back(u);
-        unique.push_back(clouds[i]);
-        unique_rows.push_back(u);
-      }
-      gather.push_back({u * row_bytes, uint64_t{rows[i]} * row_bytes, row_bytes});
+  // Shape descriptors of the fruitlets whose cache entry has none, each distinct cloud once,
+  // in one encoder stream of their own (read back into the cache).
+  Status EncodeMissing(const Inputs& in, const MatcherRunOptions& o, std::vector<KernelTiming>& timings) {
+    std::vector<const Cloud*> clouds;
+    std::vector<FruitletCache::Entry*> entries;
+    for (size_t i = 0; i < in.clouds.size(); ++i) {
+      FruitletCache::Entry* e = in.entries[i];
+      if (!e->descriptor.empty() || std::find(entries.begin(), entries.end(), e) != entries.end()) continue;
+      clouds.push_back(in.clouds[i]);
+      entries.push_back(e);
     }
-    POMONA_ASSIGN(auto udesc, Tensor::Create(ctx, DType::kF32, {unique.size(), cfg.shape_dim}));
-    keep.push_back(udesc);
-    s.Fill(desc.buffer(), 0);
-    POMONA_TRY(shape_encoder->Record(s, unique, unique_rows, udesc.buffer(), chunk_points, keep));
-    s.Copy(udesc.buffer(), desc.buffer(), gather);
+    stats.fruitlets_reused += in.clouds.size() - clouds.size();
+    if (clouds.empty()) return {};
+    std::vector<uint32_t> rows(clouds.size());
+    for (uint32_t i = 0; i < rows.size(); ++i) rows[i] = i;
+    std::vector<Tensor> keep;  // uploads of the stream, until it ran
+    POMONA_ASSIGN(auto desc, Tensor::Create(ctx, DType::kF32, {clouds.size(), cfg.shape_dim}));
+    POMONA_ASSIGN(auto s, Stream::Create(ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
+    POMONA_TRY(shape_encoder->Record(*s, clouds, rows, desc.buffer(), o.chunk_points, keep));
+    POMONA_TRY(s->Run());
+    POMONA_TRY(shape_encoder->CheckStatus());
+    for (const auto& t : s->timings()) timings.push_back(t);
+    POMONA_ASSIGN(auto d, desc.Read<float>());
+    for (size_t i = 0; i < entries.size(); ++i)
+      entries[i]->descriptor.assign(d.begin() + i * cfg.shape_dim, d.begin() + (i + 1) * cfg.shape_dim);
+    stats.fruitlets_encoded += clouds.size();
     return {};
   }
 
@@ -149,6 +148,8 @@ struct Matcher::FruitletMatcher {
 };
 
 Matcher::~Matcher() = default;
+
+MatcherStats Matcher::stats() const { return model_->stats; }
 
 Result<MatcherConfig> ConfigFromModelCard(const std::string& text) {
   MatcherConfig c;
@@ -249,11 +250,26 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   FruitletMatcher& fm = *model_;
   const uint64_t P = pairs.size(), T = cfg_.max_tokens, T1 = T + 1;
   if (!P) return std::vector<PairMatches>{};
-  POMONA_ASSIGN(auto in, GatherInputs(pairs, cfg_));
-  std::vector<Tensor> keep;  // uploads of the stream, until it ran
+  using Clock = std::chrono::steady_clock;
+  auto ms_since = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  const auto t_host = Clock::now();
+  fm.cache.MakeRoom(P * 2 * T);
+  POMONA_ASSIGN(auto in, GatherInputs(pairs, cfg_, fm.cache));
+  fm.stats.host_ms += ms_since(t_host);
+  timings_.clear();
+  const auto t_enc = Clock::now();
+  std::vector<float> shape(fm.shape_encoder ? P * 2 * T * cfg_.shape_dim : 0, 0.f);
+  if (fm.shape_encoder) {
+    POMONA_TRY(fm.EncodeMissing(in, o, timings_));
+    for (size_t i = 0; i < in.clouds.size(); ++i)
+      std::copy(in.entries[i]->descriptor.begin(), in.entries[i]->descriptor.end(),
+                shape.begin() + uint64_t(in.rows[i]) * cfg_.shape_dim);
+  }
+  fm.stats.encoder_ms += ms_since(t_enc);
+  const auto t_tf = Clock::now();
   POMONA_ASSIGN(auto s, Stream::Create(fm.ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
-  POMONA_ASSIGN(auto desc, Tensor::Create(fm.ctx, DType::kF32, {P * 2 * T, cfg_.shape_dim}));
-  if (fm.shape_encoder) POMONA_TRY(fm.EncodeShapes(*s, in.clouds, in.rows, desc, o.chunk_points, keep));
+  POMONA_ASSIGN(auto desc, fm.shape_encoder ? Tensor::FromHost(fm.ctx, shape, {P * 2 * T, cfg_.shape_dim})
+                                            : Tensor::Create(fm.ctx, DType::kF32, {P * 2 * T, cfg_.shape_dim}));
   POMONA_ASSIGN(auto corners, Tensor::FromHost(fm.ctx, in.corners, {P * 2 * T, cfg_.corner_values()}));
   POMONA_ASSIGN(auto counts, Tensor::FromHost(fm.ctx, in.counts, {P, 2}));
   POMONA_ASSIGN(auto log_assign, Tensor::Create(fm.ctx, DType::kF32, {P, T1 * T1}));
@@ -272,9 +288,11 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
                                            matches.Rows(p0, np), scores.Rows(p0, np), np, M));
   }
   POMONA_TRY(s->Run());
-  timings_ = s->timings();
-  if (fm.shape_encoder) POMONA_TRY(fm.shape_encoder->CheckStatus());
-  return ReadMatches(in.counts, matches, scores, o.log_assign ? &log_assign : nullptr, T);
+  for (const auto& t : s->timings()) timings_.push_back(t);
+  auto out = ReadMatches(in.counts, matches, scores, o.log_assign ? &log_assign : nullptr, T);
+  fm.stats.transformer_ms += ms_since(t_tf);
+  fm.stats.pairs += P;
+  return out;
 }
 
 }  // namespace pomona

@@ -57,6 +57,14 @@ struct MatcherRunOptions {
   uint32_t chunk_pairs = 512;       // transformer chunk
 };
 
+// Where Run's time went, summed over the calls so far (wall clock): the host's gathering of
+// inputs (box corners), the shape encoder (only for fruitlets not encoded before: a capture's
+// fruitlets are encoded once, whatever the pairs and calls they recur in) and the transformer.
+struct MatcherStats {
+  double host_ms = 0, encoder_ms = 0, transformer_ms = 0;
+  uint64_t fruitlets_encoded = 0, fruitlets_reused = 0, pairs = 0;
+};
+
 class Matcher {
  public:
   // Reads the config from the file's model card when present (else `cfg`), checks every tensor.
@@ -71,6 +79,7 @@ class Matcher {
   // Shape descriptors [n, shape_dim] of clouds (the encoder alone, one stream).
   Result<std::vector<float>> ShapeDescriptors(const std::vector<Cloud>& clouds, const MatcherRunOptions& o = {});
   std::vector<KernelTiming> timings() const { return timings_; }
+  MatcherStats stats() const;
 
   // Host geometry, float64 as tools/train/model.py.
   static std::vector<std::array<double, 3>> ShapeNormalize(const Cloud& c);

@@ -1,6 +1,7 @@
 // The paper's model behind the Associator interface: the whole batch of pairs goes to the
 // device in one Matcher::Run (one stream, one readback).
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <unistd.h>
 
@@ -38,6 +39,7 @@ class TransformerAssociator : public Associator {
   explicit TransformerAssociator(std::unique_ptr<Matcher> m) : m_(std::move(m)) {}
   std::string name() const override { return "transformer"; }
   Result<std::vector<Association>> Run(const std::vector<CloudPair>& pairs) override {
+    const auto t0 = std::chrono::steady_clock::now();
     const uint32_t T = m_->config().max_tokens;
     std::vector<ClusterPair> in(pairs.size());
     std::vector<std::vector<const Fruitlet*>> ta(pairs.size()), tb(pairs.size());
@@ -47,6 +49,7 @@ class TransformerAssociator : public Associator {
       for (auto* f : ta[i]) in[i].a.push_back(ToCloud(*f));
       for (auto* f : tb[i]) in[i].b.push_back(ToCloud(*f));
     }
+    prepare_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     POMONA_ASSIGN(auto res, m_->Run(in));
     std::vector<Association> out(pairs.size());
     for (size_t i = 0; i < pairs.size(); ++i) {
@@ -62,8 +65,17 @@ class TransformerAssociator : public Associator {
     return out;
   }
 
+  std::vector<StageTime> StageTimes() const override {
+    const MatcherStats s = m_->stats();
+    return {{"inputs", prepare_ms_ + s.host_ms, "fruitlet clouds and box corners"},
+            {"encoder", s.encoder_ms,
+             std::to_string(s.fruitlets_encoded) + " fruitlets encoded, " + std::to_string(s.fruitlets_reused) + " reused"},
+            {"transformer", s.transformer_ms, std::to_string(s.pairs) + " pairs"}};
+  }
+
  private:
   std::unique_ptr<Matcher> m_;
+  double prepare_ms_ = 0;
 };
 
 }  // namespace

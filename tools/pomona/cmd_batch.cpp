@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstring>
 
@@ -182,9 +183,13 @@ int Batch(const std::vector<std::string>& argv) {
   ProgressBar bar(static_cast<long>(pairs.size()), "pairs");
   std::map<std::string, ClusterCloud> clouds;  // only the current batch's captures
   size_t written = 0;
+  using Clock = std::chrono::steady_clock;
+  const auto t_run = Clock::now();
+  double load_ms = 0;
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
     const size_t b1 = std::min(todo.size(), b0 + batch);
     clouds.clear();
+    const auto t_load = Clock::now();
     std::vector<CloudPair> in;
     for (size_t i = b0; i < b1; ++i) {
       for (const auto& name : {todo[i].a, todo[i].b})
@@ -195,6 +200,7 @@ int Batch(const std::vector<std::string>& argv) {
         }
       in.emplace_back(&clouds[todo[i].a], &clouds[todo[i].b]);
     }
+    load_ms += std::chrono::duration<double, std::milli>(Clock::now() - t_load).count();
     auto res = (*method)->Run(in);
     if (!res.ok()) return file.Abandon(), std::fprintf(stderr, "\npomona batch: %s\n", res.error().c_str()), kExitError;
     std::string lines;
@@ -225,6 +231,13 @@ int Batch(const std::vector<std::string>& argv) {
   file.Close();
   bar.Finish();
   std::fprintf(stderr, "pomona batch: %zu pairs written to %s (%ld already there)\n", todo.size(), out.c_str(), already);
+  // Where the time went, per stage (wall clock): a slow stage shows which part to look at.
+  const double total_s = std::chrono::duration<double>(Clock::now() - t_run).count();
+  std::fprintf(stderr, "pomona batch: %.2f s, %.1f pairs/s; stages: clouds %.2f s", total_s,
+               total_s > 0 ? double(todo.size()) / total_s : 0.0, load_ms / 1e3);
+  for (const auto& st : (*method)->StageTimes())
+    std::fprintf(stderr, ", %s %.2f s%s", st.stage.c_str(), st.ms / 1e3, st.note.empty() ? "" : (" (" + st.note + ")").c_str());
+  std::fprintf(stderr, "\n");
   return kExitOk;
 }
 
