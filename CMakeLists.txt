@@ -65,6 +65,17 @@ file(GLOB_RECURSE POMONA_PCL_SOURCES CONFIGURE_DEPENDS pipeline/*_pcl.cpp)
 add_library(pomona SHARED ${POMONA_SOURCES} ${POMONA_SHADER_SOURCES})
 set_target_properties(pomona PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 add_library(Pomona::pomona ALIAS pomona)
+# OpenBLAS for the native backend's GEMMs (kernels/cpu/sgemm.cpp; Eigen when it is absent).
+find_path(POMONA_OPENBLAS_INCLUDE openblas_config.h PATH_SUFFIXES openblas-pthread openblas)
+find_library(POMONA_OPENBLAS_LIBRARY openblas)
+if(POMONA_OPENBLAS_INCLUDE AND POMONA_OPENBLAS_LIBRARY)
+  message(STATUS "native GEMMs: OpenBLAS (${POMONA_OPENBLAS_LIBRARY})")
+  target_include_directories(pomona PRIVATE ${POMONA_OPENBLAS_INCLUDE})
+  target_link_libraries(pomona PRIVATE ${POMONA_OPENBLAS_LIBRARY})
+  target_compile_definitions(pomona PRIVATE POMONA_HAVE_OPENBLAS)
+else()
+  message(STATUS "native GEMMs: Eigen (install libopenblas-dev for OpenBLAS)")
+endif()
 # Eigen's alignment must be one value in every translation unit and library that shares Eigen
 # objects or frees Eigen memory: Debian's PCL (and OpenCV) are built for baseline x86-64, where
 # it is 16 bytes; under -march=x86-64-v3 Eigen would use 32, and structs holding fixed-size

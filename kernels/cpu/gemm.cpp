@@ -1,8 +1,8 @@
-// Gemm on the native CPU backend: row blocks across the thread pool, each an Eigen GEMM
-// (vectorised for the target set by POMONA_CPU_ARCH), bias and activation fused per block.
-#include <Eigen/Core>
-
+// Gemm on the native CPU backend: row blocks across the thread pool, each one Sgemm (OpenBLAS,
+// else Eigen), bias and activation fused per block.
 #include "kernels/gemm.h"
+#include "kernels/cpu/activation_simd.h"
+#include "kernels/cpu/sgemm.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona {
@@ -16,17 +16,15 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
   const Activation act = act_;
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
-    using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-    Eigen::Map<const Mat> Wm(W, N, K);
     // ~64 rows a task keeps each block's output in L2 next to the whole weight matrix.
     pool.ParallelFor(M, 64, [&](uint64_t r0, uint64_t r1) {
-      const auto rows = static_cast<Eigen::Index>(r1 - r0);
-      Eigen::Map<const Mat> Xm(X + r0 * K, rows, K);
-      Eigen::Map<Mat> Ym(Y + r0 * N, rows, N);
-      Ym.noalias() = Xm * Wm.transpose();
-      if (B) Ym.rowwise() += Eigen::Map<const Eigen::RowVectorXf>(B, N);
-      if (act != Activation::kNone)
-        for (Eigen::Index i = 0; i < Ym.size(); ++i) Ym.data()[i] = Activate(act, Ym.data()[i]);
+      const int64_t rows = int64_t(r1 - r0);
+      float* Yb = Y + r0 * N;
+      Sgemm(true, rows, N, K, X + r0 * K, K, W, K, 0.f, Yb, N);
+      if (B)
+        for (int64_t r = 0; r < rows; ++r)
+          for (uint32_t c = 0; c < N; ++c) Yb[r * N + c] += B[c];
+      if (act != Activation::kNone) ActivateRow(act, Yb, rows * N);
     });
   }, "gemm");
 }

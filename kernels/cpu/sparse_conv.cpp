@@ -3,6 +3,8 @@
 // and added to their output rows (gather -> GEMM -> scatter-add, as MinkowskiEngine and spconv).
 #include <Eigen/Core>
 
+#include "kernels/cpu/sgemm.h"
+
 #include "kernels/sparse_conv.h"
 #include "runtime/thread_pool.h"
 
@@ -38,8 +40,7 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
           dst[m++] = static_cast<uint32_t>(o - o0);
         }
         if (m == 0) continue;
-        Eigen::Map<const Mat> Wk(W + uint64_t{k} * cin * cout, cin, cout);
-        P.topRows(m).noalias() = G.topRows(m) * Wk;
+        Sgemm(false, m, cout, cin, G.data(), cin, W + uint64_t{k} * cin * cout, cout, 0.f, P.data(), cout);
         for (Eigen::Index r = 0; r < m; ++r) Y.row(dst[r]) += P.row(r);
       }
       if (relu) Y = Y.cwiseMax(0.f);
