@@ -11,4 +11,9 @@ cmake --build "$tmp/consumer" > /dev/null
 cd /tmp
 "$tmp/consumer/consumer"
 "$tmp/prefix/bin/pomona" devices --json > /dev/null
+if [[ -x "$tmp/prefix/bin/pomona-bench" ]]; then  # absent when built with POMONA_BUILD_BENCH=OFF
+  "$tmp/prefix/bin/pomona-bench" --benchmark_filter='BM_add/native' --benchmark_min_time=0.01 \
+    --benchmark_format=json > "$tmp/bench.json"
+  grep -q '"name": "BM_add/native' "$tmp/bench.json"
+fi
 echo "installed package works"
