@@ -2,6 +2,7 @@
 //                     [--plot PR.png] [--params F]
 // Precision, recall and F1 (mean per pair, as the paper reports them, plus micro totals),
 // overall and by day gap; optionally the paper's Fig. 3 plot of P and R against the gap.
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -13,6 +14,7 @@
 #include "pipeline/capture/file_util.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
+#include "tools/pomona/extract_missing.h"
 
 namespace pomona::cli {
 namespace {
@@ -81,6 +83,17 @@ int Eval(const std::vector<std::string>& argv) {
   }
   auto method = MakeAssociator(o, ctx);
   if (!method.ok()) return std::fprintf(stderr, "pomona eval: %s\n", method.error().c_str()), ExitCodeFor(method.error());
+  {  // captures of these pairs without extracted clouds are extracted first (DATASET/clouds/)
+    std::vector<std::string> names;
+    for (const auto& p : pairs) names.insert(names.end(), {p.a, p.b});
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+    if (const auto missing = CapturesToExtract(*ds, names, false); !missing.empty()) {
+      std::fprintf(stderr, "pomona eval: extracting the clouds of %zu captures into %s/clouds\n", missing.size(), ds->dir.c_str());
+      if (const std::string err = ExtractClouds(*ds, missing, ctx); !err.empty())
+        return std::fprintf(stderr, "\npomona eval: %s\n", err.c_str()), ExitCodeFor(err);
+    }
+  }
 
   std::map<std::string, ClusterCloud> clouds;
   std::map<std::string, std::map<int, int>> labels;
