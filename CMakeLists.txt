@@ -145,6 +145,9 @@ install(TARGETS pomona pomona_cli EXPORT PomonaTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY runtime kernels pipeline DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pomona
   FILES_MATCHING PATTERN "*.h")
+# Every file of models/: the models, their golden files and pomona_shape_encoder.safetensors,
+# which the models that name it in `shape_encoder_file` load from beside themselves
+# (tests/install/check.sh loads the installed pomona_assoc).
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pomona/models OPTIONAL)
 install(EXPORT PomonaTargets NAMESPACE Pomona:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Pomona)
 include(CMakePackageConfigHelpers)

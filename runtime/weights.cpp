@@ -6,6 +6,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -45,6 +48,28 @@ float HalfToFloat(uint16_t h) {
   return f;
 }
 
+float BFloat16ToFloat(uint16_t h) {
+  const uint32_t bits = uint32_t{h} << 16;  // bfloat16 is the high half of a float32: exact
+  float f;
+  std::memcpy(&f, &bits, 4);
+  return f;
+}
+
+uint32_t Crc32(const uint8_t* data, uint64_t n, uint32_t crc) {
+  static const auto table = [] {
+    std::array<uint32_t, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xedb88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  crc = ~crc;
+  for (uint64_t i = 0; i < n; ++i) crc = table[(crc ^ data[i]) & 0xff] ^ (crc >> 8);
+  return ~crc;
+}
+
 uint16_t FloatToHalf(float f) {
   uint32_t x;
   std::memcpy(&x, &f, 4);
@@ -69,6 +94,48 @@ uint16_t FloatToHalf(float f) {
 }
 
 Result<std::unique_ptr<Weights>> Weights::Open(const std::string& path) {
+  POMONA_ASSIGN(auto w, OpenFile(path));
+  POMONA_TRY(w->AttachSharedEncoder());
+  return w;
+}
+
+Status Weights::AttachSharedEncoder() {
+  auto it = metadata_.find("shape_encoder_file");
+  if (it == metadata_.end()) return {};
+  const std::string where = path_ + ": ";
+  if (it->second.empty()) return Fail(where + "shape_encoder_file is empty");
+  std::filesystem::path enc(it->second);
+  if (enc.is_relative()) enc = std::filesystem::path(path_).parent_path() / enc;
+  encoder_path_ = enc.lexically_normal().string();
+  const std::string both = where + "its shape_encoder_file " + encoder_path_;
+  for (const auto& [name, info] : tensors_)
+    if (name.rfind("shape_encoder.", 0) == 0)
+      return Fail(both + " is named but the file holds shape encoder tensor '" + name + "' itself");
+  auto r = OpenFile(encoder_path_);
+  if (!r.ok()) return Fail(both + " cannot be used: " + r.error());
+  encoder_ = std::move(*r);
+  if (encoder_->metadata_.count("shape_encoder_file"))
+    return Fail(both + " names a further shape_encoder_file (chains are not supported)");
+  if (auto c = metadata_.find("shape_encoder_crc32"); c != metadata_.end()) {
+    const auto* base = static_cast<const uint8_t*>(encoder_->map_);
+    const uint64_t begin = encoder_->data_begin_;
+    char got[16];
+    std::snprintf(got, sizeof got, "%08x", Crc32(base + begin, encoder_->size_ - begin));
+    if (c->second != got)
+      return Fail(both + " is corrupt or another encoder: its data has CRC-32 " + got + ", the model expects " +
+                  c->second);
+  }
+  int n = 0;
+  for (const auto& [name, info] : encoder_->tensors_)
+    if (name.rfind("shape_encoder.", 0) == 0) {
+      tensors_[name] = info;
+      ++n;
+    }
+  if (!n) return Fail(both + " holds no shape_encoder.* tensor");
+  return {};
+}
+
+Result<std::unique_ptr<Weights>> Weights::OpenFile(const std::string& path) {
   std::unique_ptr<Weights> w(new Weights());
   w->path_ = path;
   const std::string where = path + ": ";
@@ -109,6 +176,7 @@ Result<std::unique_ptr<Weights>> Weights::Open(const std::string& path) {
   }
   if (depth > 64) return Fail(where + "header nests " + std::to_string(depth) + " levels deep (64 at most)");
   if (!header.is_object()) return Fail(where + "header is not a JSON object");
+  w->data_begin_ = 8 + header_len;
   const uint8_t* data = base + 8 + header_len;
   const uint64_t data_size = w->size_ - 8 - header_len;
   for (auto it = header.begin(); it != header.end(); ++it) {
@@ -133,8 +201,11 @@ Result<std::unique_ptr<Weights>> Weights::Open(const std::string& path) {
     } else if (dtype == "F16") {
       info.dtype = WeightDType::kF16;
       elem = 2;
+    } else if (dtype == "BF16") {
+      info.dtype = WeightDType::kBF16;
+      elem = 2;
     } else {
-      return Fail(t + "unknown dtype '" + dtype + "' (F32 and F16 are supported)");
+      return Fail(t + "unknown dtype '" + dtype + "' (F32, F16 and BF16 are supported)");
     }
     if (!v["shape"].is_array()) return Fail(t + "shape is not a list");
     for (const auto& d : v["shape"]) {
@@ -159,6 +230,7 @@ Result<std::unique_ptr<Weights>> Weights::Open(const std::string& path) {
                   dtype + " needs " + std::to_string(info.numel() * elem));
     info.data = data + b;
     info.bytes = e - b;
+    info.file = path;
     w->tensors_[name] = std::move(info);
   }
   return w;
@@ -176,23 +248,29 @@ std::vector<std::string> Weights::names() const {
 
 Result<const TensorInfo*> Weights::Info(const std::string& name) const {
   auto it = tensors_.find(name);
-  if (it == tensors_.end()) return Fail(path_ + ": missing tensor '" + name + "'");
+  if (it == tensors_.end()) {
+    std::string msg = path_ + ": missing tensor '" + name + "'";
+    if (!encoder_path_.empty() && name.rfind("shape_encoder.", 0) == 0)
+      msg += " (shape encoder tensors come from " + encoder_path_ + ")";
+    return Fail(msg);
+  }
   return &it->second;
 }
 
 Result<std::vector<float>> Weights::Get(const std::string& name, const std::vector<int64_t>& shape) const {
   POMONA_ASSIGN(const TensorInfo* info, Info(name));
   if (!shape.empty() && shape != info->shape)
-    return Fail(path_ + ": tensor '" + name + "' has shape " + ShapeString(info->shape) + ", expected " +
-                ShapeString(shape));
+    return Fail(info->file + ": tensor '" + name + "' has shape " + ShapeString(info->shape) + ", expected " +
+                ShapeString(shape) + (info->file != path_ ? " (shape encoder of " + path_ + ")" : std::string()));
   std::vector<float> out(static_cast<size_t>(info->numel()));
   if (info->dtype == WeightDType::kF32) {
     if (info->bytes) std::memcpy(out.data(), info->data, info->bytes);  // an empty tensor has no data to copy
   } else {
+    const bool bf16 = info->dtype == WeightDType::kBF16;
     for (size_t i = 0; i < out.size(); ++i) {
       uint16_t h;
       std::memcpy(&h, info->data + 2 * i, 2);
-      out[i] = HalfToFloat(h);
+      out[i] = bf16 ? BFloat16ToFloat(h) : HalfToFloat(h);
     }
   }
   return out;

@@ -1,5 +1,12 @@
 // Weights: a memory-mapped safetensors file (8-byte little-endian header length, JSON header,
-// raw tensors). F32 and F16 tensors; every read is checked and names the tensor on failure.
+// raw tensors). F32, F16 and BF16 tensors (read as float32, widened exactly); every read is
+// checked and names the tensor on failure.
+//
+// Shared shape encoder: a model file whose `__metadata__` has `shape_encoder_file` (a path
+// relative to the model file's folder, tools/train/shrink_models.py) takes every
+// `shape_encoder.*` tensor from that file instead of holding them itself; with
+// `shape_encoder_crc32` (CRC-32 of that file's tensor data, 8 hex digits) the data is checked.
+// A missing, malformed or mismatching encoder file fails Open with one line naming both files.
 #pragma once
 #include <cstdint>
 #include <map>
@@ -12,7 +19,7 @@
 namespace pomona {
 
 // The stored element type (distinct from runtime/tensor.h's DType, which device tensors use).
-enum class WeightDType { kF32, kF16 };
+enum class WeightDType { kF32, kF16, kBF16 };
 
 struct TensorInfo {
   std::string name;
@@ -20,6 +27,7 @@ struct TensorInfo {
   std::vector<int64_t> shape;
   const uint8_t* data = nullptr;
   uint64_t bytes = 0;
+  std::string file;  // the file that holds the data (the shared encoder file for shape_encoder.*)
   int64_t numel() const;
 };
 
@@ -33,6 +41,8 @@ class Weights {
   Weights& operator=(const Weights&) = delete;
 
   const std::string& path() const { return path_; }
+  // The resolved shared shape encoder file, empty when the file holds its own (or none).
+  const std::string& shape_encoder_path() const { return encoder_path_; }
   bool Has(const std::string& name) const { return tensors_.count(name) > 0; }
   std::vector<std::string> names() const;
   Result<const TensorInfo*> Info(const std::string& name) const;
@@ -43,14 +53,20 @@ class Weights {
 
  private:
   Weights() = default;
-  std::string path_;
+  static Result<std::unique_ptr<Weights>> OpenFile(const std::string& path);
+  Status AttachSharedEncoder();
+  std::string path_, encoder_path_;
+  std::unique_ptr<Weights> encoder_;  // owns the shared encoder's mapping
   void* map_ = nullptr;
-  uint64_t size_ = 0;
+  uint64_t size_ = 0, data_begin_ = 0;
   std::map<std::string, TensorInfo> tensors_;
   std::map<std::string, std::string> metadata_;
 };
 
 float HalfToFloat(uint16_t h);
 uint16_t FloatToHalf(float f);
+float BFloat16ToFloat(uint16_t h);
+// CRC-32 (IEEE 802.3, as zlib.crc32) of bytes, continuing from crc.
+uint32_t Crc32(const uint8_t* data, uint64_t n, uint32_t crc = 0);
 
 }  // namespace pomona

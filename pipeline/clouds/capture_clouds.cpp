@@ -1,13 +1,29 @@
 #include "pipeline/clouds/capture_clouds.h"
 
+#include <atomic>
+#include <chrono>
 #include <string>
+#include <thread>
 
 #include "pipeline/apriltag.h"
 
 namespace pomona {
+namespace {
 
-Result<cv::Mat1f> CaptureDisparity(const std::shared_ptr<Context>& ctx, const Capture& c,
-                                   const CaptureCloudOptions& opt, bool* computed) {
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// The host half of a capture: checks, the semi-global front end on the masks' region (unless
+// the capture brings its disparity) and the AprilTag. Captures run this on all cores at once.
+struct HostStage {
+  cv::Mat1f left, right;
+  cv::Rect roi;
+  bool computed = false;
+  std::optional<int> tag_id;
+  double stereo_ms = 0, tag_ms = 0;
+};
+
+Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt, bool detect_tag) {
   const std::string who = c.name.empty() ? std::string("capture") : c.name;
   if (!c.camera) return Fail(who + ": no camera_info, cannot triangulate");
   const int w = c.width(), h = c.height();
@@ -16,53 +32,110 @@ Result<cv::Mat1f> CaptureDisparity(const std::shared_ptr<Context>& ctx, const Ca
       return Fail(who + "/masks.json: mask " + std::to_string(m.id) + " is " + std::to_string(m.mask.cols) + "x" +
                   std::to_string(m.mask.rows) + ", the images are " + std::to_string(w) + "x" + std::to_string(h));
   }
+  HostStage hs;
   std::vector<cv::Rect> boxes;
   for (const auto& m : c.masks) boxes.push_back(m.bbox);
-  const cv::Rect roi = MaskRegion(boxes, opt.roi_margin, {w, h});
-  cv::Mat1f left, right;
-  bool made = false;
+  hs.roi = MaskRegion(boxes, opt.roi_margin, {w, h});
+  const auto t_stereo = Clock::now();
   if (!c.disparity.empty()) {
     if (c.disparity.cols != w || c.disparity.rows != h)
       return Fail(who + "/disparity.pfm: " + std::to_string(c.disparity.cols) + "x" + std::to_string(c.disparity.rows) +
                   ", the images are " + std::to_string(w) + "x" + std::to_string(h));
-    left = c.disparity;
+    hs.left = c.disparity;
   } else {
     if (c.left.empty() || c.right.empty()) return Fail(who + ": no disparity.pfm and no stereo pair to compute one");
-    if (roi.area() == 0) return cv::Mat1f(h, w, 0.f);
-    const DisparityBand band = BandFromRig(c.camera->f(), c.camera->baseline(), opt.z_near, opt.z_far);
-    POMONA_ASSIGN(left, SgbmDisparity(c.left, c.right, roi, band, opt.sgbm));
-    if (opt.refine.lr_check) {
-      POMONA_ASSIGN(right, SgbmRightDisparity(c.left, c.right, roi, band, opt.sgbm));
+    if (hs.roi.area() == 0) {
+      hs.left = cv::Mat1f(h, w, 0.f);
+    } else {
+      const DisparityBand band = BandFromRig(c.camera->f(), c.camera->baseline(), opt.z_near, opt.z_far);
+      POMONA_ASSIGN(hs.left, SgbmDisparity(c.left, c.right, hs.roi, band, opt.sgbm));
+      if (opt.refine.lr_check) {
+        POMONA_ASSIGN(hs.right, SgbmRightDisparity(c.left, c.right, hs.roi, band, opt.sgbm));
+      }
+      hs.computed = true;
     }
-    made = true;
   }
-  if (computed) *computed = made;
-  int valid = 0;
-  for (const float v : left) valid += ValidDisparity(v);
-  if (valid == 0)
-    return Fail(who + (made ? ": the matcher found no valid disparity in the masks' region"
-                            : "/disparity.pfm: every pixel is invalid (<= 0 or non-finite)"));
-  if (!opt.refine_disparity || roi.area() == 0) return left;
-  // Refine the rows of the region (full width, so the left-right check can look sideways).
-  const cv::Range rows(roi.y, roi.y + roi.height);
-  POMONA_ASSIGN(auto refiner, DisparityRefiner::Create(ctx, opt.refine));
-  std::vector<cv::Mat1f> ls = {left(rows, cv::Range::all()).clone()}, rs;
-  if (!right.empty()) rs.push_back(right(rows, cv::Range::all()).clone());
+  hs.stereo_ms = MsSince(t_stereo);
+  if (hs.roi.area() > 0 || !hs.computed) {
+    int valid = 0;
+    for (const float v : hs.left) valid += ValidDisparity(v);
+    if (valid == 0)
+      return Fail(who + (hs.computed ? ": the matcher found no valid disparity in the masks' region"
+                                     : "/disparity.pfm: every pixel is invalid (<= 0 or non-finite)"));
+  }
+  if (detect_tag && !c.left.empty()) {
+    const auto t_tag = Clock::now();
+    hs.tag_id = CaptureTagId(c.left);
+    hs.tag_ms = MsSince(t_tag);
+  }
+  return hs;
+}
+
+// The device half: refinement of the region's rows (full width, so the left-right check can
+// look sideways) with a refiner made once per call.
+Result<cv::Mat1f> Refine(DisparityRefiner& refiner, const HostStage& hs, int w, int h) {
+  const cv::Range rows(hs.roi.y, hs.roi.y + hs.roi.height);
+  std::vector<cv::Mat1f> ls = {hs.left(rows, cv::Range::all()).clone()}, rs;
+  if (!hs.right.empty()) rs.push_back(hs.right(rows, cv::Range::all()).clone());
   POMONA_ASSIGN(auto refined, refiner.Run(ls, rs));
   cv::Mat1f out(h, w, 0.f);
   refined[0].copyTo(out(rows, cv::Range::all()));
   return out;
 }
 
+bool NeedsRefinement(const HostStage& hs, const CaptureCloudOptions& opt) {
+  return opt.refine_disparity && hs.roi.area() > 0;
+}
+
+}  // namespace
+
+Result<cv::Mat1f> CaptureDisparity(const std::shared_ptr<Context>& ctx, const Capture& c,
+                                   const CaptureCloudOptions& opt, bool* computed) {
+  POMONA_ASSIGN(auto hs, RunHostStage(c, opt, false));
+  if (computed) *computed = hs.computed;
+  if (!NeedsRefinement(hs, opt)) return hs.left;
+  POMONA_ASSIGN(auto refiner, DisparityRefiner::Create(ctx, opt.refine));
+  return Refine(refiner, hs, c.width(), c.height());
+}
+
 Result<std::vector<CaptureClouds>> ExtractCaptures(const std::shared_ptr<Context>& ctx,
                                                    const std::vector<const Capture*>& captures,
                                                    const CaptureCloudOptions& opt) {
-  std::vector<CaptureClouds> out(captures.size());
+  const size_t n = captures.size();
+  for (const Capture* c : captures)
+    if (c->IsScan()) return Fail(c->name + ": a scan capture has clouds already, nothing to extract");
+  // Host stages of every capture on all cores; the device stages after, in capture order.
+  std::vector<std::optional<Result<HostStage>>> host(n);
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t i; (i = next++) < n;) host[i].emplace(RunHostStage(*captures[i], opt, opt.detect_tag));
+  };
+  const size_t workers = std::min<size_t>(n, std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < workers; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+
+  std::vector<CaptureClouds> out(n);
+  std::optional<DisparityRefiner> refiner;
   std::vector<ExtractImage> images;
-  for (size_t i = 0; i < captures.size(); ++i) {
+  for (size_t i = 0; i < n; ++i) {
     const Capture& c = *captures[i];
-    if (c.IsScan()) return Fail(c.name + ": a scan capture has clouds already, nothing to extract");
-    POMONA_ASSIGN(out[i].disparity, CaptureDisparity(ctx, c, opt, &out[i].computed_disparity));
+    if (!host[i]->ok()) return Fail(host[i]->error());
+    HostStage& hs = host[i]->value();
+    out[i].computed_disparity = hs.computed;
+    out[i].tag_id = hs.tag_id;
+    out[i].times.stereo_ms = hs.stereo_ms;
+    out[i].times.tag_ms = hs.tag_ms;
+    out[i].disparity = hs.left;
+    if (NeedsRefinement(hs, opt)) {
+      const auto t_refine = Clock::now();
+      if (!refiner) {
+        POMONA_ASSIGN(refiner, DisparityRefiner::Create(ctx, opt.refine));
+      }
+      POMONA_ASSIGN(out[i].disparity, Refine(*refiner, hs, c.width(), c.height()));
+      out[i].times.refine_ms = MsSince(t_refine);
+    }
     ExtractImage im;
     im.camera = {c.camera->f(), c.camera->P[5], c.camera->cx(), c.camera->cy(), c.camera->baseline(), 0.0};
     im.disparity = out[i].disparity;
@@ -75,11 +148,15 @@ Result<std::vector<CaptureClouds>> ExtractCaptures(const std::shared_ptr<Context
       im.pixels.push_back(std::move(px));
     }
     images.push_back(std::move(im));
-    if (opt.detect_tag && !c.left.empty()) out[i].tag_id = CaptureTagId(c.left);
   }
-  POMONA_ASSIGN(auto CloudExtractor_, CloudExtractor::Create(ctx, opt.extract));
-  POMONA_ASSIGN(auto clouds, CloudExtractor_.Run(images));
-  for (size_t i = 0; i < captures.size(); ++i) out[i].clouds = std::move(clouds[i]);
+  const auto t_clouds = Clock::now();
+  POMONA_ASSIGN(auto extractor, CloudExtractor::Create(ctx, opt.extract));
+  POMONA_ASSIGN(auto clouds, extractor.Run(images));
+  const double clouds_ms = MsSince(t_clouds) / double(std::max<size_t>(n, 1));  // one batch for all
+  for (size_t i = 0; i < n; ++i) {
+    out[i].clouds = std::move(clouds[i]);
+    out[i].times.clouds_ms = clouds_ms;
+  }
   return out;
 }
 

@@ -24,12 +24,20 @@ struct CaptureCloudOptions {
   SgbmOptions sgbm;
 };
 
+// Wall time of each stage for one capture (the cloud filters run for a whole batch in one
+// submission; each capture is given its share). The host stages of a batch's captures run in
+// parallel, so their times add up to more than the batch's wall time.
+struct ExtractTimes {
+  double stereo_ms = 0, refine_ms = 0, tag_ms = 0, clouds_ms = 0;
+};
+
 struct CaptureClouds {
   ImageClouds clouds;
   std::optional<int> tag_id;
   std::vector<int> detections;  // every mask id, in masks.json order
   bool computed_disparity = false;
   cv::Mat1f disparity;          // the refined disparity the clouds come from
+  ExtractTimes times;
 };
 
 // Disparity for one capture (see above); `computed` tells whether the front end made it.

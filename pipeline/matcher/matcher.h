@@ -11,8 +11,9 @@
 //   MatchAssignment    match_assignment.h: [final_proj; matchability] gemm -> dual_softmax (log
 //                      assignment + mutual argmax + threshold), the last layer's head only.
 // Weights come only from the exported safetensors file (tools/train/export.py, names of
-// FruitletMatcher.state_dict()); every tensor is checked against the config and a mismatch is
-// rejected naming the tensor. Geometry on the host is float64 as in tools/train/model.py
+// FruitletMatcher.state_dict(); F32 or F16, widened to fp32) and, when its metadata names
+// one, the shared shape encoder file beside it (runtime/weights.h); every tensor is checked
+// against the config and a mismatch is rejected naming the tensor. Geometry on the host is float64 as in tools/train/model.py
 // (PCA frame, shape normalisation, box corners); the voxelisation itself runs on the device.
 #pragma once
 #include <array>

@@ -9,7 +9,12 @@ cmake --install "$build" --prefix "$tmp/prefix" > /dev/null
 cmake -S "$src/tests/install" -B "$tmp/consumer" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build "$tmp/consumer" > /dev/null
 cd /tmp
-"$tmp/consumer/consumer"
+model="$tmp/prefix/share/pomona/models/pomona_assoc.safetensors"
+if [ -f "$src/models/pomona_assoc.safetensors" ]; then
+  "$tmp/consumer/consumer" "$model"   # the installed model loads (with its shared encoder file)
+else
+  "$tmp/consumer/consumer"
+fi
 "$tmp/prefix/bin/pomona" devices --json > /dev/null
 if [[ -x "$tmp/prefix/bin/pomona-bench" ]]; then  # absent when built with POMONA_BUILD_BENCH=OFF
   "$tmp/prefix/bin/pomona-bench" --benchmark_filter='BM_add/native' --benchmark_min_time=0.01 \

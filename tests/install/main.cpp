@@ -1,10 +1,13 @@
-// Runs one embedded kernel through the installed library and checks the result.
+// Runs one embedded kernel through the installed library and checks the result; with a model
+// path (the installed share/pomona/models/pomona_assoc.safetensors), also loads that model,
+// which needs the installed shared shape encoder file beside it.
 #include <cstdio>
 #include <vector>
 
 #include "kernels/add.h"
+#include "pipeline/matcher/matcher.h"
 
-int main() {
+int main(int argc, char** argv) {
   auto ctx = pomona::Context::Create();
   if (!ctx.ok()) {
     std::fprintf(stderr, "%s\n", ctx.error().c_str());
@@ -15,9 +18,18 @@ int main() {
   auto out = pomona::Buffer::Create(*ctx, 12).value();
   auto op = pomona::Add::Create(*ctx).value();
   auto s = pomona::Stream::Create(*ctx).value();
-  op.Record(*s, *da, *db, *out, 3);
+  if (!op.Record(*s, *da, *db, *out, 3).ok()) return 1;
   s->Run().value();
   auto r = out->Read<float>(3).value();
   std::printf("%g %g %g\n", r[0], r[1], r[2]);
-  return (r[0] == 11 && r[1] == 22 && r[2] == 33) ? 0 : 1;
+  if (!(r[0] == 11 && r[1] == 22 && r[2] == 33)) return 1;
+  if (argc > 1) {
+    auto m = pomona::Matcher::Load(*ctx, argv[1]);
+    if (!m.ok()) {
+      std::fprintf(stderr, "%s\n", m.error().c_str());
+      return 1;
+    }
+    std::printf("loaded %s\n", argv[1]);
+  }
+  return 0;
 }

@@ -33,11 +33,15 @@ Golden ReadGolden(const std::string& path) {
   g.G = uint32_t(cnt.size() / 2);
   g.T = uint32_t(w->Info("matches0").value()->shape[1]);
   g.pairs.resize(g.G);
-  const size_t F = pc.size(), pmax = size_t(pshape[1]);
+  // points: packed [sum of point_counts, 3] (tools/train/export.py now) or zero-padded [F, Pmax, 3].
+  const size_t F = pc.size();
+  const bool padded = pshape.size() == 3;
+  size_t row = 0;
   for (size_t f = 0; f < F; ++f) {
     Cloud c(size_t(pc[f]));
-    for (size_t i = 0; i < c.size(); ++i)
-      for (int a = 0; a < 3; ++a) c[i][a] = pts[(f * pmax + i) * 3 + a];
+    if (padded) row = f * size_t(pshape[1]);
+    for (size_t i = 0; i < c.size(); ++i, ++row)
+      for (int a = 0; a < 3; ++a) c[i][a] = pts[row * 3 + a];
     const int gi = int(idx[f * 3]), side = int(idx[f * 3 + 1]), t = int(idx[f * 3 + 2]);
     auto& v = side ? g.pairs[gi].b : g.pairs[gi].a;
     if (v.size() <= size_t(t)) v.resize(t + 1);
@@ -142,6 +146,45 @@ TEST_F(DeviceTest, MatcherMatchesShippedGolden) {
       }
     if (!n) GTEST_SKIP() << "no models/*.golden.safetensors yet";
   });
+}
+
+// Every model file in models/ (the shared shape encoder file aside) loads and checks out
+// against its config, ablations included (they have no golden file).
+TEST_F(DeviceTest, MatcherLoadsEveryShippedModel) {
+  const std::string models = std::string(POMONA_SOURCE_DIR) + "/models";
+  if (!std::filesystem::exists(models)) GTEST_SKIP() << "no models/";
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(models)) {
+    const std::string p = e.path().string();
+    if (e.path().extension() != ".safetensors" || p.find(".golden.") != std::string::npos) continue;
+    auto w = Weights::Open(p);
+    ASSERT_TRUE(w.ok()) << w.error();
+    if (!(*w)->metadata().count("model_card")) continue;  // the shared encoder file
+    auto m = Matcher::Load(ctx, p);
+    ASSERT_TRUE(m.ok()) << m.error();
+    ++n;
+  }
+  EXPECT_GT(n, 0);
+}
+
+// A model that takes its encoder from the shared file, copied alone, fails naming both files.
+TEST_F(DeviceTest, MatcherNamesMissingSharedEncoder) {
+  const std::string src = std::string(POMONA_SOURCE_DIR) + "/models/pomona_assoc.safetensors";
+  if (!std::filesystem::exists(src)) GTEST_SKIP() << "no shipped model";
+  auto w = Weights::Open(src);
+  ASSERT_TRUE(w.ok()) << w.error();
+  if ((*w)->shape_encoder_path().empty()) GTEST_SKIP() << "the shipped model holds its own encoder";
+  const auto dir = std::filesystem::temp_directory_path() / ("pomona_lone_model_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string lone = (dir / "pomona_assoc.safetensors").string();
+  std::filesystem::copy_file(src, lone, std::filesystem::copy_options::overwrite_existing);
+  auto m = Matcher::Load(ctx, lone);
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.error().find(lone), std::string::npos) << m.error();
+  EXPECT_NE(m.error().find((dir / std::filesystem::path((*w)->shape_encoder_path()).filename()).string()),
+            std::string::npos) << m.error();
+  EXPECT_EQ(m.error().find('\n'), std::string::npos) << m.error();
+  std::filesystem::remove_all(dir);
 }
 
 TEST_F(DeviceTest, MatcherRejectsMisfitTensorByName) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -107,6 +108,187 @@ TEST(Weights, MissingFile) {
 TEST(Weights, HalfConversionRoundTrips) {
   for (float f : {0.f, 1.f, -1.f, 0.5f, 65504.f, 6.1035156e-05f, 5.9604645e-08f, -1234.f, 0.099975586f})
     EXPECT_EQ(HalfToFloat(FloatToHalf(f)), f) << f;
+}
+
+
+// Every one of the 65536 half values against the IEEE definition: subnormals m * 2^-24,
+// normals (1024 + m) * 2^(e-25), infinities, NaNs (sign and payload kept).
+TEST(Weights, HalfToFloatIsExactForEveryValue) {
+  for (uint32_t h = 0; h < 65536; ++h) {
+    const uint32_t e = (h >> 10) & 0x1f, m = h & 0x3ff;
+    const double sign = (h & 0x8000) ? -1.0 : 1.0;
+    const float f = HalfToFloat(static_cast<uint16_t>(h));
+    uint32_t fb;
+    std::memcpy(&fb, &f, 4);
+    EXPECT_EQ(fb >> 31, h >> 15) << h;
+    if (e == 31) {
+      if (m == 0) {
+        EXPECT_TRUE(std::isinf(f)) << h;
+      } else {
+        ASSERT_TRUE(std::isnan(f)) << h;
+        EXPECT_EQ((fb >> 13) & 0x3ff, m) << "payload of " << h;
+      }
+      continue;
+    }
+    const double want = e == 0 ? sign * std::ldexp(double(m), -24) : sign * std::ldexp(double(1024 + m), int(e) - 25);
+    EXPECT_EQ(double(f), want) << h;
+    if (e < 31) EXPECT_EQ(FloatToHalf(f), h) << "round trip of " << h;
+  }
+}
+
+TEST(Weights, ReadsF16AndBF16TensorsExactly) {
+  // F16: 1, -2, smallest subnormal, largest subnormal, largest normal, +inf, -inf, NaN.
+  const std::vector<uint16_t> f16 = {0x3c00, 0xc000, 0x0001, 0x03ff, 0x7bff, 0x7c00, 0xfc00, 0x7e00};
+  // BF16 (high half of float32): 1, -2, a subnormal, 1/3 rounded, +inf, NaN.
+  const std::vector<uint16_t> bf16 = {0x3f80, 0xc000, 0x0001, 0x3eab, 0x7f80, 0x7fc0};
+  nlohmann::json h;
+  h["h"] = {{"dtype", "F16"}, {"shape", {8}}, {"data_offsets", {0, 16}}};
+  h["b"] = {{"dtype", "BF16"}, {"shape", {2, 3}}, {"data_offsets", {16, 28}}};
+  std::string data(reinterpret_cast<const char*>(f16.data()), 16);
+  data.append(reinterpret_cast<const char*>(bf16.data()), 12);
+  auto path = Write("half.safetensors", h.dump(), data);
+  auto w = Weights::Open(path);
+  ASSERT_TRUE(w.ok()) << w.error();
+  auto a = (*w)->Get("h", {8}).value();
+  EXPECT_EQ(a[0], 1.f);
+  EXPECT_EQ(a[1], -2.f);
+  EXPECT_EQ(a[2], std::ldexp(1.f, -24));
+  EXPECT_EQ(a[3], std::ldexp(1023.f, -24));
+  EXPECT_EQ(a[4], 65504.f);
+  EXPECT_TRUE(std::isinf(a[5]) && a[5] > 0);
+  EXPECT_TRUE(std::isinf(a[6]) && a[6] < 0);
+  EXPECT_TRUE(std::isnan(a[7]));
+  auto b = (*w)->Get("b", {2, 3}).value();
+  EXPECT_EQ(b[0], 1.f);
+  EXPECT_EQ(b[1], -2.f);
+  EXPECT_EQ(b[2], std::ldexp(1.f, -133));  // float32 subnormal 2^-149 * 2^16
+  EXPECT_EQ(b[3], 0.333984375f);
+  EXPECT_TRUE(std::isinf(b[4]));
+  EXPECT_TRUE(std::isnan(b[5]));
+  EXPECT_EQ((*w)->Info("b").value()->dtype, WeightDType::kBF16);
+  fs::remove(path);
+}
+
+TEST(Weights, Crc32MatchesZlib) {
+  const std::string s = "123456789";
+  EXPECT_EQ(Crc32(reinterpret_cast<const uint8_t*>(s.data()), s.size()), 0xcbf43926u);
+  EXPECT_EQ(Crc32(nullptr, 0), 0u);
+}
+
+// The shared shape encoder: a model file names it in shape_encoder_file (relative to its own
+// folder) and gets its shape_encoder.* tensors; a missing, corrupt or mismatching file fails
+// with one line naming both files.
+class WeightsSharedEncoder : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("pomona_shared_enc_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  std::string Put(const std::string& name, const nlohmann::json& header, const std::string& data) {
+    const std::string p = (dir / name).string();
+    std::ofstream f(p, std::ios::binary);
+    const std::string h = header.dump();
+    for (int i = 0; i < 8; ++i) f.put(static_cast<char>((uint64_t(h.size()) >> (8 * i)) & 0xff));
+    f << h << data;
+    return p;
+  }
+  // encoder file (F16 [2] + F32 [1]), returns its data bytes
+  std::string Encoder(const std::string& name = "enc.safetensors") {
+    nlohmann::json h;
+    h["shape_encoder.stem.weight"] = {{"dtype", "F16"}, {"shape", {2}}, {"data_offsets", {0, 4}}};
+    h["shape_encoder.stem.bias"] = {{"dtype", "F32"}, {"shape", {1}}, {"data_offsets", {4, 8}}};
+    h["__metadata__"] = {{"format", "pomona-shape-encoder-1"}};
+    std::string data;
+    for (float f : {0.5f, -1.5f}) {
+      const uint16_t b = FloatToHalf(f);
+      data.append(reinterpret_cast<const char*>(&b), 2);
+    }
+    data += Floats({0.25f});
+    Put(name, h, data);
+    return data;
+  }
+  std::string Model(const std::string& enc_ref, const std::string& crc, bool own_encoder = false) {
+    nlohmann::json h;
+    h["layers.0.w"] = {{"dtype", "F32"}, {"shape", {1}}, {"data_offsets", {0, 4}}};
+    std::string data = Floats({3.f});
+    if (own_encoder) {
+      h["shape_encoder.stem.bias"] = {{"dtype", "F32"}, {"shape", {1}}, {"data_offsets", {4, 8}}};
+      data += Floats({9.f});
+    }
+    h["__metadata__"] = {{"model_card", "{}"}, {"shape_encoder_file", enc_ref}};
+    if (!crc.empty()) h["__metadata__"]["shape_encoder_crc32"] = crc;
+    return Put("model.safetensors", h, data);
+  }
+  static std::string Hex(uint32_t v) {
+    char b[16];
+    std::snprintf(b, sizeof b, "%08x", v);
+    return b;
+  }
+  void ExpectOneLineNaming(const std::string& err, const std::vector<std::string>& parts) {
+    for (const auto& p : parts) EXPECT_NE(err.find(p), std::string::npos) << "'" << p << "' not in: " << err;
+    EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  }
+  fs::path dir;
+};
+
+TEST_F(WeightsSharedEncoder, TakesEncoderTensorsFromTheNamedFile) {
+  const std::string data = Encoder();
+  const std::string model = Model("enc.safetensors", Hex(Crc32(reinterpret_cast<const uint8_t*>(data.data()), data.size())));
+  auto w = Weights::Open(model);
+  ASSERT_TRUE(w.ok()) << w.error();
+  EXPECT_EQ((*w)->Get("shape_encoder.stem.weight", {2}).value(), (std::vector<float>{0.5f, -1.5f}));
+  EXPECT_EQ((*w)->Get("shape_encoder.stem.bias").value(), (std::vector<float>{0.25f}));
+  EXPECT_EQ((*w)->Get("layers.0.w").value(), (std::vector<float>{3.f}));
+  EXPECT_EQ((*w)->shape_encoder_path(), (dir / "enc.safetensors").string());
+  EXPECT_EQ((*w)->Info("shape_encoder.stem.bias").value()->file, (dir / "enc.safetensors").string());
+  EXPECT_EQ((*w)->names().size(), 3u);
+  auto bad_shape = (*w)->Get("shape_encoder.stem.weight", {3});
+  ASSERT_FALSE(bad_shape.ok());
+  ExpectOneLineNaming(bad_shape.error(), {(dir / "enc.safetensors").string(), model, "shape_encoder.stem.weight"});
+  auto missing = (*w)->Get("shape_encoder.blocks.0.conv.weight");
+  ASSERT_FALSE(missing.ok());
+  ExpectOneLineNaming(missing.error(), {model, (dir / "enc.safetensors").string(), "missing tensor"});
+}
+
+TEST_F(WeightsSharedEncoder, MissingFileFailsNamingBoth) {
+  const std::string model = Model("absent.safetensors", "");
+  auto w = Weights::Open(model);
+  ASSERT_FALSE(w.ok());
+  ExpectOneLineNaming(w.error(), {model, (dir / "absent.safetensors").string(), "cannot open"});
+}
+
+TEST_F(WeightsSharedEncoder, CorruptFileFailsNamingBoth) {
+  std::string data = Encoder();
+  const std::string crc = Hex(Crc32(reinterpret_cast<const uint8_t*>(data.data()), data.size()));
+  const std::string model = Model("enc.safetensors", crc);
+  {  // one flipped data byte: only the checksum can tell
+    std::fstream f(dir / "enc.safetensors", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(-1, std::ios::end);
+    f.put('\x7f');
+  }
+  auto w = Weights::Open(model);
+  ASSERT_FALSE(w.ok());
+  ExpectOneLineNaming(w.error(), {model, (dir / "enc.safetensors").string(), "CRC-32", crc});
+  // a truncated (malformed) encoder file
+  std::ofstream(dir / "enc.safetensors", std::ios::binary | std::ios::trunc) << "abc";
+  w = Weights::Open(model);
+  ASSERT_FALSE(w.ok());
+  ExpectOneLineNaming(w.error(), {model, (dir / "enc.safetensors").string(), "truncated"});
+}
+
+TEST_F(WeightsSharedEncoder, RejectsAmbiguousOrEmptyReferences) {
+  Encoder();
+  auto w = Weights::Open(Model("enc.safetensors", "", /*own_encoder=*/true));
+  ASSERT_FALSE(w.ok());
+  ExpectOneLineNaming(w.error(), {"shape_encoder.stem.bias", (dir / "enc.safetensors").string()});
+  // a referenced file without any shape_encoder.* tensor
+  nlohmann::json h;
+  h["other"] = {{"dtype", "F32"}, {"shape", {1}}, {"data_offsets", {0, 4}}};
+  Put("none.safetensors", h, Floats({1.f}));
+  w = Weights::Open(Model("none.safetensors", ""));
+  ASSERT_FALSE(w.ok());
+  ExpectOneLineNaming(w.error(), {"no shape_encoder", (dir / "none.safetensors").string()});
 }
 
 }  // namespace

@@ -92,6 +92,10 @@ int Extract(const std::vector<std::string>& argv) {
       arr.push_back(e);
     }
     j["fruitlets"] = arr;
+    // Wall time per stage (ms): semi-global matching (host), refinement (device), AprilTag
+    // (host), back-projection and the cloud filters (device).
+    j["stage_ms"] = {{"stereo", r.times.stereo_ms}, {"refinement", r.times.refine_ms}, {"tag", r.times.tag_ms},
+                     {"clouds", r.times.clouds_ms}};
     std::printf("%s\n", j.dump(2).c_str());
   }
   return 0;

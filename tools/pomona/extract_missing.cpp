@@ -1,5 +1,7 @@
 #include "tools/pomona/extract_missing.h"
 
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 
 #include "pipeline/assoc/dataset_clouds.h"
@@ -30,6 +32,8 @@ std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& tod
   std::filesystem::create_directories(std::filesystem::path(ds.dir) / "clouds", ec);
   if (ec) return ds.dir + "/clouds: cannot create: " + ec.message();
   ProgressBar bar(static_cast<long>(todo.size()), "captures");
+  ExtractTimes sum;
+  const auto t0 = std::chrono::steady_clock::now();
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
     std::vector<Capture> caps;
     for (size_t i = b0; i < std::min(todo.size(), b0 + batch); ++i) {
@@ -42,12 +46,19 @@ std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& tod
     auto clouds = ExtractCaptures(ctx, ptrs);
     if (!clouds.ok()) return clouds.error();
     for (size_t i = 0; i < caps.size(); ++i) {
+      const ExtractTimes& t = (*clouds)[i].times;
+      sum.stereo_ms += t.stereo_ms, sum.refine_ms += t.refine_ms, sum.tag_ms += t.tag_ms, sum.clouds_ms += t.clouds_ms;
       auto st = WritePly(ExtractedCloudPath(ds, caps[i].name), ToPly((*clouds)[i]));
       if (!st.ok()) return st.error();
     }
     bar.Update(static_cast<long>(std::min(todo.size(), b0 + batch)));
   }
   bar.Finish();
+  // Stage times summed over the captures (the host stages of a batch run on all cores at once).
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::fprintf(stderr, "pomona: %zu captures in %.1f s (%.0f ms each); stages summed: stereo %.1f s, refinement %.1f s, "
+               "tag %.1f s, clouds %.1f s\n", todo.size(), wall, 1e3 * wall / double(todo.size()), sum.stereo_ms / 1e3,
+               sum.refine_ms / 1e3, sum.tag_ms / 1e3, sum.clouds_ms / 1e3);
   return "";
 }
 

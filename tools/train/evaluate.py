@@ -137,16 +137,29 @@ def best_threshold(cands, batch, thresholds=THRESHOLDS):
     return best
 
 
+def net_from_tensors(tensors, cfg):
+    """A FruitletMatcher (eval mode) holding an exported file's tensors. The pre-training decoder
+    is ignored; the heads of the layers before the last may be absent (tools/train/shrink_models.py
+    drops them: inference uses only the last layer's head) and then keep their initialisation."""
+    net = M.FruitletMatcher(cfg)
+    sd = {k: v for k, v in tensors.items() if not k.startswith("shape_decoder.")}
+    missing, unexpected = net.load_state_dict(sd, strict=False)
+    last = "match_assignment.%d." % (cfg["n_layers"] - 1)
+    bad = [k for k in missing if not k.startswith("match_assignment.") or k.startswith(last)]
+    if bad or unexpected:
+        raise ValueError("tensors do not fit the model card's config: missing %s, unexpected %s"
+                         % (bad, list(unexpected)))
+    return net.eval()
+
+
 def load_exported(path):
-    tensors, meta = safetensors_io.load(path)
+    """The model of an exported file (F32 / F16 / BF16, its shape encoder from the shared file
+    when the file names one), its config and model card."""
+    tensors, meta = safetensors_io.load_model(path)
     card = json.loads(meta["model_card"])
     cfg = dict(M.DEFAULT_CONFIG)
     cfg.update(card["config"])
-    net = M.FruitletMatcher(cfg)
-    sd = {k: v for k, v in tensors.items() if not k.startswith("shape_decoder.")}
-    net.load_state_dict(sd, strict=True)
-    net.eval()
-    return net, cfg, card
+    return net_from_tensors(tensors, cfg), cfg, card
 
 
 def fmt(m):

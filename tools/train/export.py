@@ -1,14 +1,18 @@
-"""Export a trained matcher to one safetensors file (+ golden parity file).
+"""Export a trained matcher to a safetensors file (+ golden parity file).
 
     /usr/bin/python3 tools/train/export.py --checkpoint tools/train/runs/matcher.pt \
         --pretrained tools/train/runs/pretrain.pt --out models/pomona_assoc.safetensors \
-        --data DATASET [--golden-pairs 4]
+        --data DATASET [--golden-pairs 4] [--no-compact]
 
 Writes <out> with every weight of the inference model (names in MODEL.md), plus the
 pre-training decoder under `shape_decoder.` when --pretrained is given (not needed for
-association; lets the runtime test its generative-conv reconstruction), and
-`__metadata__.model_card` = JSON (format, config, threshold, data, validation P/R/F1, date,
-commands). Also writes <out without .safetensors>.golden.safetensors (MODEL.md, "Golden file")."""
+association), and `__metadata__.model_card` = JSON (format, config, threshold, data,
+validation P/R/F1, date, commands). Also writes <out without .safetensors>.golden.safetensors
+(MODEL.md, "Golden file"). By default the result is then compacted as the shipped models are
+(tools/train/shrink_models.py --only <out>): F16 where the golden pairs keep parity, the shape
+encoder taken from <out's folder>/pomona_shape_encoder.safetensors when it is that encoder, no
+decoder or early heads, a slim golden of the stored weights. --no-compact keeps the
+self-contained fp32 file and the full golden file."""
 import argparse
 import datetime
 import json
@@ -33,13 +37,13 @@ def golden_path(out):
     return base + ".golden.safetensors"
 
 
-def build_golden(net, dec, caps, pairs, cfg, threshold, n_pairs):
+def build_golden(net, dec, caps, pairs, cfg, threshold, n_pairs, full=False):
     """Inputs and outputs of a few dataset pairs (the largest), computed exactly as inference does."""
     pairs = sorted(pairs, key=lambda p: (-(len(caps[p["a"]].fruitlets) + len(caps[p["b"]].fruitlets)),
                                          p["a"], p["b"]))[:n_pairs]
     pb = data.PairBatcher(caps, pairs, cfg["max_tokens"], cfg["pos_mode"])
     samples = [pb.sample(None, p, train=False) for p in pairs]
-    out = golden_tensors(net, dec, [s["clouds"] for s in samples], cfg, threshold)
+    out = golden_tensors(net, dec, [s["clouds"] for s in samples], cfg, threshold, full=full)
     meta = {"format": FORMAT + "-golden", "threshold": repr(float(threshold)),
             "pairs": json.dumps([{"a": p["a"], "b": p["b"], "day_gap": p["day_gap"],
                                   "a_masks": [k[1] for k in s["keys"][0]],
@@ -49,9 +53,14 @@ def build_golden(net, dec, caps, pairs, cfg, threshold, n_pairs):
     return out, meta
 
 
-def golden_tensors(net, dec, pair_clouds, cfg, threshold):
+def golden_tensors(net, dec, pair_clouds, cfg, threshold, full=False):
     """The golden file's tensors for pairs given as (clouds of A, clouds of B); dec: the
-    pre-training decoder (its first levels are recorded too) or None."""
+    pre-training decoder (its first levels are recorded too, with full) or None.
+    The default (slim) file holds what the runtime's golden test compares: the inputs (points
+    packed, one row per point), the shape descriptors, corners, the last layer's log
+    assignment, matches and scores. full adds the intermediates for debugging a port (voxels,
+    the last encoder level, positional descriptors, tokens, every layer's log assignment, and
+    the decoder levels); every layer's heads must then be real (not dropped from the file)."""
     T = cfg["max_tokens"]
     G = len(pair_clouds)
     clouds, index = [], []
@@ -61,11 +70,8 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold):
                 clouds.append(np.asarray(c, np.float32))
                 index.append((g, side, t))
     F_ = len(clouds)
-    pmax = max(len(c) for c in clouds)
-    pts = np.zeros((F_, pmax, 3), np.float32)
-    for f, c in enumerate(clouds):
-        pts[f, :len(c)] = c
-    out = {"points": pts, "point_counts": np.array([len(c) for c in clouds], np.float32),
+    out = {"points": np.concatenate(clouds, 0).reshape(-1, 3),
+           "point_counts": np.array([len(c) for c in clouds], np.float32),
            "token_index": np.array(index, np.float32)}
     net.eval()
     with torch.no_grad():
@@ -76,18 +82,19 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold):
         counts = torch.tensor([[len(a), len(b)] for a, b in pair_clouds])
         for f, (g, side, t) in enumerate(index):
             corners[g, side, t] = torch.from_numpy(cor[f])
-        if cfg["use_pos"]:
+        if cfg["use_pos"] and full:
             out["pos_descriptors"] = net.positional_encoder(torch.from_numpy(cor)).numpy()
         if cfg["use_shape"]:
             vox = M.voxelize(clouds, cfg["voxel_size"])
             desc, coarse = net.shape_encoder(vox, F_)
-            out["voxels"] = vox.C.numpy().astype(np.float32)
-            out["encoder.stride16.coords"] = coarse.C.numpy().astype(np.float32)
-            out["encoder.stride16.feats"] = coarse.F.numpy()
+            if full:
+                out["voxels"] = vox.C.numpy().astype(np.float32)
+                out["encoder.stride16.coords"] = coarse.C.numpy().astype(np.float32)
+                out["encoder.stride16.feats"] = coarse.F.numpy()
             out["shape_descriptors"] = desc.numpy()
             for f, (g, side, t) in enumerate(index):
                 shape[g, side, t] = desc[f]
-            if dec is not None:
+            if dec is not None and full:
                 nf = min(2, F_)
                 v2 = M.voxelize(clouds[:nf], cfg["voxel_size"])
                 d2, c2 = net.shape_encoder(v2, nf)
@@ -95,10 +102,11 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold):
                 for li, (h, logit, _) in enumerate(levels):
                     out["decoder.level%d.coords" % li] = h.C.numpy().astype(np.float32)
                     out["decoder.level%d.logits" % li] = logit.numpy()
-        tok = net.tokens(shape, corners)
-        out["tokens"] = tok.numpy()
-        layers = net(shape, corners, counts, all_layers=True)
-        out["log_assignment_layers"] = torch.stack(layers, 0).numpy()
+        if full:
+            out["tokens"] = net.tokens(shape, corners).numpy()
+        layers = net(shape, corners, counts, all_layers=full)
+        if full:
+            out["log_assignment_layers"] = torch.stack(layers, 0).numpy()
         P = layers[-1]
         out["log_assignment"] = P.numpy()
         m0 = np.full((G, T), -2, np.float32)
@@ -113,6 +121,31 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold):
     return out
 
 
+def golden_clouds(g):
+    """The clouds of a golden file's tensors, in fruitlet order: `points` packed [sum n, 3]
+    (this format) or zero-padded [F, Pmax, 3] (files written before the packed form)."""
+    pc = [int(n) for n in g["point_counts"].reshape(-1).tolist()]
+    pts = np.asarray(g["points"], np.float32)
+    if pts.ndim == 3:
+        return [pts[f, :n] for f, n in enumerate(pc)]
+    offs = np.concatenate([[0], np.cumsum(pc)])
+    return [pts[offs[f]:offs[f + 1]] for f in range(len(pc))]
+
+
+def golden_pair_clouds(g):
+    """[(clouds of A, clouds of B)] of a golden file's tensors (the input of golden_tensors)."""
+    clouds = golden_clouds(g)
+    idx = np.asarray(g["token_index"]).astype(np.int64)
+    G = int(np.asarray(g["counts"]).shape[0])
+    pairs = [([], []) for _ in range(G)]
+    for f, (gi, side, t) in enumerate(idx.tolist()):
+        lst = pairs[gi][side]
+        while len(lst) <= t:
+            lst.append(None)
+        lst[t] = clouds[f]
+    return pairs
+
+
 def model_from_checkpoint(ck):
     """The matcher of a training checkpoint (dict), in eval mode."""
     cfg = dict(M.DEFAULT_CONFIG)
@@ -123,7 +156,10 @@ def model_from_checkpoint(ck):
 
 
 def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, golden_split="val",
-           command=None):
+           command=None, compact=False, log=print):
+    """compact: then tools/train/shrink_models.py's form (fp16 where parity allows, the shape
+    encoder from the folder's shared file when it is that one, no decoder / early heads, a slim
+    golden of the stored weights); else one self-contained fp32 file and a full golden."""
     ck = torch.load(checkpoint)
     net = model_from_checkpoint(ck)
     cfg = net.cfg
@@ -163,9 +199,13 @@ def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, gol
         caps, pairs = data.load_dataset(data_root, [golden_split])
         if not pairs:
             caps, pairs = data.load_dataset(data_root)
-        g, meta = build_golden(net, dec, caps, pairs, cfg, ck["threshold"], golden_pairs)
+        g, meta = build_golden(net, dec, caps, pairs, cfg, ck["threshold"], golden_pairs, full=not compact)
         gpath = golden_path(out)
         safetensors_io.save(gpath, g, meta)
+    if compact:
+        import shrink_models
+        shrink_models.shrink(os.path.dirname(os.path.abspath(out)), only=[os.path.basename(out)], log=log)
+        card = json.loads(safetensors_io.load(out)[1]["model_card"])
     return out, gpath, card
 
 
@@ -178,10 +218,13 @@ def main():
     ap.add_argument("--golden-pairs", type=int, default=4)
     ap.add_argument("--golden-split", default="val")
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--no-compact", dest="compact", action="store_false",
+                    help="one self-contained fp32 file (with the decoder and every head) and a full golden "
+                         "file, instead of tools/train/shrink_models.py's form")
     a = ap.parse_args()
     runtime_setup.setup(a.threads)
     out, g, card = export(a.checkpoint, a.out, a.pretrained, a.data, a.golden_pairs, a.golden_split,
-                          command="/usr/bin/python3 " + " ".join(sys.argv))
+                          command="/usr/bin/python3 " + " ".join(sys.argv), compact=a.compact)
     print("wrote", out, "and", g, "| threshold", card["threshold"], "| val", card["validation"]["f1"])
 
 

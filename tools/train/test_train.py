@@ -316,7 +316,7 @@ class TrainingTest(unittest.TestCase):
         # the reloaded model reproduces the golden outputs from the golden inputs
         with torch.no_grad():
             n = int(g["point_counts"].shape[0])
-            clouds = [g["points"][f, :int(g["point_counts"][f])].double().numpy() for f in range(n)]
+            clouds = [c.astype(np.float64) for c in X.golden_clouds({k: v.numpy() for k, v in g.items()})]
             d2, _ = net2.shape_encoder(M.voxelize(clouds), n)
             self.assertLess((d2 - g["shape_descriptors"]).abs().max().item(), 1e-4)
             G = g["counts"].shape[0]
@@ -327,6 +327,64 @@ class TrainingTest(unittest.TestCase):
                 cor[gi, side, t] = g["corners"][f]
             P = net2(shp, cor, g["counts"].long(), all_layers=False)[-1]
         self.assertLess((P - g["log_assignment"]).abs().max().item(), 1e-4)
+        self.assertIn("voxels", g)                               # the full golden of --no-compact
+
+        # the compact form: two models with this encoder share one F16 encoder file; a third
+        # keeps its own; every file reloads with the rounded values and a slim golden
+        cdir = os.path.join(self.dir, "compact")
+        os.makedirs(cdir)
+        for name in ("a", "b"):
+            X.export(ckp, os.path.join(cdir, name + ".safetensors"), pre, self.root, golden_pairs=1)
+        other = dict(ck, state_dict={k: (v + 0.01 if k.startswith("shape_encoder.") else v)
+                                     for k, v in net.state_dict().items()})
+        torch.save(other, os.path.join(self.dir, "o.pt"))
+        X.export(os.path.join(self.dir, "o.pt"), os.path.join(cdir, "o.safetensors"))
+        import shrink_models
+        plan = shrink_models.shrink(cdir, log=lambda s: None)
+        self.assertEqual({n: p["choice"] for n, p in plan.items()}, {"a.safetensors": "all", "b.safetensors": "all",
+                                                                      "o.safetensors": "all"})
+        enc = os.path.join(cdir, shrink_models.SHARED)
+        et, emeta, edt = safetensors_io.load(enc, with_dtypes=True)
+        self.assertEqual(set(edt.values()), {"F16"})
+        for name in ("a", "b", "o"):
+            path = os.path.join(cdir, name + ".safetensors")
+            raw, meta, dts = safetensors_io.load(path, with_dtypes=True)
+            shared = name != "o"
+            self.assertEqual(meta.get("shape_encoder_file"), shrink_models.SHARED if shared else None)
+            self.assertEqual(any(k.startswith("shape_encoder.") for k in raw), not shared)
+            self.assertFalse(any(k.startswith("shape_decoder.") or k.startswith("match_assignment.0.") for k in raw))
+            self.assertEqual(set(dts.values()), {"F16"})
+            full, _ = safetensors_io.load_model(path)
+            src = other["state_dict"] if name == "o" else sd
+            for k, v in full.items():
+                self.assertTrue(torch.equal(v, v.half().float()), k)
+                self.assertLess((v - src[k].float()).abs().max().item(), 1e-3 * max(1.0, src[k].abs().max().item()), k)
+            card = json.loads(meta["model_card"])
+            self.assertEqual(card["storage"]["dtype"], "F16")
+            self.assertTrue(card["storage"]["parity_vs_f32"]["matches_identical"])
+            if shared:
+                gg, _ = safetensors_io.load(X.golden_path(path))
+                self.assertNotIn("voxels", gg)
+                self.assertEqual(tuple(gg["points"].shape), (int(gg["point_counts"].sum()), 3))
+                net3, _, _ = E.load_exported(path)
+                with torch.no_grad():
+                    pc = X.golden_pair_clouds({k: v.numpy() for k, v in gg.items()})
+                    again = X.golden_tensors(net3, None, pc, net3.cfg, card["threshold"])
+                self.assertTrue(np.array_equal(again["log_assignment"], gg["log_assignment"].numpy()))
+        # idempotent: a second run writes the same bytes
+        def files():
+            out = {}
+            for f in sorted(os.listdir(cdir)):
+                with open(os.path.join(cdir, f), "rb") as fh:
+                    out[f] = fh.read()
+            return out
+        before = files()
+        shrink_models.shrink(cdir, log=lambda s: None)
+        self.assertEqual(before, files())
+        # a model whose shared encoder is gone fails naming both files
+        os.remove(enc)
+        with self.assertRaisesRegex(ValueError, "a.safetensors.*pomona_shape_encoder.safetensors"):
+            safetensors_io.load_model(os.path.join(cdir, "a.safetensors"))
 
 
 class TrackPlantProtocolTest(unittest.TestCase):

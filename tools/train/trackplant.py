@@ -117,6 +117,8 @@ def main():
     ap.add_argument("--json", default=None)
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-compact", dest="compact", action="store_false",
+                    help="keep the exported fp32 file (default: tools/train/shrink_models.py's form)")
     a = ap.parse_args()
     t0 = time.time()
     caps, pairs = load(a.data, a.species)
@@ -170,6 +172,9 @@ def main():
         X.export(tmp, a.out)
         os.remove(tmp)
         write_golden(a.out, caps, [p for p in pairs if p["day_gap"] == a.gap])
+        if a.compact:
+            import shrink_models
+            shrink_models.shrink(os.path.dirname(os.path.abspath(a.out)), only=[os.path.basename(a.out)])
         print("wrote %s and its golden file" % a.out)
     summary["wall_s"] = time.time() - t0
     if a.json:
