@@ -19,7 +19,10 @@ std::vector<TagDetection> DetectAprilTags(const cv::Mat& image, float decimate) 
 }
 
 std::optional<int> CaptureTagId(const cv::Mat& left) {
-  auto dets = DetectAprilTags(left);
+  // Quads found on the half-resolution image (the AprilTag library's own default), decoded at
+  // full resolution: ~4x less time; full-resolution search only when that finds nothing.
+  auto dets = DetectAprilTags(left, 2.0f);
+  if (dets.empty()) dets = DetectAprilTags(left);
   if (dets.empty()) return std::nullopt;
   auto best = std::min_element(dets.begin(), dets.end(), [](const TagDetection& a, const TagDetection& b) {
     if (a.hamming != b.hamming) return a.hamming < b.hamming;
