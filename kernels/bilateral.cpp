@@ -122,13 +122,18 @@ Status Bilateral::Record(Stream& s, const Buffer& src, const Buffer& lut, const 
 // Rows [y0, y1) of one image with its colour table (the rule of the header comment).
 void Bilateral::FilterRows(const float* src, float* dst, int w, int h, int y0, int y1, const std::vector<Tap>& taps,
                            const float* lut, float scale) {
+  for (int y = y0; y < y1; ++y) FilterSpan(src, dst, w, h, y, 0, w, taps, lut, scale);
+}
+
+// Pixels [x0, x1) of row y (the rule of the header comment).
+void Bilateral::FilterSpan(const float* src, float* dst, int w, int h, int y, int x0, int x1,
+                           const std::vector<Tap>& taps, const float* lut, float scale) {
   auto refl = [](int x, int n) {
     if (x < 0) x = -x;
     if (x >= n) x = 2 * n - 2 - x;
     return std::clamp(x, 0, n - 1);
   };
-  for (int y = y0; y < y1; ++y)
-    for (int x = 0; x < w; ++x) {
+  for (int x = x0; x < x1; ++x) {
       const float v0 = src[y * w + x];
       float& out = dst[y * w + x];
       if (!ValidDisparity(v0)) { out = 0.f; continue; }

@@ -52,6 +52,8 @@ class Bilateral {
   static void Reference(const float* src, float* dst, int w, int h, const BilateralParams& params = {});
 
  private:
+  static void FilterSpan(const float* src, float* dst, int w, int h, int y, int x0, int x1, const std::vector<Tap>& taps,
+                         const float* lut, float scale);
   static void FilterRows(const float* src, float* dst, int w, int h, int y0, int y1, const std::vector<Tap>& taps,
                          const float* lut, float scale);
   std::vector<Tap> Taps() const;
