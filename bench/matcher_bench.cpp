@@ -106,6 +106,9 @@ void RunMatcher(benchmark::State& state, const std::shared_ptr<Context>& ctx, co
   int iters = 0;
   double dev = 0;
   for (auto _ : state) {
+    // Every batch as new pairs: the matcher keeps what it computed per fruitlet (FruitletCache),
+    // which would make repeats of one batch skip the encoder; the PyTorch peer encodes each time.
+    (*m)->ClearCache();
     auto r = (*m)->Run(pairs, o);
     if (!r.ok()) return state.SkipWithError(r.error().c_str());
     for (const auto& t : (*m)->timings()) {

@@ -26,6 +26,7 @@ class FruitletCache {
     if (map_.size() + n > capacity_) map_.clear();
   }
   size_t size() const { return map_.size(); }
+  void Clear() { map_.clear(); }
 
  private:
   struct Key {

@@ -150,6 +150,7 @@ struct Matcher::FruitletMatcher {
 Matcher::~Matcher() = default;
 
 MatcherStats Matcher::stats() const { return model_->stats; }
+void Matcher::ClearCache() { model_->cache.Clear(); }
 
 Result<MatcherConfig> ConfigFromModelCard(const std::string& text) {
   MatcherConfig c;

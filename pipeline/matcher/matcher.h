@@ -81,6 +81,8 @@ class Matcher {
   Result<std::vector<float>> ShapeDescriptors(const std::vector<Cloud>& clouds, const MatcherRunOptions& o = {});
   std::vector<KernelTiming> timings() const { return timings_; }
   MatcherStats stats() const;
+  // Forgets every fruitlet's cached descriptor and corners (benchmarks of one repeated batch).
+  void ClearCache();
 
   // Host geometry, float64 as tools/train/model.py.
   static std::vector<std::array<double, 3>> ShapeNormalize(const Cloud& c);
