@@ -32,7 +32,7 @@ Status Backproject::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer&
   if (s.native()) return RecordNative(s, L, pix, disp, pts);
   s.Dispatch(*kernel_, {BufferView(*L.images), BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pix),
                         BufferView(disp), BufferView(pts)},
-             BackprojectPush{n}, static_cast<uint32_t>((n + per_group - 1) / per_group), 1, 1, "backproject");
+             BackprojectPush{n}, DispatchGroups(n, per_group), 1, 1, "backproject");
   return {};
 }
 

@@ -32,7 +32,7 @@ Status LayerNorm::Record(Stream& s, BufferView x, BufferView gamma, BufferView b
     const auto count = static_cast<uint32_t>(n);
     s.Dispatch(*kernel_, {BufferView(*x.buffer, x.offset + off, len), gamma, beta,
                           BufferView(*y.buffer, y.offset + off, len)},
-               LayerNormPush{count}, (count + wg_ - 1) / wg_, 1, 1, "layernorm");
+               LayerNormPush{count}, DispatchGroups(count, wg_), 1, 1, "layernorm");
   });
   return {};
 }

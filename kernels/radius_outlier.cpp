@@ -41,7 +41,7 @@ Status RadiusOutlier::Record(Stream& s, const CloudLayoutBuffers& L, const Buffe
   const uint64_t per_group = uint64_t(wg_) * per_;
   const RadiusPush push{L.slots, r2_, need_};
   s.Dispatch(*kernel_, {BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pts), BufferView(counts), BufferView(keep)},
-             push, static_cast<uint32_t>((L.slots + per_group - 1) / per_group), 1, 1, "radius_outlier");
+             push, DispatchGroups(L.slots, per_group), 1, 1, "radius_outlier");
   return {};
 }
 

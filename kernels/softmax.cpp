@@ -31,7 +31,7 @@ Status Softmax::Record(Stream& s, BufferView x, BufferView y, uint64_t rows) con
     const uint64_t off = r0 * d_ * 4, len = n * d_ * 4;
     const auto count = static_cast<uint32_t>(n);
     s.Dispatch(*kernel_, {BufferView(*x.buffer, x.offset + off, len), BufferView(*y.buffer, y.offset + off, len)},
-               SoftmaxPush{count}, (count + wg_ - 1) / wg_, 1, 1, "softmax");
+               SoftmaxPush{count}, DispatchGroups(count, wg_), 1, 1, "softmax");
   });
   return {};
 }

@@ -57,7 +57,7 @@ Status VoxelGrid::Record(Stream& s, const CloudLayoutBuffers& L, VoxelWorkspace&
   if (s.native()) return RecordNative(s, L, ws, pts_in, pts_out, counts);
   if (L.nsegs > ctx_->caps().max_workgroup_count[0]) return Fail("voxel_grid: too many segments for one dispatch");
   const uint64_t per_group = uint64_t(wg_) * per_;
-  const uint32_t n = L.slots, groups = static_cast<uint32_t>((n + per_group - 1) / per_group);
+  const uint32_t n = L.slots, groups = DispatchGroups(n, per_group);
   s.Fill(*ws.bmin, 0xffffffffu);
   s.Fill(*ws.bmax, 0u);
   s.Fill(*ws.tkey, 0xffffffffu);
