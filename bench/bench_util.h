@@ -20,34 +20,26 @@
 
 namespace pomona::bench {
 
+// One context per process for each backend; a bench that cannot make it stops the binary.
+inline std::shared_ptr<Context> MakeBenchContext(const ContextOptions& o) {
+  auto r = Context::Create(o);
+  if (!r.ok()) {
+    std::fprintf(stderr, "pomona-bench: %s\n", r.error().c_str());
+    std::exit(2);
+  }
+  return r.value();
+}
+
 // The Vulkan device (the shaders' side of every bench); POMONA_DEVICE picks another.
 inline std::shared_ptr<Context> BenchContext() {
-  static std::shared_ptr<Context> ctx = [] {
-    ContextOptions o;
-    o.vulkan = true;
-    auto r = Context::Create(o);
-    if (!r.ok()) {
-      std::fprintf(stderr, "pomona_bench: %s\n", r.error().c_str());
-      std::exit(2);
-    }
-    return r.value();
-  }();
+  static std::shared_ptr<Context> ctx = MakeBenchContext({.vulkan = true});
   return ctx;
 }
 
 // The native CPU backend ("cpu-native") on every core: threads = 0 reads $POMONA_THREADS, then
 // the machine's core count (tests/harness.cpp's NativeContext() pins 2 instead).
 inline std::shared_ptr<Context> NativeBenchContext() {
-  static std::shared_ptr<Context> ctx = [] {
-    ContextOptions o;
-    o.device = Context::kNativeName;
-    auto r = Context::Create(o);
-    if (!r.ok()) {
-      std::fprintf(stderr, "pomona_bench: %s\n", r.error().c_str());
-      std::exit(2);
-    }
-    return r.value();
-  }();
+  static std::shared_ptr<Context> ctx = MakeBenchContext({.device = Context::kNativeName});
   return ctx;
 }
 

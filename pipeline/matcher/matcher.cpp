@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "pipeline/matcher/fruitlet_cache.h"
 #include "pipeline/matcher/match_assignment.h"
@@ -113,14 +114,25 @@ struct Matcher::FruitletMatcher {
   Status EncodeMissing(const Inputs& in, const MatcherRunOptions& o, std::vector<KernelTiming>& timings) {
     std::vector<const Cloud*> clouds;
     std::vector<FruitletCache::Entry*> entries;
+    std::unordered_set<const FruitletCache::Entry*> seen;
     for (size_t i = 0; i < in.clouds.size(); ++i) {
       FruitletCache::Entry* e = in.entries[i];
-      if (!e->descriptor.empty() || std::find(entries.begin(), entries.end(), e) != entries.end()) continue;
+      if (!e->descriptor.empty() || !seen.insert(e).second) continue;
       clouds.push_back(in.clouds[i]);
       entries.push_back(e);
     }
     stats.fruitlets_reused += in.clouds.size() - clouds.size();
     if (clouds.empty()) return {};
+    POMONA_ASSIGN(auto d, Encode(clouds, o, timings));
+    for (size_t i = 0; i < entries.size(); ++i)
+      entries[i]->descriptor.assign(d.begin() + i * cfg.shape_dim, d.begin() + (i + 1) * cfg.shape_dim);
+    stats.fruitlets_encoded += clouds.size();
+    return {};
+  }
+
+  // Shape descriptors [clouds, shape_dim] of `clouds`, in one encoder stream of their own.
+  Result<std::vector<float>> Encode(const std::vector<const Cloud*>& clouds, const MatcherRunOptions& o,
+                                    std::vector<KernelTiming>& timings) {
     std::vector<uint32_t> rows(clouds.size());
     for (uint32_t i = 0; i < rows.size(); ++i) rows[i] = i;
     std::vector<Tensor> keep;  // uploads of the stream, until it ran
@@ -130,11 +142,7 @@ struct Matcher::FruitletMatcher {
     POMONA_TRY(s->Run());
     POMONA_TRY(shape_encoder->CheckStatus());
     for (const auto& t : s->timings()) timings.push_back(t);
-    POMONA_ASSIGN(auto d, desc.Read<float>());
-    for (size_t i = 0; i < entries.size(); ++i)
-      entries[i]->descriptor.assign(d.begin() + i * cfg.shape_dim, d.begin() + (i + 1) * cfg.shape_dim);
-    stats.fruitlets_encoded += clouds.size();
-    return {};
+    return desc.Read<float>();
   }
 
   // model.py FruitletMatcher.tokens: shape_proj(d_i) + p_i.
@@ -230,19 +238,9 @@ Result<std::vector<float>> Matcher::ShapeDescriptors(const std::vector<Cloud>& c
   FruitletMatcher& fm = *model_;
   if (!fm.shape_encoder) return Fail("this model has no shape encoder (use_shape = false)");
   std::vector<const Cloud*> cp;
-  std::vector<uint32_t> rows;
-  for (size_t i = 0; i < clouds.size(); ++i) {
-    cp.push_back(&clouds[i]);
-    rows.push_back(uint32_t(i));
-  }
-  std::vector<Tensor> keep;  // uploads of the stream, until it ran
-  POMONA_ASSIGN(auto desc, Tensor::Create(fm.ctx, DType::kF32, {clouds.size(), cfg_.shape_dim}));
-  POMONA_ASSIGN(auto s, Stream::Create(fm.ctx, {.timestamps = o.timestamps}));
-  POMONA_TRY(fm.shape_encoder->Record(*s, cp, rows, desc.buffer(), o.chunk_points, keep));
-  POMONA_TRY(s->Run());
-  timings_ = s->timings();
-  POMONA_TRY(fm.shape_encoder->CheckStatus());
-  return desc.Read<float>();
+  for (const auto& c : clouds) cp.push_back(&c);
+  timings_.clear();
+  return fm.Encode(cp, o, timings_);
 }
 
 // The forward pass (model.py FruitletMatcher.forward with the last layer's head), for chunks

@@ -10,7 +10,6 @@
 #include <sys/file.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -164,15 +163,8 @@ int Batch(const std::vector<std::string>& argv) {
   auto method = MakeAssociator(o, ctx);
   if (!method.ok()) return std::fprintf(stderr, "pomona batch: %s\n", method.error().c_str()), ExitCodeFor(method.error());
   // Captures of these pairs without extracted clouds are extracted first (DATASET/clouds/).
-  std::vector<std::string> names;
-  for (const auto& p : pairs) names.insert(names.end(), {p.a, p.b});
-  std::sort(names.begin(), names.end());
-  names.erase(std::unique(names.begin(), names.end()), names.end());
-  if (const auto missing = CapturesToExtract(*ds, names, false); !missing.empty()) {
-    std::fprintf(stderr, "pomona batch: extracting the clouds of %zu captures into %s/clouds\n", missing.size(), ds->dir.c_str());
-    if (const std::string err = ExtractClouds(*ds, missing, ctx); !err.empty())
-      return std::fprintf(stderr, "\npomona batch: %s\n", err.c_str()), ExitCodeFor(err);
-  }
+  if (const std::string err = ExtractMissingForPairs(*ds, pairs, ctx, "batch"); !err.empty())
+    return std::fprintf(stderr, "\npomona batch: %s\n", err.c_str()), ExitCodeFor(err);
   const auto batch_opt = args.integer("--batch-size", 256, 1);
   if (!batch_opt.ok()) return std::fprintf(stderr, "pomona batch: %s\n", batch_opt.error().c_str()), kExitUsage;
   const size_t batch = static_cast<size_t>(*batch_opt);

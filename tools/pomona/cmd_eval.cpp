@@ -2,7 +2,6 @@
 //                     [--plot PR.png] [--params F]
 // Precision, recall and F1 (mean per pair, as the paper reports them, plus micro totals),
 // overall and by day gap; optionally the paper's Fig. 3 plot of P and R against the gap.
-#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -83,17 +82,9 @@ int Eval(const std::vector<std::string>& argv) {
   }
   auto method = MakeAssociator(o, ctx);
   if (!method.ok()) return std::fprintf(stderr, "pomona eval: %s\n", method.error().c_str()), ExitCodeFor(method.error());
-  {  // captures of these pairs without extracted clouds are extracted first (DATASET/clouds/)
-    std::vector<std::string> names;
-    for (const auto& p : pairs) names.insert(names.end(), {p.a, p.b});
-    std::sort(names.begin(), names.end());
-    names.erase(std::unique(names.begin(), names.end()), names.end());
-    if (const auto missing = CapturesToExtract(*ds, names, false); !missing.empty()) {
-      std::fprintf(stderr, "pomona eval: extracting the clouds of %zu captures into %s/clouds\n", missing.size(), ds->dir.c_str());
-      if (const std::string err = ExtractClouds(*ds, missing, ctx); !err.empty())
-        return std::fprintf(stderr, "\npomona eval: %s\n", err.c_str()), ExitCodeFor(err);
-    }
-  }
+  // Captures of these pairs without extracted clouds are extracted first (DATASET/clouds/).
+  if (const std::string err = ExtractMissingForPairs(*ds, pairs, ctx, "eval"); !err.empty())
+    return std::fprintf(stderr, "\npomona eval: %s\n", err.c_str()), ExitCodeFor(err);
 
   std::map<std::string, ClusterCloud> clouds;
   std::map<std::string, std::map<int, int>> labels;

@@ -1,5 +1,6 @@
 #include "tools/pomona/extract_missing.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,19 @@ std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<
     todo.push_back(name);
   }
   return todo;
+}
+
+std::string ExtractMissingForPairs(const Dataset& ds, const std::vector<Pair>& pairs, std::shared_ptr<Context>& ctx,
+                                   const char* cmd) {
+  std::vector<std::string> names;
+  for (const auto& p : pairs) names.insert(names.end(), {p.a, p.b});
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
+  const auto missing = CapturesToExtract(ds, names, false);
+  if (missing.empty()) return "";
+  std::fprintf(stderr, "pomona %s: extracting the clouds of %zu captures into %s/clouds\n", cmd, missing.size(),
+               ds.dir.c_str());
+  return ExtractClouds(ds, missing, ctx);
 }
 
 std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& todo, std::shared_ptr<Context>& ctx,

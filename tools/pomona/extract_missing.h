@@ -13,6 +13,10 @@ namespace pomona::cli {
 
 // Image captures among `names` without DATASET/clouds/<name>.ply (all of them with force).
 std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<std::string>& names, bool force);
+// The captures of `pairs` without extracted clouds, extracted (`cmd` names the command in the
+// line that says so). Returns the error line, "" when done.
+std::string ExtractMissingForPairs(const Dataset& ds, const std::vector<Pair>& pairs, std::shared_ptr<Context>& ctx,
+                                   const char* cmd);
 // Extracts `todo`, `batch` captures per device submission, on ctx (made here when null).
 // Returns the error line, "" when done.
 std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& todo, std::shared_ptr<Context>& ctx,
