@@ -99,11 +99,12 @@ static void BM_radius_outlier(benchmark::State& state, ContextFn make_ctx) {
   auto in = Buffer::FromHost<float>(ctx, pts).value();
   auto counts = Buffer::FromHost<uint32_t>(ctx, std::vector<uint32_t>(kFruitlets, uint32_t(n))).value();
   auto keep = Buffer::Create(ctx, pts.size()).value();
+  auto ws = op.MakeWorkspace(LB).value();
   auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
-    op.Record(*s, LB, *in, *counts, *keep).value();
+    op.Record(*s, LB, ws, *in, *counts, *keep).value();
     s->Run().value();
     timer.Add(*s);
   }
@@ -111,8 +112,8 @@ static void BM_radius_outlier(benchmark::State& state, ContextFn make_ctx) {
   state.counters["Mpts/s_wall"] = benchmark::Counter(1e-6 * n * kFruitlets, benchmark::Counter::kIsIterationInvariantRate);
   LabelBackend(state, *ctx);
 }
-BENCHMARK_CAPTURE(BM_radius_outlier, vulkan, &BenchContext)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_radius_outlier, native, &NativeBenchContext)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_radius_outlier, vulkan, &BenchContext)->Arg(1000)->Arg(3000)->Arg(9000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_radius_outlier, native, &NativeBenchContext)->Arg(1000)->Arg(3000)->Arg(9000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_radius_outlier_pcl(benchmark::State& state) {
   const size_t n = size_t(state.range(0));
@@ -132,6 +133,6 @@ static void BM_radius_outlier_pcl(benchmark::State& state) {
   }
   state.counters["Mpts/s_wall"] = benchmark::Counter(1e-6 * n * kFruitlets, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_radius_outlier_pcl)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_radius_outlier_pcl)->Arg(1000)->Arg(3000)->Arg(9000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace pomona::bench

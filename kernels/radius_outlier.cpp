@@ -1,5 +1,6 @@
 #include "kernels/radius_outlier.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace pomona {
@@ -9,7 +10,8 @@ struct RadiusPush {
   uint32_t n;
   float r2;
   uint32_t need;
-  static constexpr const char* kFields = "n r2 need";
+  float inv;
+  static constexpr const char* kFields = "n r2 need inv";
 };
 }  // namespace
 
@@ -26,22 +28,37 @@ Result<RadiusOutlier> RadiusOutlier::Create(std::shared_ptr<Context> ctx, double
   op.ctx_ = ctx;
   op.r2_ = Threshold(radius);
   op.need_ = static_cast<uint32_t>(min_neighbours) + 1;
-  op.radius_ = radius, op.min_neighbours_ = min_neighbours;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<RadiusPush>("radius_outlier", 5, {op.wg_, op.per_})));
+  // Float rounding lets a counted pair lie a few ulp beyond the radius; 1% keeps it within one cell.
+  op.inv_cell_ = static_cast<float>(1.0 / (radius * 1.01));
+  POMONA_ASSIGN(op.insert_, Kernel::Create(ctx, KernelSpec::For<RadiusPush>("radius_outlier", 7, {op.wg_, op.per_, 0})));
+  POMONA_ASSIGN(op.count_, Kernel::Create(ctx, KernelSpec::For<RadiusPush>("radius_outlier", 7, {op.wg_, op.per_, 1})));
   return op;
 }
 
-Status RadiusOutlier::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts, const Buffer& counts,
-                             Buffer& keep) const {
+Result<RadiusWorkspace> RadiusOutlier::MakeWorkspace(const CloudLayoutBuffers& L) const {
+  RadiusWorkspace ws;
+  if (ctx_->native()) return ws;  // the native grid lives in each task
+  POMONA_ASSIGN(ws.cells, Buffer::Create(ctx_, std::max<uint64_t>(1, L.table_slots) * 8));
+  POMONA_ASSIGN(ws.next, Buffer::Create(ctx_, std::max<uint64_t>(1, L.slots) * 4));
+  return ws;
+}
+
+Status RadiusOutlier::Record(Stream& s, const CloudLayoutBuffers& L, RadiusWorkspace& ws, const Buffer& pts,
+                             const Buffer& counts, Buffer& keep) const {
   POMONA_TRY(CheckCloudRange(*ctx_, L.slots, 16, "radius_outlier"));
   if (pts.bytes() < uint64_t(L.slots) * 16 || keep.bytes() < uint64_t(L.slots) * 4 || counts.bytes() < L.nsegs * 4ull)
     return Fail("radius_outlier: buffers smaller than the layout");
   if (L.slots == 0) return {};
   if (s.native()) return RecordNative(s, L, pts, counts, keep);
   const uint64_t per_group = uint64_t(wg_) * per_;
-  const RadiusPush push{L.slots, r2_, need_};
-  s.Dispatch(*kernel_, {BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pts), BufferView(counts), BufferView(keep)},
-             push, DispatchGroups(L.slots, per_group), 1, 1, "radius_outlier");
+  if (!ws.cells || !ws.next || ws.cells->bytes() < uint64_t(L.table_slots) * 8 || ws.next->bytes() < uint64_t(L.slots) * 4)
+    return Fail("radius_outlier: workspace not made for this layout");
+  const RadiusPush push{L.slots, r2_, need_, inv_cell_};
+  s.Fill(*ws.cells, 0xFFFFFFFFu);
+  for (const Kernel* k : {insert_.get(), count_.get()})
+    s.Dispatch(*k, {BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pts), BufferView(counts), BufferView(*ws.cells),
+                    BufferView(*ws.next), BufferView(keep)},
+               push, DispatchGroups(L.slots, per_group), 1, 1, k == insert_.get() ? "radius_insert" : "radius_outlier");
   return {};
 }
 

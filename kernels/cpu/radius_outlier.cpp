@@ -1,10 +1,88 @@
-// RadiusOutlier, native: each segment's live points through the Reference (PCL rule); segments across the pool.
+// RadiusOutlier, native: the shader's hash grid on the host, one segment per pool task. Cells
+// and the counting rule are the shader's, so the kept set is the Reference's (PCL's) exactly.
 #include <algorithm>
+#include <array>
+#include <cmath>
 
 #include "kernels/radius_outlier.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona {
+
+namespace {
+
+using Cell = std::array<int32_t, 3>;
+
+uint32_t CellHash(const Cell& c) {
+  uint32_t h = static_cast<uint32_t>(c[0]) * 0x9E3779B1u;
+  h ^= static_cast<uint32_t>(c[1]) * 0x85EBCA77u;
+  h = (h << 13) | (h >> 19);
+  h ^= static_cast<uint32_t>(c[2]) * 0xC2B2AE3Du;
+  h ^= h >> 16;
+  h *= 0x85EBCA6Bu;
+  h ^= h >> 13;
+  return h;
+}
+
+// One segment: p holds n vec4 points; keep[e] = 1 when point e has >= need points within r2.
+void GridCount(const float* p, uint32_t n, float r2, float inv, uint32_t need, uint32_t* keep) {
+  constexpr uint32_t kNone = 0xFFFFFFFFu;
+  std::vector<Cell> cell(n);
+  std::vector<std::array<float, 3>> frac(n);  // position inside the cell, in cell units
+  for (uint32_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      const float t = std::clamp(p[4 * i + a] * inv, -1.0e9f, 1.0e9f);
+      cell[i][a] = static_cast<int32_t>(std::floor(t));
+      frac[i][a] = t - std::floor(t);
+    }
+  uint32_t tsize = 64;
+  while (tsize < 2 * n) tsize <<= 1;
+  std::vector<uint32_t> rep(tsize, kNone), head(tsize, kNone), next(n, kNone);
+  auto find = [&](const Cell& c, bool claim, uint32_t me) -> uint32_t {
+    uint32_t h = CellHash(c) & (tsize - 1);
+    for (uint32_t probe = 0; probe < tsize; ++probe, h = (h + 1) & (tsize - 1)) {
+      if (rep[h] == kNone) {
+        if (!claim) return kNone;
+        rep[h] = me;
+        return h;
+      }
+      if (cell[rep[h]] == c) return h;
+    }
+    return kNone;
+  };
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t slot = find(cell[i], true, i);
+    next[i] = head[slot];
+    head[slot] = i;
+  }
+  for (uint32_t i = 0; i < n; ++i) {
+    const float qx = p[4 * i], qy = p[4 * i + 1], qz = p[4 * i + 2];
+    uint32_t c = 0;
+    for (int o = 0; o < 27 && c < need; ++o) {
+      const int oo = (o + 13) % 27;  // own cell first
+      const int d[3] = {oo % 3 - 1, (oo / 3) % 3 - 1, oo / 9 - 1};
+      float g2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        const float g = d[a] < 0 ? frac[i][a] : d[a] > 0 ? 1.f - frac[i][a] : 0.f;
+        g2 += g * g;
+      }
+      if (g2 > 1.f) continue;  // the cell's box lies beyond the radius (the shader's rule)
+      const Cell nc{cell[i][0] + d[0], cell[i][1] + d[1], cell[i][2] + d[2]};
+      const uint32_t slot = find(nc, false, i);
+      if (slot == kNone) continue;
+      for (uint32_t j = head[slot]; j != kNone && c < need; j = next[j]) {
+        const float dx = qx - p[4 * j], dy = qy - p[4 * j + 1], dz = qz - p[4 * j + 2];
+        float d2 = dx * dx;
+        d2 = d2 + dy * dy;
+        d2 = d2 + dz * dz;
+        c += d2 <= r2;
+      }
+    }
+    keep[i] = c >= need;
+  }
+}
+
+}  // namespace
 
 Status RadiusOutlier::RecordNative(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts, const Buffer& counts,
                                    Buffer& keep) const {
@@ -12,17 +90,16 @@ Status RadiusOutlier::RecordNative(Stream& s, const CloudLayoutBuffers& L, const
   const float* P = HostPtr<const float>(pts);
   const uint32_t* C = HostPtr<const uint32_t>(counts);
   uint32_t* K = HostPtr<uint32_t>(keep);
-  const uint32_t nsegs = L.nsegs;
-  const double radius = radius_;
-  const int min_n = min_neighbours_;
+  const uint32_t nsegs = L.nsegs, need = need_;
+  const float r2 = r2_, inv = inv_cell_;
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
     pool.ParallelFor(nsegs, 1, [&](uint64_t s0, uint64_t s1) {
       for (uint64_t j = s0; j < s1; ++j) {
         const CloudSegmentGpu& sg = segs[j];
         const uint32_t cnt = std::min(C[j], sg.capacity);
-        const auto ref = Reference(P + 4 * uint64_t(sg.start), cnt, radius, min_n);
-        for (uint32_t e = 0; e < sg.capacity; ++e) K[sg.start + e] = e < cnt ? ref[e] : 0u;
+        GridCount(P + 4 * uint64_t(sg.start), cnt, r2, inv, need, K + sg.start);
+        std::fill(K + sg.start + cnt, K + sg.start + sg.capacity, 0u);
       }
     });
   }, "radius_outlier");

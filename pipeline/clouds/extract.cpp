@@ -80,10 +80,11 @@ Result<std::vector<ImageClouds>> CloudExtractor::Run(const std::vector<ExtractIm
   POMONA_ASSIGN(auto segout, Buffer::Create(ctx_, nseg * 16));
   POMONA_ASSIGN(auto imgout, Buffer::Create(ctx_, nimg * 16));
   POMONA_ASSIGN(auto ws, vg_->MakeWorkspace(LB));
+  POMONA_ASSIGN(auto rws, ro_->MakeWorkspace(LB));
   POMONA_ASSIGN(auto s, Stream::Create(ctx_, {.timestamps = timings != nullptr}));
   POMONA_TRY(bp_->Record(*s, LB, *dpix, *ddisp, *pts));
   POMONA_TRY(vg_->Record(*s, LB, ws, *pts, *vox, *vcount));
-  POMONA_TRY(ro_->Record(*s, LB, *vox, *vcount, *keep1));
+  POMONA_TRY(ro_->Record(*s, LB, rws, *vox, *vcount, *keep1));
   POMONA_TRY(mf_->Record(*s, LB, *vox, *vcount, *keep1, *keep2, *kept, *med));
   POMONA_TRY(ce_->Record(*s, LB, *vox, *keep2, *kept, *opts, *oinst, *segout, *imgout));
   POMONA_TRY(s->Run());

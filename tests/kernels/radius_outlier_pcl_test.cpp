@@ -32,7 +32,8 @@ std::vector<uint32_t> RunGpu(const std::shared_ptr<Context>& ctx, const Segmente
   auto counts = UploadVec(ctx, data.capacity);
   auto keep = PoisonedBuffer(ctx, L.slots);
   auto s = Stream::Create(ctx).value();
-  EXPECT_TRUE(op.Record(*s, LB, *pts, *counts, *keep).ok());
+  auto ws = op.MakeWorkspace(LB).value();
+  EXPECT_TRUE(op.Record(*s, LB, ws, *pts, *counts, *keep).ok());
   EXPECT_TRUE(s->Run().ok());
   return ReadVec<uint32_t>(*keep, L.slots);
 }

@@ -19,8 +19,9 @@ TEST_F(DeviceTest, RadiusOutlierMatchesReferenceForABatch) {
     auto dcounts = UploadVec(ctx, counts);
     auto keep = PoisonedBuffer(ctx, L.slots);
     auto s = Stream::Create(ctx).value();
-    ASSERT_TRUE(op.Record(*s, LB, *pts, *dcounts, *keep).ok());
-    EXPECT_EQ(s->dispatches(), 1u);
+    auto ws = op.MakeWorkspace(LB).value();
+    ASSERT_TRUE(op.Record(*s, LB, ws, *pts, *dcounts, *keep).ok());
+    EXPECT_EQ(s->dispatches(), ctx->native() ? 1u : 2u);
     ASSERT_TRUE(s->Run().ok());
     auto got = ReadVec<uint32_t>(*keep, L.slots);
     size_t kept = 0, total = 0;
