@@ -1,6 +1,8 @@
 #include "pipeline/clouds/capture_clouds.h"
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <string>
 #include <thread>
@@ -13,11 +15,32 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
+// Refinement runs on the masks' boxes grown by what the filters read around a mask pixel: the
+// discontinuity filter looks 3 px out (3x3 extrema, then a 3x3 closing) at bilateral outputs
+// whose windows reach radius px further, so those outputs are the full frame's (the colour
+// table's range is the region's valid pixels). With the left-right check the region also
+// reaches left by the largest disparity in it, where the right view's pixels lie.
+cv::Rect RefineRegion(const std::vector<cv::Rect>& boxes, const cv::Mat1f& left, const cv::Mat1f* right,
+                      const RefineOptions& o, cv::Size size) {
+  const int margin = (o.bilateral ? o.bilateral_params.diameter / 2 : 0) + (o.discontinuity ? 3 : 0) + 1;
+  cv::Rect r = MaskRegion(boxes, margin, size);
+  if (r.area() == 0 || !right || !o.lr_check) return r;
+  float dmax = 0;
+  const cv::Mat1f sub = left(r);
+  for (int y = 0; y < sub.rows; ++y)
+    for (int x = 0; x < sub.cols; ++x)
+      if (ValidDisparity(sub(y, x))) dmax = std::max(dmax, sub(y, x));
+  const int reach = std::min(r.x, static_cast<int>(std::ceil(dmax)) + 1);
+  r.x -= reach, r.width += reach;
+  return r;
+}
+
 // The host half of a capture: checks, the semi-global front end on the masks' region (unless
 // the capture brings its disparity) and the AprilTag. Captures run this on all cores at once.
 struct HostStage {
   cv::Mat1f left, right;
-  cv::Rect roi;
+  cv::Rect roi;     // the matcher's region (masks' boxes + roi_margin)
+  cv::Rect refine;  // the refinement's region (see RefineRegion)
   bool computed = false;
   std::optional<int> tag_id;
   double stereo_ms = 0, tag_ms = 0;
@@ -56,6 +79,7 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
     }
   }
   hs.stereo_ms = MsSince(t_stereo);
+  hs.refine = RefineRegion(boxes, hs.left, hs.right.empty() ? nullptr : &hs.right, opt.refine, {w, h});
   if (hs.roi.area() > 0 || !hs.computed) {
     int valid = 0;
     for (const float v : hs.left) valid += ValidDisparity(v);
@@ -71,20 +95,18 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
   return hs;
 }
 
-// The device half: refinement of the region's rows (full width, so the left-right check can
-// look sideways) with a refiner made once per call.
+// The device half: refinement of the refinement region (0 outside it).
 Result<cv::Mat1f> Refine(DisparityRefiner& refiner, const HostStage& hs, int w, int h) {
-  const cv::Range rows(hs.roi.y, hs.roi.y + hs.roi.height);
-  std::vector<cv::Mat1f> ls = {hs.left(rows, cv::Range::all()).clone()}, rs;
-  if (!hs.right.empty()) rs.push_back(hs.right(rows, cv::Range::all()).clone());
+  std::vector<cv::Mat1f> ls = {hs.left(hs.refine).clone()}, rs;
+  if (!hs.right.empty()) rs.push_back(hs.right(hs.refine).clone());
   POMONA_ASSIGN(auto refined, refiner.Run(ls, rs));
   cv::Mat1f out(h, w, 0.f);
-  refined[0].copyTo(out(rows, cv::Range::all()));
+  refined[0].copyTo(out(hs.refine));
   return out;
 }
 
 bool NeedsRefinement(const HostStage& hs, const CaptureCloudOptions& opt) {
-  return opt.refine_disparity && hs.roi.area() > 0;
+  return opt.refine_disparity && hs.refine.area() > 0;
 }
 
 }  // namespace
