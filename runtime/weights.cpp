@@ -204,8 +204,11 @@ Result<std::unique_ptr<Weights>> Weights::OpenFile(const std::string& path) {
     } else if (dtype == "BF16") {
       info.dtype = WeightDType::kBF16;
       elem = 2;
+    } else if (dtype == "I8") {
+      info.dtype = WeightDType::kI8;
+      elem = 1;
     } else {
-      return Fail(t + "unknown dtype '" + dtype + "' (F32, F16 and BF16 are supported)");
+      return Fail(t + "unknown dtype '" + dtype + "' (F32, F16, BF16 and I8 are supported)");
     }
     if (!v["shape"].is_array()) return Fail(t + "shape is not a list");
     for (const auto& d : v["shape"]) {
@@ -233,6 +236,15 @@ Result<std::unique_ptr<Weights>> Weights::OpenFile(const std::string& path) {
     info.file = path;
     w->tensors_[name] = std::move(info);
   }
+  for (const auto& [name, info] : w->tensors_) {
+    if (info.dtype != WeightDType::kI8) continue;
+    const std::string t = where + "I8 tensor '" + name + "': ";
+    if (info.shape.size() < 2) return Fail(t + "needs two or more dims (one scale per row)");
+    auto s = w->tensors_.find(name + kScaleSuffix);
+    if (s == w->tensors_.end() || s->second.dtype != WeightDType::kF32 ||
+        s->second.shape != std::vector<int64_t>{info.shape[0]})
+      return Fail(t + "needs an F32 '" + name + kScaleSuffix + "' of shape [" + std::to_string(info.shape[0]) + "]");
+  }
   return w;
 }
 
@@ -242,7 +254,13 @@ Weights::~Weights() {
 
 std::vector<std::string> Weights::names() const {
   std::vector<std::string> n;
-  for (const auto& [k, v] : tensors_) n.push_back(k);
+  for (const auto& [k, v] : tensors_) {
+    const size_t suffix = std::char_traits<char>::length(kScaleSuffix);
+    const bool scale = k.size() > suffix && k.compare(k.size() - suffix, suffix, kScaleSuffix) == 0 &&
+                       tensors_.count(k.substr(0, k.size() - suffix)) &&
+                       tensors_.at(k.substr(0, k.size() - suffix)).dtype == WeightDType::kI8;
+    if (!scale) n.push_back(k);  // an I8 tensor's scales are part of it
+  }
   return n;
 }
 
@@ -265,6 +283,14 @@ Result<std::vector<float>> Weights::Get(const std::string& name, const std::vect
   std::vector<float> out(static_cast<size_t>(info->numel()));
   if (info->dtype == WeightDType::kF32) {
     if (info->bytes) std::memcpy(out.data(), info->data, info->bytes);  // an empty tensor has no data to copy
+  } else if (info->dtype == WeightDType::kI8) {
+    POMONA_ASSIGN(const TensorInfo* si, Info(name + kScaleSuffix));
+    const int64_t rows = info->shape[0], cols = rows ? info->numel() / rows : 0;
+    for (int64_t r = 0; r < rows; ++r) {
+      float s;
+      std::memcpy(&s, si->data + 4 * r, 4);
+      for (int64_t c = 0; c < cols; ++c) out[r * cols + c] = float(int8_t(info->data[r * cols + c])) * s;
+    }
   } else {
     const bool bf16 = info->dtype == WeightDType::kBF16;
     for (size_t i = 0; i < out.size(); ++i) {

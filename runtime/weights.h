@@ -1,6 +1,7 @@
 // Weights: a memory-mapped safetensors file (8-byte little-endian header length, JSON header,
-// raw tensors). F32, F16 and BF16 tensors (read as float32, widened exactly); every read is
-// checked and names the tensor on failure.
+// raw tensors). F32, F16 and BF16 tensors (read as float32, widened exactly), and I8 tensors
+// of two or more dims with one F32 scale per row in `<name>.scale` (read as q * scale, as
+// tools/train/safetensors_io.py writes them); every read is checked and names the tensor.
 //
 // Shared shape encoder: a model file whose `__metadata__` has `shape_encoder_file` (a path
 // relative to the model file's folder, tools/train/shrink_models.py) takes every
@@ -19,7 +20,8 @@
 namespace pomona {
 
 // The stored element type (distinct from runtime/tensor.h's DType, which device tensors use).
-enum class WeightDType { kF32, kF16, kBF16 };
+enum class WeightDType { kF32, kF16, kBF16, kI8 };
+inline constexpr const char* kScaleSuffix = ".scale";  // an I8 tensor's per-row scales
 
 struct TensorInfo {
   std::string name;

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
+#include <unistd.h>
 
 namespace pomona::test {
 namespace {
@@ -45,6 +47,44 @@ TEST(Weights, ReadsF32AndF16AndMetadata) {
   EXPECT_EQ((*w)->Get("b").value(), (std::vector<float>{0.5f, -3.f}));
   EXPECT_EQ((*w)->metadata().at("model_card"), "{\"threshold\": 0.2}");
   EXPECT_EQ((*w)->names().size(), 2u);
+  fs::remove(path);
+}
+
+// I8 with per-row scales, as tools/train/safetensors_io.py writes it: q * scale per row, the
+// scales hidden from names(); an I8 tensor without its scales (or of one dim) is refused.
+TEST(Weights, ReadsI8WithPerRowScales) {
+  std::mt19937 rng(::getpid());
+  std::uniform_int_distribution<int> qd(-127, 127);
+  std::uniform_real_distribution<float> sd(1e-4f, 2.f);
+  std::vector<int8_t> q(3 * 4);
+  for (auto& v : q) v = static_cast<int8_t>(qd(rng));
+  std::vector<float> scale = {sd(rng), sd(rng), sd(rng)};
+  nlohmann::json h;
+  h["w"] = {{"dtype", "I8"}, {"shape", {3, 2, 2}}, {"data_offsets", {0, 12}}};
+  h["w.scale"] = {{"dtype", "F32"}, {"shape", {3}}, {"data_offsets", {12, 24}}};
+  std::string data(reinterpret_cast<const char*>(q.data()), q.size());
+  data += Floats(scale);
+  auto path = Write("i8.safetensors", h.dump(), data);
+  auto w = Weights::Open(path);
+  ASSERT_TRUE(w.ok()) << w.error();
+  auto got = (*w)->Get("w", {3, 2, 2}).value();
+  for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], float(q[i]) * scale[i / 4]) << i;
+  EXPECT_EQ((*w)->names(), std::vector<std::string>{"w"});
+  fs::remove(path);
+
+  nlohmann::json bad;
+  bad["w"] = h["w"];
+  path = Write("i8_noscale.safetensors", bad.dump(), data.substr(0, 12));
+  auto e = Weights::Open(path);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().find("needs an F32 'w.scale' of shape [3]"), std::string::npos) << e.error();
+  fs::remove(path);
+  bad["w"] = {{"dtype", "I8"}, {"shape", {12}}, {"data_offsets", {0, 12}}};
+  bad["w.scale"] = {{"dtype", "F32"}, {"shape", {12}}, {"data_offsets", {12, 60}}};
+  path = Write("i8_1d.safetensors", bad.dump(), data.substr(0, 12) + Floats(std::vector<float>(12, 1.f)));
+  e = Weights::Open(path);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().find("two or more dims"), std::string::npos) << e.error();
   fs::remove(path);
 }
 

@@ -1,10 +1,15 @@
-"""Minimal safetensors writer/reader (F32, F16, BF16).
+"""Minimal safetensors writer/reader (F32, F16, BF16, and I8 with per-row scales).
 
 File: 8-byte little-endian header length N, N bytes of JSON header
 {name: {"dtype": "F32"|"F16"|"BF16", "shape": [...], "data_offsets": [begin, end]},
 "__metadata__": {str: str}}, then the raw little-endian tensor bytes (offsets relative to the
 end of the header). Tensors are written in name order, contiguous; the header is padded with
 spaces to a multiple of 8. Reading always gives float32 (F16 / BF16 widen exactly).
+
+I8: a tensor of two or more dims stored as symmetric int8 per row (first dim): q = round(a / s)
+with s = max|row| / 127 (float32, 1 for an all-zero row), beside an F32 tensor `<name>.scale`
+of shape [rows]; reading gives q * s (float32), as runtime/weights.cpp does, and never returns
+the `.scale` tensors themselves.
 
 A model file may keep its shape encoder in a shared file (tools/train/shrink_models.py): its
 `__metadata__.shape_encoder_file` names that file (relative to the model file's folder) and
@@ -18,7 +23,21 @@ import zlib
 import numpy as np
 import torch
 
-DTYPES = ("F32", "F16", "BF16")
+DTYPES = ("F32", "F16", "BF16", "I8")
+SCALE = ".scale"
+
+
+def quantize_rows(a):
+    """-> (int8 array, float32 scales [rows]) of a float array with >= 2 dims (see the docstring)."""
+    rows = a.reshape(a.shape[0], -1).astype(np.float64)
+    s = (np.abs(rows).max(axis=1) / 127.0).astype(np.float32)
+    s[s == 0] = 1.0
+    q = np.clip(np.rint(rows / s[:, None].astype(np.float64)), -127, 127).astype(np.int8)
+    return q.reshape(a.shape), s
+
+
+def dequantize_rows(q, s):
+    return (q.reshape(q.shape[0], -1).astype(np.float32) * s[:, None]).reshape(q.shape)
 
 
 def _bytes(a, dtype):
@@ -32,16 +51,23 @@ def _bytes(a, dtype):
 
 
 def save(path, tensors, metadata=None, dtypes=None):
-    """dtypes: {name: "F32" | "F16" | "BF16"} (default F32 for every tensor)."""
-    names = sorted(tensors)
-    dtypes = dtypes or {}
+    """dtypes: {name: "F32" | "F16" | "BF16" | "I8"} (default F32 for every tensor)."""
+    dtypes = dict(dtypes or {})
+    arrays = {}
+    for n, t in tensors.items():
+        arrays[n] = t.detach().cpu().to(torch.float32).contiguous().numpy() if torch.is_tensor(t) \
+            else np.ascontiguousarray(np.asarray(t, dtype=np.float32))
+    for n in [n for n in arrays if dtypes.get(n) == "I8"]:
+        if arrays[n].ndim < 2:
+            raise ValueError("I8 needs a tensor of two or more dims, %s has %d" % (n, arrays[n].ndim))
+        arrays[n], arrays[n + SCALE] = quantize_rows(arrays[n])
+        dtypes[n + SCALE] = "F32"
+    names = sorted(arrays)
     header, blobs, off = {}, [], 0
     for n in names:
-        t = tensors[n]
-        a = t.detach().cpu().to(torch.float32).contiguous().numpy() if torch.is_tensor(t) \
-            else np.ascontiguousarray(np.asarray(t, dtype=np.float32))
+        a = arrays[n]
         dt = dtypes.get(n, "F32")
-        b = _bytes(a, dt)
+        b = a.astype("<i1").tobytes() if dt == "I8" else _bytes(a, dt)
         header[n] = {"dtype": dt, "shape": list(a.shape), "data_offsets": [off, off + len(b)]}
         blobs.append(b)
         off += len(b)
@@ -79,10 +105,20 @@ def load(path, with_dtypes=False):
         elif dt == "BF16":
             u = np.frombuffer(raw, dtype="<u2", count=(e - b) // 2, offset=base + b).astype(np.uint32) << 16
             a = u.view(np.float32)
+        elif dt == "I8":
+            a = np.frombuffer(raw, dtype="<i1", count=e - b, offset=base + b)
         else:
-            raise ValueError("%s: tensor %s has dtype %s (F32, F16 and BF16 are read)" % (path, name, dt))
-        out[name] = torch.from_numpy(a.reshape(info["shape"]).copy())
+            raise ValueError("%s: tensor %s has dtype %s (F32, F16, BF16 and I8 are read)" % (path, name, dt))
+        out[name] = a.reshape(info["shape"])
         dts[name] = dt
+    for name in [n for n in out if dts[n] == "I8"]:
+        s = out.pop(name + SCALE, None)
+        if s is None or s.shape != (out[name].shape[0],):
+            raise ValueError("%s: I8 tensor %s needs an F32 %s%s of shape [%d]"
+                             % (path, name, name, SCALE, out[name].shape[0]))
+        dts.pop(name + SCALE)
+        out[name] = dequantize_rows(out[name], s.astype(np.float32))
+    out = {n: torch.from_numpy(np.array(a, dtype=np.float32)) for n, a in out.items()}
     return (out, meta, dts) if with_dtypes else (out, meta)
 
 

@@ -133,7 +133,10 @@ def shrink(models_dir, only=None, fp32=False, keep_decoder=False, keep_all_heads
         cfg = dict(M.DEFAULT_CONFIG)
         cfg.update(card["config"])
         models[n] = {"path": path, "tensors": t, "meta": meta, "dtypes": dts, "card": card, "cfg": cfg}
-    todo = [n for n in models if only is None or n in only]
+    # a model holding I8 tensors (tools/train/quantize_models.py) is left as it is
+    for n in sorted(n for n in models if "I8" in models[n]["dtypes"].values() and (only is None or n in only)):
+        log("skip %s: holds I8 tensors (quantize_models.py)" % n)
+    todo = [n for n in models if (only is None or n in only) and "I8" not in models[n]["dtypes"].values()]
     goldens = {n: os.path.join(models_dir, n[:-len(".safetensors")] + ".golden.safetensors") for n in models}
     golden_in = {}
     for n in models:

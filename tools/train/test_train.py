@@ -381,6 +381,27 @@ class TrainingTest(unittest.TestCase):
         before = files()
         shrink_models.shrink(cdir, log=lambda s: None)
         self.assertEqual(before, files())
+        # int8 matrices with per-row scales: read back within half a step of the fp16 values,
+        # recorded in the card, and left alone by shrink_models and by a second quantize run
+        import quantize_models
+        opath = os.path.join(cdir, "o.safetensors")
+        f16, _ = safetensors_io.load_model(opath)
+        quantize_models.quantize(cdir, ["o.safetensors"], min_numel=256, log=lambda s: None)
+        q, qmeta, qdts = safetensors_io.load(opath, with_dtypes=True)
+        i8 = sorted(k for k, v in qdts.items() if v == "I8")
+        self.assertTrue(i8)
+        self.assertFalse(any(k.endswith(".scale") for k in q))
+        for k in i8:
+            step = f16[k].reshape(f16[k].shape[0], -1).abs().max(dim=1).values / 127.0
+            err = (q[k] - f16[k]).reshape(f16[k].shape[0], -1).abs().max(dim=1).values
+            self.assertTrue(bool((err <= 0.5 * step + 1e-7).all()), k)
+        qcard = json.loads(qmeta["model_card"])
+        self.assertEqual(qcard["storage"]["i8_tensors"], i8)
+        self.assertEqual(qcard["storage"]["int8_parity"][0]["matches_identical_share"], 1.0)
+        before = files()
+        shrink_models.shrink(cdir, log=lambda s: None)
+        quantize_models.quantize(cdir, ["o.safetensors"], log=lambda s: None)
+        self.assertEqual(before, files())
         # a model whose shared encoder is gone fails naming both files
         os.remove(enc)
         with self.assertRaisesRegex(ValueError, "a.safetensors.*pomona_shape_encoder.safetensors"):
