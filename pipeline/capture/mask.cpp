@@ -49,6 +49,9 @@ Result<std::vector<Mask>> ReadMasks(const std::string& path, int width, int heig
         for (const auto& c : counts) {
           long long v = JsonGet<long long>(c);
           if (v < 0) return Fail(who + ": RLE has a negative run");
+          if (v > static_cast<long long>(kMaxRlePixels))
+            return Fail(who + ": RLE run of " + std::to_string(v) + " pixels is longer than any image (" +
+                        std::to_string(kMaxRlePixels) + ")");
           rle.counts.push_back(static_cast<uint32_t>(v));
         }
       }

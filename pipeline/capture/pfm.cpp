@@ -1,5 +1,6 @@
 #include "pipeline/capture/pfm.h"
 
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
@@ -27,7 +28,7 @@ Result<cv::Mat1f> ReadPfm(const std::string& path) {
   char* e3 = nullptr;
   long w = std::strtol(ws.c_str(), &e1, 10), h = std::strtol(hs.c_str(), &e2, 10);
   double scale = std::strtod(ss.c_str(), &e3);
-  if (*e1 || *e2 || *e3 || w <= 0 || h <= 0 || w > 100000 || h > 100000 || scale == 0)
+  if (*e1 || *e2 || *e3 || w <= 0 || h <= 0 || w > 100000 || h > 100000 || scale == 0 || !std::isfinite(scale))
     return Fail(path + ": bad PFM header (size or scale)");
   ++pos;  // the single whitespace after the scale
   const size_t need = static_cast<size_t>(w) * h * 4;

@@ -1,9 +1,6 @@
 #include "pipeline/capture/rle.h"
 
 namespace pomona {
-namespace {
-constexpr uint64_t kMaxRlePixels = uint64_t(1) << 26;  // 8192 x 8192: far beyond any camera here
-}  // namespace
 
 Rle EncodeRle(const cv::Mat1b& mask) {
   Rle r;

@@ -2,6 +2,7 @@
 // column-major (Fortran) order over an h x w image. The compressed string form is COCO's
 // (pycocotools maskApi rleToString / rleFrString); both forms are read, either is written.
 #pragma once
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -9,6 +10,8 @@
 #include "runtime/result.h"
 
 namespace pomona {
+
+constexpr uint64_t kMaxRlePixels = uint64_t(1) << 26;  // 8192 x 8192: far beyond any camera here
 
 struct Rle {
   int height = 0;
