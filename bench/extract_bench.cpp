@@ -1,9 +1,14 @@
-// Whole-capture extraction on a synthetic capture: front end (semi-global matching on the
-// masks' region), refinement and clouds, and the device part alone. Set POMONA_BENCH_CAPTURE
-// to a capture folder (e.g. one written by `pomona synth`); skipped without it.
+// Whole-capture extraction on a synthetic capture, per stage, on both backends, beside the stack
+// a user would run instead: OpenCV's semi-global matcher on the full frame with ximgproc's WLS
+// filter (the refinement's peer). Set POMONA_BENCH_CAPTURE to a capture folder (e.g. one written
+// by `pomona synth`); skipped without it. The cloud filters' peers (PCL) are in
+// cloud_filters_pcl_bench.cpp, the matcher's (PyTorch) in matcher_bench.cpp.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/disparity_filter.hpp>
 
 #include "bench/bench_util.h"
 #include "pipeline/clouds/capture_clouds.h"
@@ -21,25 +26,79 @@ static Capture* BenchCapture() {
   return c.get();
 }
 
-static void BM_extract_capture_sgbm(benchmark::State& state) {
+// Per-stage wall times of the last iteration as counters (ms per capture).
+static void StageCounters(benchmark::State& state, const ExtractTimes& t) {
+  state.counters["stereo_ms"] = t.stereo_ms;
+  state.counters["refine_ms"] = t.refine_ms;
+  state.counters["tag_ms"] = t.tag_ms;
+  state.counters["clouds_ms"] = t.clouds_ms;
+}
+
+// Stereo pair to fruitlet clouds: semi-global matching on the masks' region, refinement, clouds, tag.
+static void BM_extract_capture_sgbm(benchmark::State& state, ContextFn make_ctx) {
   Capture* c = BenchCapture();
   if (!c) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder");
   Capture cap = *c;
   cap.disparity = cv::Mat1f();
-  auto ctx = BenchContext();
-  for (auto _ : state) benchmark::DoNotOptimize(ExtractCaptures(ctx, {&cap}).value().size());
+  auto ctx = make_ctx();
+  ExtractTimes t;
+  for (auto _ : state) t = ExtractCaptures(ctx, {&cap}).value()[0].times;
+  StageCounters(state, t);
+  LabelBackend(state, *ctx);
 }
-BENCHMARK(BM_extract_capture_sgbm)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK_CAPTURE(BM_extract_capture_sgbm, vulkan, &BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK_CAPTURE(BM_extract_capture_sgbm, native, &NativeBenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 
-static void BM_extract_capture_given_disparity(benchmark::State& state) {
+static void BM_extract_capture_given_disparity(benchmark::State& state, ContextFn make_ctx) {
   Capture* c = BenchCapture();
   if (!c) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder");
   if (c->disparity.empty()) return state.SkipWithError("the capture has no disparity.pfm");
-  auto ctx = BenchContext();
+  auto ctx = make_ctx();
   CaptureCloudOptions opt;
   opt.detect_tag = false;
-  for (auto _ : state) benchmark::DoNotOptimize(ExtractCaptures(ctx, {c}, opt).value().size());
+  ExtractTimes t;
+  for (auto _ : state) t = ExtractCaptures(ctx, {c}, opt).value()[0].times;
+  StageCounters(state, t);
+  LabelBackend(state, *ctx);
 }
-BENCHMARK(BM_extract_capture_given_disparity)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_extract_capture_given_disparity, vulkan, &BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_extract_capture_given_disparity, native, &NativeBenchContext)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The peer: cv::StereoSGBM on the full frame over the rig's band, its right matcher, and
+// ximgproc's WLS filter, as OpenCV's disparity-filtering tutorial runs them.
+static void BM_extract_stereo_opencv_sgbm_wls(benchmark::State& state) {
+  Capture* c = BenchCapture();
+  if (!c) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder");
+  if (c->left.empty() || !c->camera) return state.SkipWithError("the capture has no stereo pair");
+  cv::setNumThreads(NativeBenchThreads());
+  const CaptureCloudOptions opt;
+  const DisparityBand band = BandFromRig(c->camera->f(), c->camera->baseline(), opt.z_near, opt.z_far);
+  const int bs = opt.sgbm.block_size;
+  auto sgbm = cv::StereoSGBM::create(band.min_disparity, band.num_disparities, bs, 8 * bs * bs, 32 * bs * bs, 0, 0,
+                                     opt.sgbm.uniqueness, opt.sgbm.speckle_window, opt.sgbm.speckle_range);
+  auto wls = cv::ximgproc::createDisparityWLSFilter(sgbm);
+  auto right_matcher = cv::ximgproc::createRightMatcher(sgbm);
+  wls->setLambda(8000.0);
+  wls->setSigmaColor(1.5);
+  cv::Mat lg, rg, dl16, dr16, out;
+  cv::cvtColor(c->left, lg, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(c->right, rg, cv::COLOR_BGR2GRAY);
+  double sgbm_ms = 0, wls_ms = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sgbm->compute(lg, rg, dl16);
+    right_matcher->compute(rg, lg, dr16);
+    const auto t1 = std::chrono::steady_clock::now();
+    wls->filter(dl16, c->left, out, dr16);
+    const auto t2 = std::chrono::steady_clock::now();
+    sgbm_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    wls_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    benchmark::DoNotOptimize(out.data);
+  }
+  state.counters["stereo_ms"] = sgbm_ms;
+  state.counters["refine_ms"] = wls_ms;
+  state.counters["threads"] = NativeBenchThreads();
+}
+BENCHMARK(BM_extract_stereo_opencv_sgbm_wls)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace pomona::bench

@@ -70,7 +70,15 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
     if (hs.roi.area() == 0) {
       hs.left = cv::Mat1f(h, w, 0.f);
     } else {
-      const DisparityBand band = BandFromRig(c.camera->f(), c.camera->baseline(), opt.z_near, opt.z_far);
+      DisparityBand band = BandFromRig(c.camera->f(), c.camera->baseline(), opt.z_near, opt.z_far);
+      if (opt.narrow_band) {
+        std::vector<cv::Point> px;
+        for (const auto& m : c.masks) {
+          const auto all = m.Pixels();
+          for (size_t k = 0; k < all.size(); k += 4) px.push_back(all[k]);
+        }
+        band = NarrowBand(c.left, c.right, hs.roi, band, px, opt.sgbm);
+      }
       POMONA_ASSIGN(hs.left, SgbmDisparity(c.left, c.right, hs.roi, band, opt.sgbm));
       if (opt.refine.lr_check) {
         POMONA_ASSIGN(hs.right, SgbmRightDisparity(c.left, c.right, hs.roi, band, opt.sgbm));

@@ -20,6 +20,7 @@ struct CaptureCloudOptions {
   bool refine_disparity = true;
   int roi_margin = 48;                  // px around the masks' boxes for the matcher
   double z_near = 0.15, z_far = 0.5;    // working distance (m) for the disparity band
+  bool narrow_band = true;              // narrow it to the masks' depths first (NarrowBand)
   bool detect_tag = true;
   SgbmOptions sgbm;
 };

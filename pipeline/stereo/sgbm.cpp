@@ -87,6 +87,40 @@ Result<cv::Mat1f> SgbmDisparity(const cv::Mat& left_in, const cv::Mat& right_in,
   return out;
 }
 
+DisparityBand NarrowBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                         const std::vector<cv::Point>& pixels, const SgbmOptions& opt, int slack) {
+  constexpr int kScale = 4;
+  roi &= cv::Rect(0, 0, left.cols, left.rows);
+  if (roi.area() <= 0 || pixels.empty() || left.size() != right.size()) return band;
+  cv::Mat ls, rs;
+  cv::resize(Gray(left), ls, cv::Size(), 1.0 / kScale, 1.0 / kScale, cv::INTER_AREA);
+  cv::resize(Gray(right), rs, cv::Size(), 1.0 / kScale, 1.0 / kScale, cv::INTER_AREA);
+  const cv::Rect croi(roi.x / kScale, roi.y / kScale, (roi.width + kScale - 1) / kScale,
+                      (roi.height + kScale - 1) / kScale);
+  const DisparityBand cband{band.min_disparity / kScale, RoundUp16(band.num_disparities / kScale + 2)};
+  SgbmOptions co = opt;
+  co.block_size = 3;
+  co.speckle_window = 0;  // small blobs are what a quarter-resolution fruitlet is
+  auto coarse = SgbmDisparity(ls, rs, croi, cband, co);
+  if (!coarse.ok()) return band;
+  std::vector<float> d;
+  for (const auto& p : pixels) {
+    const int x = p.x / kScale, y = p.y / kScale;
+    if (x < 0 || y < 0 || x >= coarse->cols || y >= coarse->rows) continue;
+    const float v = (*coarse)(y, x);
+    if (v > 0) d.push_back(v * kScale);
+  }
+  if (d.size() < 16 || d.size() * 4 < pixels.size()) return band;
+  std::sort(d.begin(), d.end());
+  const float lo = d[d.size() * 3 / 100], hi = d[d.size() - 1 - d.size() * 3 / 100];
+  const int bmax = band.min_disparity + band.num_disparities;
+  const int a = std::clamp(static_cast<int>(std::floor(lo)) - slack, band.min_disparity, bmax);
+  const int b = std::clamp(static_cast<int>(std::ceil(hi)) + slack, a, bmax);
+  DisparityBand out{a, RoundUp16(b - a)};
+  if (out.min_disparity + out.num_disparities > bmax) out.min_disparity = std::max(0, bmax - out.num_disparities);
+  return out.num_disparities < band.num_disparities ? out : band;
+}
+
 Result<cv::Mat1f> SgbmRightDisparity(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
                                      const SgbmOptions& opt) {
   const int W = left.cols;

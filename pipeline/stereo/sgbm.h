@@ -32,6 +32,15 @@ struct SgbmOptions {
 // The union of the masks' boxes grown by `margin`, clipped to the image; empty when no masks.
 cv::Rect MaskRegion(const std::vector<cv::Rect>& boxes, int margin, cv::Size size);
 
+// The band narrowed to what the scene at `pixels` (full-resolution left-image points, e.g. the
+// masks') needs: the matcher at quarter resolution over the whole band, then the 3rd-97th
+// percentile of the valid disparities there, widened by `slack` px and clipped to `band`. The
+// full-resolution matcher's cost grows with the band, and a fruitlet cluster spans far less of
+// it than the rig's working distance (e.g. 512 -> ~150 px). `band` unchanged when under a
+// quarter of the samples are valid (too little texture to trust the estimate).
+DisparityBand NarrowBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                         const std::vector<cv::Point>& pixels, const SgbmOptions& opt = {}, int slack = 24);
+
 // Left-view disparity (float px, 0 = invalid or outside `roi`) of a rectified pair.
 Result<cv::Mat1f> SgbmDisparity(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
                                 const SgbmOptions& opt = {});
