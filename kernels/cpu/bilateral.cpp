@@ -13,7 +13,7 @@
 namespace pomona {
 namespace {
 
-void FilterRowInterior(const float* src, float* dst, int w, int y, int x0, int x1, const std::vector<Bilateral::Tap>& taps,
+void FilterRunInterior(const float* src, float* dst, int w, int y, int x0, int x1, const std::vector<Bilateral::Tap>& taps,
                        const float* lut, float scale, std::vector<float>& sum, std::vector<float>& wsum) {
   const int n = x1 - x0;
   sum.assign(size_t(n), 0.f);
@@ -41,6 +41,24 @@ void FilterRowInterior(const float* src, float* dst, int w, int y, int x0, int x
   for (int i = 0; i < n; ++i) {
     const float v0 = c[i];
     dst[size_t(y) * w + x0 + i] = !ValidDisparity(v0) ? 0.f : (scale < 0 ? v0 : (S[i] + v0) / (W[i] + 1.f));
+  }
+}
+
+// Pixels [x0, x1) of row y, run by run of valid centres: an invalid centre is written 0 without
+// summing its window (the refinement's regions hold wide invalid stretches).
+void FilterRowInterior(const float* src, float* dst, int w, int y, int x0, int x1, const std::vector<Bilateral::Tap>& taps,
+                       const float* lut, float scale, std::vector<float>& sum, std::vector<float>& wsum) {
+  const float* c = src + size_t(y) * w;
+  float* d = dst + size_t(y) * w;
+  for (int x = x0; x < x1;) {
+    if (!ValidDisparity(c[x])) {
+      d[x++] = 0.f;
+      continue;
+    }
+    int e = x + 1;
+    while (e < x1 && ValidDisparity(c[e])) ++e;
+    FilterRunInterior(src, dst, w, y, x, e, taps, lut, scale, sum, wsum);
+    x = e;
   }
 }
 

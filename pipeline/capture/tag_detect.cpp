@@ -6,15 +6,33 @@ extern "C" {
 }
 
 namespace pomona {
+namespace {
+
+// Adding the family builds its decode table (tens of ms for tag36h11 with 2-bit correction), so
+// each thread keeps one detector for the process; a detector is not safe to share across threads.
+struct Detector {
+  apriltag_family_t* tf = tag36h11_create();
+  apriltag_detector_t* td = apriltag_detector_create();
+  Detector() {
+    apriltag_detector_add_family(td, tf);
+    td->nthreads = 1;
+  }
+  ~Detector() {
+    apriltag_detector_destroy(td);
+    tag36h11_destroy(tf);
+  }
+  Detector(const Detector&) = delete;
+  Detector& operator=(const Detector&) = delete;
+};
+
+}  // namespace
 
 std::vector<TagDetection> DetectTags36h11(const cv::Mat1b& gray, float decimate) {
   std::vector<TagDetection> out;
   if (gray.empty()) return out;
-  apriltag_family_t* tf = tag36h11_create();
-  apriltag_detector_t* td = apriltag_detector_create();
-  apriltag_detector_add_family(td, tf);
+  thread_local Detector det;
+  apriltag_detector_t* td = det.td;
   td->quad_decimate = decimate;
-  td->nthreads = 1;
   cv::Mat1b g = gray.isContinuous() ? gray : gray.clone();
   image_u8_t im = {g.cols, g.rows, static_cast<int32_t>(g.step[0]), g.data};
   zarray_t* dets = apriltag_detector_detect(td, &im);
@@ -30,8 +48,6 @@ std::vector<TagDetection> DetectTags36h11(const cv::Mat1b& gray, float decimate)
     out.push_back(t);
   }
   apriltag_detections_destroy(dets);
-  apriltag_detector_destroy(td);
-  tag36h11_destroy(tf);
   return out;
 }
 

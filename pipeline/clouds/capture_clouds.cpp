@@ -20,10 +20,13 @@ double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 // whose windows reach radius px further, so those outputs are the full frame's (the colour
 // table's range is the region's valid pixels). With the left-right check the region also
 // reaches left by the largest disparity in it, where the right view's pixels lie.
+// Returns the region; `need` gets the masks' grown boxes inside it (the leftward reach only
+// carries right-view pixels, so its left-view pixels are set invalid and cost nothing).
 cv::Rect RefineRegion(const std::vector<cv::Rect>& boxes, const cv::Mat1f& left, const cv::Mat1f* right,
-                      const RefineOptions& o, cv::Size size) {
+                      const RefineOptions& o, cv::Size size, cv::Rect* need) {
   const int margin = (o.bilateral ? o.bilateral_params.diameter / 2 : 0) + (o.discontinuity ? 3 : 0) + 1;
   cv::Rect r = MaskRegion(boxes, margin, size);
+  *need = r;
   if (r.area() == 0 || !right || !o.lr_check) return r;
   float dmax = 0;
   const cv::Mat1f sub = left(r);
@@ -41,6 +44,7 @@ struct HostStage {
   cv::Mat1f left, right;
   cv::Rect roi;     // the matcher's region (masks' boxes + roi_margin)
   cv::Rect refine;  // the refinement's region (see RefineRegion)
+  cv::Rect need;    // the part of it whose disparities the filters read (the rest is 0)
   bool computed = false;
   std::optional<int> tag_id;
   double stereo_ms = 0, tag_ms = 0;
@@ -87,10 +91,13 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
     }
   }
   hs.stereo_ms = MsSince(t_stereo);
-  hs.refine = RefineRegion(boxes, hs.left, hs.right.empty() ? nullptr : &hs.right, opt.refine, {w, h});
+  hs.refine = RefineRegion(boxes, hs.left, hs.right.empty() ? nullptr : &hs.right, opt.refine, {w, h}, &hs.need);
   if (hs.roi.area() > 0 || !hs.computed) {
     int valid = 0;
-    for (const float v : hs.left) valid += ValidDisparity(v);
+    for (int y = 0; y < hs.left.rows && !valid; ++y) {
+      const float* r = hs.left.ptr<float>(y);
+      for (int x = 0; x < hs.left.cols; ++x) valid += ValidDisparity(r[x]);
+    }
     if (valid == 0)
       return Fail(who + (hs.computed ? ": the matcher found no valid disparity in the masks' region"
                                      : "/disparity.pfm: every pixel is invalid (<= 0 or non-finite)"));
@@ -105,7 +112,9 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
 
 // The device half: refinement of the refinement region (0 outside it).
 Result<cv::Mat1f> Refine(DisparityRefiner& refiner, const HostStage& hs, int w, int h) {
-  std::vector<cv::Mat1f> ls = {hs.left(hs.refine).clone()}, rs;
+  cv::Mat1f l(hs.refine.size(), 0.f);
+  hs.left(hs.need).copyTo(l(hs.need - hs.refine.tl()));
+  std::vector<cv::Mat1f> ls = {l}, rs;
   if (!hs.right.empty()) rs.push_back(hs.right(hs.refine).clone());
   POMONA_ASSIGN(auto refined, refiner.Run(ls, rs));
   cv::Mat1f out(h, w, 0.f);

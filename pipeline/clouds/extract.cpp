@@ -55,8 +55,9 @@ Result<std::vector<ImageClouds>> CloudExtractor::Run(const std::vector<ExtractIm
     g.baseline = float(std::abs(im.camera.baseline)), g.doffs = float(im.camera.doffs), g.zmax = opt_.zmax;
     g.width = im.disparity.cols, g.height = im.disparity.rows;
     g.disp_offset = static_cast<uint32_t>(disp.size());
-    cv::Mat1f c = im.disparity.isContinuous() ? im.disparity : im.disparity.clone();
-    disp.insert(disp.end(), c.begin(), c.end());
+    const size_t at = disp.size(), row = size_t(im.disparity.cols);
+    disp.resize(at + row * im.disparity.rows);
+    for (int y = 0; y < im.disparity.rows; ++y) std::memcpy(disp.data() + at + y * row, im.disparity.ptr<float>(y), row * 4);
   }
   std::vector<ImageClouds> result(images.size());
   if (pix.empty()) {
