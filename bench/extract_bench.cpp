@@ -41,8 +41,9 @@ static void BM_extract_capture_sgbm(benchmark::State& state, ContextFn make_ctx)
   Capture cap = *c;
   cap.disparity = cv::Mat1f();
   auto ctx = make_ctx();
+  auto x = CaptureExtractor::Create(ctx).value();  // made once, as a robot or a batch run does
   ExtractTimes t;
-  for (auto _ : state) t = ExtractCaptures(ctx, {&cap}).value()[0].times;
+  for (auto _ : state) t = x.Run({&cap}).value()[0].times;
   StageCounters(state, t);
   LabelBackend(state, *ctx);
 }
@@ -56,8 +57,9 @@ static void BM_extract_capture_given_disparity(benchmark::State& state, ContextF
   auto ctx = make_ctx();
   CaptureCloudOptions opt;
   opt.detect_tag = false;
+  auto x = CaptureExtractor::Create(ctx, opt).value();
   ExtractTimes t;
-  for (auto _ : state) t = ExtractCaptures(ctx, {c}, opt).value()[0].times;
+  for (auto _ : state) t = x.Run({c}).value()[0].times;
   StageCounters(state, t);
   LabelBackend(state, *ctx);
 }

@@ -137,9 +137,28 @@ Result<cv::Mat1f> CaptureDisparity(const std::shared_ptr<Context>& ctx, const Ca
   return Refine(refiner, hs, c.width(), c.height());
 }
 
+Result<CaptureExtractor> CaptureExtractor::Create(std::shared_ptr<Context> ctx, const CaptureCloudOptions& opt) {
+  CaptureExtractor e;
+  e.ctx_ = ctx;
+  e.opt_ = opt;
+  if (opt.refine_disparity) {
+    POMONA_ASSIGN(auto r, DisparityRefiner::Create(ctx, opt.refine));
+    e.refiner_ = std::make_shared<DisparityRefiner>(std::move(r));
+  }
+  POMONA_ASSIGN(auto x, CloudExtractor::Create(ctx, opt.extract));
+  e.extractor_ = std::make_shared<CloudExtractor>(std::move(x));
+  return e;
+}
+
 Result<std::vector<CaptureClouds>> ExtractCaptures(const std::shared_ptr<Context>& ctx,
                                                    const std::vector<const Capture*>& captures,
                                                    const CaptureCloudOptions& opt) {
+  POMONA_ASSIGN(auto e, CaptureExtractor::Create(ctx, opt));
+  return e.Run(captures);
+}
+
+Result<std::vector<CaptureClouds>> CaptureExtractor::Run(const std::vector<const Capture*>& captures) const {
+  const CaptureCloudOptions& opt = opt_;
   const size_t n = captures.size();
   for (const Capture* c : captures)
     if (c->IsScan()) return Fail(c->name + ": a scan capture has clouds already, nothing to extract");
@@ -156,7 +175,6 @@ Result<std::vector<CaptureClouds>> ExtractCaptures(const std::shared_ptr<Context
   for (auto& t : pool) t.join();
 
   std::vector<CaptureClouds> out(n);
-  std::optional<DisparityRefiner> refiner;
   std::vector<ExtractImage> images;
   for (size_t i = 0; i < n; ++i) {
     const Capture& c = *captures[i];
@@ -169,10 +187,7 @@ Result<std::vector<CaptureClouds>> ExtractCaptures(const std::shared_ptr<Context
     out[i].disparity = hs.left;
     if (NeedsRefinement(hs, opt)) {
       const auto t_refine = Clock::now();
-      if (!refiner) {
-        POMONA_ASSIGN(refiner, DisparityRefiner::Create(ctx, opt.refine));
-      }
-      POMONA_ASSIGN(out[i].disparity, Refine(*refiner, hs, c.width(), c.height()));
+      POMONA_ASSIGN(out[i].disparity, Refine(*refiner_, hs, c.width(), c.height()));
       out[i].times.refine_ms = MsSince(t_refine);
     }
     ExtractImage im;
@@ -189,8 +204,7 @@ Result<std::vector<CaptureClouds>> ExtractCaptures(const std::shared_ptr<Context
     images.push_back(std::move(im));
   }
   const auto t_clouds = Clock::now();
-  POMONA_ASSIGN(auto extractor, CloudExtractor::Create(ctx, opt.extract));
-  POMONA_ASSIGN(auto clouds, extractor.Run(images));
+  POMONA_ASSIGN(auto clouds, extractor_->Run(images));
   const double clouds_ms = MsSince(t_clouds) / double(std::max<size_t>(n, 1));  // one batch for all
   for (size_t i = 0; i < n; ++i) {
     out[i].clouds = std::move(clouds[i]);

@@ -44,6 +44,23 @@ struct CaptureClouds {
 // Disparity for one capture (see above); `computed` tells whether the front end made it.
 Result<cv::Mat1f> CaptureDisparity(const std::shared_ptr<Context>& ctx, const Capture& c,
                                    const CaptureCloudOptions& opt, bool* computed = nullptr);
+// Captures to clouds with the device ops made once (pipelines, tables): make one per process
+// (or per season, on the robot) and run it capture after capture. The host stages of the
+// captures of one Run go across every core; the device stages run as one batch.
+class CaptureExtractor {
+ public:
+  static Result<CaptureExtractor> Create(std::shared_ptr<Context> ctx, const CaptureCloudOptions& opt = {});
+  Result<std::vector<CaptureClouds>> Run(const std::vector<const Capture*>& captures) const;
+  const CaptureCloudOptions& options() const { return opt_; }
+
+ private:
+  std::shared_ptr<Context> ctx_;
+  CaptureCloudOptions opt_;
+  std::shared_ptr<DisparityRefiner> refiner_;  // none when refinement is off
+  std::shared_ptr<CloudExtractor> extractor_;
+};
+
+// One-off: CaptureExtractor::Create(ctx, opt) then Run(captures).
 Result<std::vector<CaptureClouds>> ExtractCaptures(const std::shared_ptr<Context>& ctx,
                                                    const std::vector<const Capture*>& captures,
                                                    const CaptureCloudOptions& opt = {});

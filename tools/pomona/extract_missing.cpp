@@ -45,6 +45,8 @@ std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& tod
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(ds.dir) / "clouds", ec);
   if (ec) return ds.dir + "/clouds: cannot create: " + ec.message();
+  auto extractor = CaptureExtractor::Create(ctx);
+  if (!extractor.ok()) return extractor.error();
   ProgressBar bar(static_cast<long>(todo.size()), "captures");
   ExtractTimes sum;
   const auto t0 = std::chrono::steady_clock::now();
@@ -57,7 +59,7 @@ std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& tod
     }
     std::vector<const Capture*> ptrs;
     for (const auto& c : caps) ptrs.push_back(&c);
-    auto clouds = ExtractCaptures(ctx, ptrs);
+    auto clouds = extractor->Run(ptrs);
     if (!clouds.ok()) return clouds.error();
     for (size_t i = 0; i < caps.size(); ++i) {
       const ExtractTimes& t = (*clouds)[i].times;
