@@ -56,6 +56,6 @@ static void BM_bilateral_opencv(benchmark::State& state) {
   cv::setNumThreads(cv_threads);
   state.counters["Mpix/s_wall"] = benchmark::Counter(1e-6 * w * h, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_bilateral_opencv)->Args({640, 480})->Args({1440, 400})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_bilateral_opencv)->Args({640, 480})->Args({1440, 400})->Args({1440, 1080})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace pomona::bench
