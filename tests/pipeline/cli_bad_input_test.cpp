@@ -70,12 +70,27 @@ class CliBadInput : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
 
-  // A fresh copy of the dataset for one case.
-  fs::path Fresh(const std::string& name) {
+  // A fresh copy of the dataset for one case; of its first two dates' first captures only
+  // when the case needs no dataset (copying less keeps the battery fast).
+  fs::path Fresh(const std::string& name, bool whole = true) {
     const fs::path d = root_ / name;
     fs::remove_all(d);
-    fs::copy(root_ / "D", d, fs::copy_options::recursive);
+    if (whole) {
+      fs::copy(root_ / "D", d, fs::copy_options::recursive);
+      return d;
+    }
+    fs::create_directories(d);
+    for (const auto& c : {FirstCapture(root_ / "D"), SecondCapture(root_ / "D", FirstCapture(root_ / "D"))})
+      fs::copy(root_ / "D" / c, d / c, fs::copy_options::recursive);
     return d;
+  }
+  // The last capture of another date than `first`'s (for two-capture commands).
+  static std::string SecondCapture(const fs::path& d, const std::string& first) {
+    std::string second;
+    for (const auto& e : fs::directory_iterator(d))
+      if (fs::exists(e.path() / "capture.json") && e.path().filename().string().substr(0, 16) != first.substr(0, 16))
+        second = std::max(second, e.path().filename().string());
+    return second;
   }
   static std::string FirstCapture(const fs::path& d) {
     std::vector<std::string> names;
@@ -209,13 +224,8 @@ TEST_F(CliBadInput, EveryCommandRefusesBadInputInOneLineAndLeavesNothing) {
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);
-    const fs::path d = Fresh(c.name);
-    const std::string cap = FirstCapture(d);
-    std::string second;  // another capture of the cluster, for two-capture commands
-    for (const auto& e : fs::directory_iterator(d))
-      if (fs::exists(e.path() / "capture.json") && e.path().filename() != cap &&
-          e.path().filename().string().substr(0, 16) != cap.substr(0, 16))
-        second = std::max(second, e.path().filename().string());
+    const fs::path d = Fresh(c.name, c.command.find("{D}") != std::string::npos);
+    const std::string cap = FirstCapture(d), second = SecondCapture(d, cap);
     const bool in_dataset = c.file[0] == '/';
     const fs::path target = in_dataset ? d / c.file.substr(1) : d / cap / c.file;
     fs::create_directories(target.parent_path());
@@ -241,7 +251,7 @@ TEST_F(CliBadInput, EveryCommandRefusesBadInputInOneLineAndLeavesNothing) {
 }
 
 TEST_F(CliBadInput, OddButLegalInputWorks) {
-  const fs::path d = Fresh("legal");
+  const fs::path d = Fresh("legal", false);
   const std::string cap = FirstCapture(d);
   // a capture with no masks: no fruitlets, a valid (empty) clouds file
   Write(d / cap / "masks.json", "[]");
@@ -250,7 +260,7 @@ TEST_F(CliBadInput, OddButLegalInputWorks) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(d / "none.ply"));
   // disparity with NaN and Inf pixels among valid ones
-  const fs::path d2 = Fresh("legal_nan");
+  const fs::path d2 = Fresh("legal_nan", false);
   const fs::path pfm = d2 / cap / "disparity.pfm";
   std::string s = Read(pfm);
   const size_t h = s.find('\n', s.find('\n', s.find('\n') + 1) + 1) + 1;
