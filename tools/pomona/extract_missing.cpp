@@ -1,9 +1,12 @@
 #include "tools/pomona/extract_missing.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
+#include <thread>
 
 #include "pipeline/assoc/dataset_clouds.h"
 #include "pipeline/clouds/cloud_ply.h"
@@ -51,11 +54,22 @@ std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& tod
   ExtractTimes sum;
   const auto t0 = std::chrono::steady_clock::now();
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
+    // Image decoding is a host stage too: the batch's captures load on every core.
+    const size_t nb = std::min(todo.size(), b0 + batch) - b0;
+    std::vector<std::optional<Result<Capture>>> loaded(nb);
+    std::atomic<size_t> next{0};
+    auto load = [&] {
+      for (size_t i; (i = next++) < nb;) loaded[i].emplace(ds.LoadCapture(todo[b0 + i]));
+    };
+    std::vector<std::thread> threads;
+    for (size_t t = 1; t < std::min<size_t>(nb, std::max(1u, std::thread::hardware_concurrency())); ++t)
+      threads.emplace_back(load);
+    load();
+    for (auto& t : threads) t.join();
     std::vector<Capture> caps;
-    for (size_t i = b0; i < std::min(todo.size(), b0 + batch); ++i) {
-      auto c = ds.LoadCapture(todo[i]);
-      if (!c.ok()) return c.error();
-      caps.push_back(std::move(c).value());
+    for (auto& c : loaded) {
+      if (!c->ok()) return c->error();
+      caps.push_back(std::move(*c).value());
     }
     std::vector<const Capture*> ptrs;
     for (const auto& c : caps) ptrs.push_back(&c);
