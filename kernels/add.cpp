@@ -1,6 +1,7 @@
 #include "kernels/add.h"
 
 #include <algorithm>
+#include "runtime/schedule.h"
 
 namespace pomona {
 
@@ -14,6 +15,8 @@ struct AddPush {
 Result<Add> Add::Create(std::shared_ptr<Context> ctx) {
   Add op;
   op.ctx_ = ctx;
+  const Launch launch = LaunchFor(*ctx, {op.wg_, op.per_});  // by device type
+  op.wg_ = launch.wg, op.per_ = launch.per;
   POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<AddPush>("add", 3, {op.wg_, op.per_})));
   return op;
 }

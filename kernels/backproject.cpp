@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include "runtime/schedule.h"
 
 namespace pomona {
 
@@ -15,6 +16,8 @@ struct BackprojectPush {
 Result<Backproject> Backproject::Create(std::shared_ptr<Context> ctx) {
   Backproject op;
   op.ctx_ = ctx;
+  const Launch launch = LaunchFor(*ctx, {op.wg_, op.per_});  // by device type
+  op.wg_ = launch.wg, op.per_ = launch.per;
   POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<BackprojectPush>("backproject", 6, {op.wg_, op.per_})));
   return op;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include "runtime/schedule.h"
 
 namespace pomona {
 
@@ -78,6 +79,8 @@ Result<Bilateral> Bilateral::Create(std::shared_ptr<Context> ctx, const Bilatera
   for (const auto& t : taps) t4.insert(t4.end(), {float(t.dx), float(t.dy), t.w, 0.f});
   POMONA_ASSIGN(auto buf, Buffer::FromHost<float>(ctx, t4));
   op.taps_ = std::move(buf);
+  const Launch launch = LaunchFor(*ctx, {op.wg_, op.per_});  // by device type
+  op.wg_ = launch.wg, op.per_ = launch.per;
   POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<BilateralPush>("bilateral", 5, {op.wg_, op.per_, op.taps_count_, kBins, kLutStride})));
   return op;
 }

@@ -1,6 +1,7 @@
 #include "kernels/coord_hash.h"
 
 #include <algorithm>
+#include "runtime/schedule.h"
 
 namespace pomona {
 
@@ -43,6 +44,8 @@ struct HashPush {
 Result<CoordHash> CoordHash::Create(std::shared_ptr<Context> ctx) {
   CoordHash h;
   h.ctx_ = ctx;
+  const Launch launch = LaunchFor(*ctx, {h.wg_, h.per_});  // by device type
+  h.wg_ = launch.wg, h.per_ = launch.per;
   POMONA_ASSIGN(h.insert_, Kernel::Create(ctx, KernelSpec::For<HashPush>("coord_hash", 6, {h.wg_, h.per_, 0, kMaxProbes})));
   POMONA_ASSIGN(h.lookup_, Kernel::Create(ctx, KernelSpec::For<HashPush>("coord_hash", 6, {h.wg_, h.per_, 1, kMaxProbes})));
   return h;

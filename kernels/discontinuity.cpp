@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "kernels/bilateral.h"
+#include "runtime/schedule.h"
 
 namespace pomona {
 
@@ -17,6 +18,8 @@ struct DiscontinuityPush {
 Result<Discontinuity> Discontinuity::Create(std::shared_ptr<Context> ctx) {
   Discontinuity op;
   op.ctx_ = ctx;
+  const Launch launch = LaunchFor(*ctx, {op.wg_, op.per_});  // by device type
+  op.wg_ = launch.wg, op.per_ = launch.per;
   POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<DiscontinuityPush>("discontinuity", 2, {op.wg_, op.per_})));
   return op;
 }

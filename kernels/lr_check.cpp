@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "kernels/bilateral.h"
+#include "runtime/schedule.h"
 
 namespace pomona {
 
@@ -18,6 +19,8 @@ struct LrCheckPush {
 Result<LrCheck> LrCheck::Create(std::shared_ptr<Context> ctx) {
   LrCheck op;
   op.ctx_ = ctx;
+  const Launch launch = LaunchFor(*ctx, {op.wg_, op.per_});  // by device type
+  op.wg_ = launch.wg, op.per_ = launch.per;
   POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<LrCheckPush>("lr_check", 3, {op.wg_, op.per_})));
   return op;
 }

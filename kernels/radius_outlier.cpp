@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include "runtime/schedule.h"
 
 namespace pomona {
 
@@ -30,6 +31,8 @@ Result<RadiusOutlier> RadiusOutlier::Create(std::shared_ptr<Context> ctx, double
   op.need_ = static_cast<uint32_t>(min_neighbours) + 1;
   // Float rounding lets a counted pair lie a few ulp beyond the radius; 1% keeps it within one cell.
   op.inv_cell_ = static_cast<float>(1.0 / (radius * 1.01));
+  const Launch launch = LaunchFor(*ctx, {op.wg_, op.per_});  // by device type
+  op.wg_ = launch.wg, op.per_ = launch.per;
   POMONA_ASSIGN(op.insert_, Kernel::Create(ctx, KernelSpec::For<RadiusPush>("radius_outlier", 7, {op.wg_, op.per_, 0})));
   POMONA_ASSIGN(op.count_, Kernel::Create(ctx, KernelSpec::For<RadiusPush>("radius_outlier", 7, {op.wg_, op.per_, 1})));
   return op;

@@ -361,6 +361,11 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
   ctx->range_limit_ = options.storage_range_limit;
   ctx->staged_ = ctx->caps_.type == DeviceType::kDiscrete ||
                  (options.staged < 0 ? EnvFlag("POMONA_STAGED") : options.staged > 0);
+  const char* sched = std::getenv("POMONA_SCHEDULE");
+  const bool gpu_type = ctx->caps_.type == DeviceType::kDiscrete || ctx->caps_.type == DeviceType::kIntegrated;
+  ctx->gpu_schedule_ = options.gpu_schedule >= 0 ? options.gpu_schedule > 0
+                       : sched && *sched ? std::string(sched) == "gpu"
+                                         : gpu_type;
   ctx->queue_family_ = static_cast<uint32_t>(ComputeQueueFamily(ctx->physical_));
   vkGetPhysicalDeviceMemoryProperties(ctx->physical_, &ctx->memory_);
 

@@ -57,6 +57,9 @@ struct ContextOptions {
   // Pick the best Vulkan device even where the native backend ranks higher (shader tests and
   // benches); an explicit device or $POMONA_DEVICE still wins.
   bool vulkan = false;
+  // Launch shapes (runtime/schedule.h): 1 the GPU ones, 0 the CPU-driver ones, -1 reads
+  // $POMONA_SCHEDULE (gpu|cpu), else by device type (CI runs the GPU shapes on lavapipe too).
+  int gpu_schedule = -1;
 };
 
 class ThreadPool;
@@ -91,6 +94,8 @@ class Context {
   bool validation() const { return messenger_ != VK_NULL_HANDLE; }
   // Storage buffers live in device-local memory the host never maps (see ContextOptions::staged).
   bool staged() const { return staged_; }
+  // Element-wise kernels take the GPU launch shapes (see ContextOptions::gpu_schedule).
+  bool gpu_schedule() const { return gpu_schedule_; }
   // The native CPU backend: no Vulkan objects, buffers are host memory, streams run host tasks.
   bool native() const { return pool_ != nullptr; }
   ThreadPool& pool() const { return *pool_; }
@@ -124,6 +129,7 @@ class Context {
   Capabilities caps_;
   uint64_t range_limit_ = 0;
   bool staged_ = false;
+  bool gpu_schedule_ = false;
   std::unique_ptr<ThreadPool> pool_;
   mutable std::mutex messages_mutex_;
   std::vector<std::string> messages_;

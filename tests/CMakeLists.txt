@@ -49,3 +49,10 @@ if(POMONA_PYTHON)
     COMMAND ${POMONA_PYTHON} -m unittest discover -s ${CMAKE_SOURCE_DIR}/tools/train -p "test_*.py")
   set_tests_properties(Train.PythonUnitTests PROPERTIES TIMEOUT 600)
 endif()
+
+# The GPU launch shapes (runtime/schedule.h) on whatever device runs the suite: the element-wise
+# kernels give the same results with 256-wide workgroups and fewer elements per invocation.
+add_test(NAME Schedule.GpuShapesGiveTheSameResults COMMAND pomona_tests
+  "--gtest_filter=DeviceTest.Add*:DeviceTest.Backproject*:DeviceTest.Bilateral*:DeviceTest.Discontinuity*:DeviceTest.LrCheck*:DeviceTest.RadiusOutlier*:DeviceTest.CoordHash*:DeviceTest.KernelMap*:DeviceTest.ExtractionNativeMatchesVulkan:Sizes/DiscontinuityTest.*")
+set_tests_properties(Schedule.GpuShapesGiveTheSameResults PROPERTIES
+  ENVIRONMENT "POMONA_VALIDATION=1;POMONA_SCHEDULE=gpu" TIMEOUT 600)

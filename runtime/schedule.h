@@ -1,0 +1,30 @@
+// Launch shapes by device type for the element-wise kernels (one element, or one pixel's
+// neighbourhood, per step, no shared memory): invocations per workgroup (spec constant 0) and
+// elements per invocation (spec constant 1). A CPU driver (lavapipe) runs a workgroup as the
+// SIMD lanes of one thread, so each op's own shape, with several elements per invocation,
+// amortises the per-invocation cost; a GPU wants wide workgroups and many of them to hide
+// memory latency, so it gets 256 invocations (within the device's limits) with a quarter of the
+// elements each. Results do not depend on the shape: every element is computed alone.
+#pragma once
+#include <algorithm>
+#include <cstdint>
+
+#include "runtime/context.h"
+
+namespace pomona {
+
+struct Launch {
+  uint32_t wg = 64;   // invocations per workgroup
+  uint32_t per = 1;   // elements per invocation
+};
+
+inline Launch LaunchFor(const Context& ctx, Launch cpu) {
+  if (!ctx.gpu_schedule()) return cpu;
+  const auto& c = ctx.caps();
+  uint32_t wg = 256;
+  if (c.max_workgroup_invocations) wg = std::min(wg, c.max_workgroup_invocations);
+  if (c.max_workgroup_size[0]) wg = std::min(wg, c.max_workgroup_size[0]);
+  return {std::max(wg, 1u), std::max(1u, cpu.per / 4)};
+}
+
+}  // namespace pomona
