@@ -47,6 +47,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d ximgproc)
 find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)  # ROS camera_info files (pipeline/capture/camera_info_ros.cpp)
+find_package(SQLite3 REQUIRED)  # the season store (pipeline/track/store.cpp)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 # --- shaders: every shaders/**/*.comp becomes SPIR-V embedded in the library ---
@@ -88,7 +90,7 @@ target_include_directories(pomona PUBLIC
 target_link_libraries(pomona
   PUBLIC Vulkan::Vulkan Eigen3::Eigen
   PUBLIC ${OpenCV_LIBS}
-  PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${YAML_CPP_LIBRARIES} SQLite::SQLite3)
 target_include_directories(pomona PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(pomona PUBLIC POMONA_VERSION="${PROJECT_VERSION}")
 # Fallback model location for binaries run from the build tree (installed ones use share/).

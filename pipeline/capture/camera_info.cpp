@@ -1,61 +1,15 @@
 #include "pipeline/capture/camera_info.h"
 
+#include <algorithm>
 #include <cmath>
-
-#include <cctype>
 #include <cstdio>
-#include <map>
 #include <sstream>
 
+#include "pipeline/capture/camera_info_forms.h"
 #include "pipeline/capture/file_util.h"
 
 namespace pomona {
 namespace {
-
-std::string Trim(const std::string& s) {
-  size_t a = s.find_first_not_of(" \t\r\n"), b = s.find_last_not_of(" \t\r\n");
-  return a == std::string::npos ? "" : s.substr(a, b - a + 1);
-}
-
-// Top-level keys of the YAML subset ROS writes. A value is the rest of the line; a flow list
-// may continue over lines until its ']'; a block list ("- x" lines) follows an empty value.
-std::map<std::string, std::string> TopLevel(const std::string& text) {
-  std::map<std::string, std::string> out;
-  std::istringstream in(text);
-  std::string line, key;
-  while (std::getline(in, line)) {
-    if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
-    if (Trim(line).empty()) continue;
-    const bool indented = std::isspace(static_cast<unsigned char>(line[0]));
-    const std::string t = Trim(line);
-    if (indented || t[0] == '-') {
-      // Continuation of the current key (block list item or wrapped flow list).
-      if (!key.empty() && (t[0] == '-' || out[key].find('[') != std::string::npos)) {
-        out[key] += (t[0] == '-' ? "," + t.substr(1) : " " + t);
-      }
-      continue;
-    }
-    auto c = t.find(':');
-    if (c == std::string::npos) continue;
-    key = Trim(t.substr(0, c));
-    out[key] = Trim(t.substr(c + 1));
-  }
-  return out;
-}
-
-bool ParseNumbers(std::string v, std::vector<double>* nums) {
-  for (char& ch : v)
-    if (ch == '[' || ch == ']' || ch == ',') ch = ' ';
-  std::istringstream in(v);
-  std::string tok;
-  while (in >> tok) {
-    char* end = nullptr;
-    double d = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != 0) return false;
-    nums->push_back(d);
-  }
-  return true;
-}
 
 std::string List(const double* v, size_t n) {
   std::string s = "[";
@@ -65,6 +19,37 @@ std::string List(const double* v, size_t n) {
     s += (i ? ", " : "") + std::string(buf);
   }
   return s + "]";
+}
+
+bool Finite(const double* v, size_t n) {
+  for (size_t i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+
+// What every form must satisfy, whichever file it came from: a camera Pomona can back-project
+// with (a NaN in P would otherwise give a clouds file with no points, a zero baseline infinite
+// depths).
+Status Check(const CameraInfo& c, const std::string& origin) {
+  const std::string pre = origin + ": camera_info ";
+  for (auto [name, v] : {std::pair{"width", c.width}, std::pair{"height", c.height}})
+    if (v <= 0 || v > 65536) return Fail(pre + name + " " + std::to_string(v) + " is outside 1..65536");
+  if (!Finite(c.P.data(), 12)) return Fail(pre + "P holds a NaN or infinite number");
+  if (!Finite(c.K.data(), 9)) return Fail(pre + "K holds a NaN or infinite number");
+  if (!Finite(c.R.data(), 9)) return Fail(pre + "R holds a NaN or infinite number");
+  if (!Finite(c.D.data(), c.D.size())) return Fail(pre + "D holds a NaN or infinite number");
+  if (c.P[0] <= 0 || c.P[5] <= 0) return Fail(pre + "P has a non-positive focal length");
+  if (c.P[0] > 1e7 || c.P[5] > 1e7 || std::abs(c.P[3]) > 1e9)
+    return Fail(pre + "P has an absurd focal length or baseline");
+  // K is informational and may be absent (all zero); given, it is a camera matrix.
+  const bool has_k = std::any_of(c.K.begin(), c.K.end(), [](double v) { return v != 0; });
+  if (has_k && (c.K[0] <= 0 || c.K[4] <= 0)) return Fail(pre + "K has a non-positive focal length");
+  if (c.P[3] == 0)
+    return Fail(pre + "P has no baseline (P[3] = 0, a left camera's projection): give the right camera's, whose "
+                      "P[3] = -f * baseline");
+  if (c.P[3] > 0)
+    return Fail(pre + "P has a baseline of the wrong sign (P[3] > 0): the right camera's P[3] is -f * baseline");
+  return {};
 }
 
 }  // namespace
@@ -85,45 +70,12 @@ CameraInfo CameraInfo::FromProjection(int width, int height, const std::array<do
 }
 
 Result<CameraInfo> CameraInfo::Parse(const std::string& text, const std::string& origin) {
-  auto kv = TopLevel(text);
-  CameraInfo c;
-  auto get_list = [&](const char* key, size_t want, double* dst, bool required) -> Status {
-    auto it = kv.find(key);
-    if (it == kv.end() || it->second.empty()) {
-      if (required) return Fail(origin + ": camera_info has no " + key + " (rectified projection matrix)");
-      return {};
-    }
-    std::vector<double> nums;
-    if (!ParseNumbers(it->second, &nums)) return Fail(origin + ": camera_info " + key + " is not a list of numbers");
-    if (want && nums.size() != want)
-      return Fail(origin + ": camera_info " + key + " has " + std::to_string(nums.size()) + " numbers, expected " +
-                  std::to_string(want));
-    for (double v : nums)
-      if (!std::isfinite(v)) return Fail(origin + ": camera_info " + key + " holds a NaN or infinite number");
-    std::copy(nums.begin(), nums.end(), dst);
-    return {};
-  };
-  POMONA_TRY(get_list("P", 12, c.P.data(), true));
-  POMONA_TRY(get_list("K", 9, c.K.data(), false));
-  POMONA_TRY(get_list("R", 9, c.R.data(), false));
-  if (auto it = kv.find("D"); it != kv.end() && !ParseNumbers(it->second, &c.D))
-    return Fail(origin + ": camera_info D is not a list of numbers");
-  if (auto it = kv.find("distortion_model"); it != kv.end()) {
-    std::string m = it->second;
-    if (m.size() >= 2 && m.front() == '"' && m.back() == '"') m = m.substr(1, m.size() - 2);
-    c.distortion_model = m;
-  }
-  for (auto [key, dst] : {std::pair{"width", &c.width}, std::pair{"height", &c.height}}) {
-    auto it = kv.find(key);
-    if (it == kv.end()) return Fail(origin + ": camera_info has no " + key);
-    char* end = nullptr;
-    long v = std::strtol(it->second.c_str(), &end, 10);
-    if (end == it->second.c_str() || v <= 0 || v > 100000) return Fail(origin + ": camera_info " + key + " is not a positive integer");
-    *dst = static_cast<int>(v);
-  }
-  if (c.P[0] <= 0 || c.P[5] <= 0) return Fail(origin + ": camera_info P has a non-positive focal length");
-  if (c.P[0] > 1e7 || c.P[5] > 1e7 || std::abs(c.P[3]) > 1e9)
-    return Fail(origin + ": camera_info P has an absurd focal length or baseline");
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) return Fail(origin + ": camera_info is empty");
+  // A NUL is in no text form; yaml-cpp and FileStorage would each stop at it differently.
+  if (text.find('\0') != std::string::npos) return Fail(origin + ": camera_info is not a text file (holds a NUL byte)");
+  POMONA_ASSIGN(CameraInfo c, camera_forms::LooksLikeOpenCvStorage(text) ? camera_forms::ParseOpenCvStereo(text, origin)
+                                                                           : camera_forms::ParseRos(text, origin));
+  POMONA_TRY(Check(c, origin));
   return c;
 }
 

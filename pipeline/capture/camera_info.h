@@ -1,6 +1,14 @@
-// Rectified stereo calibration in ROS CameraInfo YAML form (as ../shared/data/camera_info/*.yml).
-// Only the rectified projection P matters to Pomona: f = P[0], cx = P[2], cy = P[6],
-// baseline = -P[3] / P[0] (metres; the right camera sits at +baseline along the left's x axis).
+// Rectified stereo calibration. Only the rectified projection P matters to Pomona: f = P[0],
+// cx = P[2], cy = P[6], baseline = -P[3] / P[0] (metres; the right camera sits at +baseline
+// along the left's x axis). Load reads three forms, told apart by their content:
+//   - a ROS CameraInfo message dump (`K: [...]`, `P: [...]`, as ../shared/data/camera_info/*.yml
+//     and as Save writes it);
+//   - a ROS calibration file as camera_calibration and camera_info_manager write it
+//     (`projection_matrix:` with rows, cols, data; image_width, image_height, ...);
+//   - an OpenCV FileStorage stereo calibration, YAML (`%YAML:1.0`) or XML (`<opencv_storage>`),
+//     holding cv::stereoRectify's P1 and P2 (or Q) and the image size.
+// Both ROS forms describe one camera: a stereo rig's file is the right camera's, whose P[3] is
+// -f * baseline (the left camera's has P[3] = 0 and is refused).
 #pragma once
 #include <array>
 #include <string>
@@ -28,11 +36,12 @@ struct CameraInfo {
   static CameraInfo FromIntrinsics(int width, int height, double f, double cx, double cy, double baseline);
   // The same from a rectified projection P taken as it is (P[3] kept bit for bit).
   static CameraInfo FromProjection(int width, int height, const std::array<double, 12>& P);
-  // Parses the YAML subset ROS writes: scalar keys and flow lists [a, b, ...] (block lists too).
-  // Errors name the file: missing file, no P, P with other than 12 numbers, bad size.
+  // Reads any of the three forms above. Errors are one line naming the file: missing, empty or
+  // unparsable file, no P, a matrix of the wrong size or type, NaN or infinite numbers, a
+  // non-positive focal length, a zero or wrong-signed baseline, a size outside 1..65536.
   static Result<CameraInfo> Load(const std::string& path);
   static Result<CameraInfo> Parse(const std::string& text, const std::string& origin);
-  std::string ToYaml() const;
+  std::string ToYaml() const;                  // the message form
   Status Save(const std::string& path) const;  // atomic (temp file + rename)
 };
 

@@ -48,6 +48,16 @@ Result<cv::Mat3b> ReadPng(const std::string& path) {
   return cv::Mat3b(img);
 }
 
+// capture.json and labels.json name files of their capture: a path out of the folder would let
+// a dataset read (and extract with) any file of the machine, or a save write anywhere.
+bool InsideFolder(const std::string& name) {
+  const fs::path p(name);
+  bool up = false;
+  for (const auto& part : p) up |= part == "..";
+  return !p.is_absolute() && !up && !p.filename().empty() && name.find('\0') == std::string::npos;
+}
+constexpr const char* kNotInside = "' is not a file name inside the capture folder (no absolute path, no '..')";
+
 }  // namespace
 
 const char* ToString(CaptureSource s) { return s == CaptureSource::kSynthetic ? "synthetic" : "real"; }
@@ -85,6 +95,8 @@ Result<Capture> Capture::Load(const std::string& dir, bool load_images) {
     return 0;
   });
   if (!st.ok()) return Fail(st.error());
+  if (!c.camera_info_file.empty() && !InsideFolder(c.camera_info_file))
+    return Fail(meta_path + ": camera_info '" + c.camera_info_file + kNotInside);
   if (!IsValidDate(c.date)) return Fail(meta_path + ": date '" + c.date + "' is not YYYY-MM-DD");
   auto file = [&](const char* n) { return (fs::path(dir) / n).string(); };
 
@@ -126,6 +138,8 @@ Result<Capture> Capture::Load(const std::string& dir, bool load_images) {
       for (const auto& m : c.masks) known |= m.id == id;
       if (!known) return Fail(file("labels.json") + ": detection id " + std::to_string(id) + " is not in the capture");
     }
+    if (!labels.gt_disparity.empty() && !InsideFolder(labels.gt_disparity))
+      return Fail(file("labels.json") + ": gt_disparity '" + labels.gt_disparity + kNotInside);
     if (load_images && !labels.gt_disparity.empty()) {
       POMONA_ASSIGN(c.gt_disparity, ReadPfm(file(labels.gt_disparity.c_str())));
     }
@@ -136,6 +150,10 @@ Result<Capture> Capture::Load(const std::string& dir, bool load_images) {
 
 Status Capture::Save(const std::string& dir, int png_compression) const {
   if (!IsValidDate(date)) return Fail(dir + ": date '" + date + "' is not YYYY-MM-DD");
+  if (!camera_info_file.empty() && !InsideFolder(camera_info_file))
+    return Fail(dir + ": camera_info '" + camera_info_file + kNotInside);
+  if (labels && !labels->gt_disparity.empty() && !InsideFolder(labels->gt_disparity))
+    return Fail(dir + ": gt_disparity '" + labels->gt_disparity + kNotInside);
   fs::path target = fs::path(dir);
   if (target.filename().empty()) target = target.parent_path();
   const std::string tmp = TempSibling(target.string());

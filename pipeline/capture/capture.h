@@ -1,7 +1,7 @@
 // A capture: one folder holding one stereo shot (or one scan) of one cluster on one date.
-//   capture.json     cluster_id, tag_id (int|null), date YYYY-MM-DD, camera_info (file name,
-//                    "" for scans), source synthetic|real
-//   camera_info.yml  rectified ROS CameraInfo          (image captures)
+//   capture.json     cluster_id, tag_id (int|null), date YYYY-MM-DD, camera_info (a file name
+//                    inside the folder, "" for scans), source synthetic|real
+//   camera_info.yml  rectified calibration, any form of camera_info.h (image captures)
 //   left.png right.png  rectified 8-bit colour         (image captures)
 //   masks.json       COCO instance masks               (image captures)
 //   disparity.pfm    optional external disparity, <= 0 invalid

@@ -40,6 +40,37 @@ Result<GrowthReport> AnalyseGrowth(const std::vector<GrowthCapture>& caps, const
                                                 std::to_string(pairs.size()) + " pairs");
   rep.associations = pairs.size();
 
+  std::vector<std::vector<Track>> tracks(rep.clusters.size());
+  size_t off = 0;
+  for (size_t k = 0; k < rep.clusters.size(); ++k) {
+    std::vector<Association> a(assoc.begin() + off, assoc.begin() + off + links[k].size());
+    off += links[k].size();
+    tracks[k] = BuildTracks(rep.clusters[k], caps, links[k], a);
+    // Fruitlet numbering: by first date, then left to right in the image of that date.
+    auto first_x = [&](const Track& t) {
+      const ClusterCloud& cc = *caps[t.points[0].capture].cloud;
+      const Fruitlet* f = FindFruitlet(cc, t.points[0].detection);
+      return f ? f->Centroid().x() + cc.offset.x() : 0.f;
+    };
+    std::stable_sort(tracks[k].begin(), tracks[k].end(), [&](const Track& x, const Track& y) {
+      if (x.points[0].date != y.points[0].date) return x.points[0].date < y.points[0].date;
+      return first_x(x) < first_x(y);
+    });
+  }
+  POMONA_ASSIGN(GrowthReport out, GrowthFromTracks(caps, labels, rep.clusters, tracks, o));
+  out.notes.insert(out.notes.begin(), rep.notes.begin(), rep.notes.end());
+  out.associations = rep.associations;
+  return out;
+}
+
+Result<GrowthReport> GrowthFromTracks(const std::vector<GrowthCapture>& caps, const std::vector<const Labels*>& labels,
+                                      const std::vector<ClusterSeries>& clusters,
+                                      const std::vector<std::vector<Track>>& tracks, const GrowthOptions& o) {
+  GrowthReport rep;
+  rep.captures = caps;
+  rep.clusters = clusters;
+  if (tracks.size() != clusters.size()) return Fail("tracks for " + std::to_string(tracks.size()) + " of " +
+                                                    std::to_string(clusters.size()) + " clusters");
   // Diameter of every detection that a track uses, once.
   std::map<std::pair<size_t, int>, DiameterEstimate> fits;
   auto fit = [&](size_t cap, int det) -> const DiameterEstimate& {
@@ -51,31 +82,19 @@ Result<GrowthReport> AnalyseGrowth(const std::vector<GrowthCapture>& caps, const
     return fits.emplace(std::make_pair(cap, det), e).first->second;
   };
 
-  size_t off = 0;
   for (size_t k = 0; k < rep.clusters.size(); ++k) {
     const ClusterSeries& s = rep.clusters[k];
-    std::vector<Association> a(assoc.begin() + off, assoc.begin() + off + links[k].size());
-    off += links[k].size();
-    std::vector<Track> tracks = BuildTracks(s, caps, links[k], a);
-    // Fruitlet numbering: by first date, then left to right in the image of that date.
-    auto first_x = [&](const Track& t) {
-      const ClusterCloud& cc = *caps[t.points[0].capture].cloud;
-      const Fruitlet* f = FindFruitlet(cc, t.points[0].detection);
-      return f ? f->Centroid().x() + cc.offset.x() : 0.f;
-    };
-    std::stable_sort(tracks.begin(), tracks.end(), [&](const Track& x, const Track& y) {
-      if (x.points[0].date != y.points[0].date) return x.points[0].date < y.points[0].date;
-      return first_x(x) < first_x(y);
-    });
     std::vector<double> day(s.dates.size());
     for (size_t d = 0; d < s.dates.size(); ++d) {
       POMONA_ASSIGN(day[d], DaysBetween(s.dates[0], s.dates[d]));
     }
     int number = 0;
-    for (const Track& t : tracks) {
+    for (const Track& t : tracks[k]) {
+      ++number;
+      if (t.points.empty()) continue;
       FruitletRecord r;
       r.cluster = k;
-      r.fruitlet = ++number;
+      r.fruitlet = number;
       r.track = t;
       std::map<int, int> votes;
       for (const TrackPoint& p : t.points) {

@@ -79,4 +79,10 @@ struct GrowthReport {
 Result<GrowthReport> AnalyseGrowth(const std::vector<GrowthCapture>& captures, const std::vector<const Labels*>& labels,
                                    Associator& associator, const GrowthOptions& options = {});
 
+// The same from tracks made elsewhere (e.g. the season store's persistent fruitlets):
+// tracks[k] are cluster k's, numbered in the order given (fruitlet = position + 1).
+Result<GrowthReport> GrowthFromTracks(const std::vector<GrowthCapture>& captures, const std::vector<const Labels*>& labels,
+                                      const std::vector<ClusterSeries>& clusters,
+                                      const std::vector<std::vector<Track>>& tracks, const GrowthOptions& options = {});
+
 }  // namespace pomona

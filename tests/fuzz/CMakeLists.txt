@@ -7,6 +7,7 @@ endif()
 
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(yaml-cpp REQUIRED)
 
 set(POMONA_FUZZ_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 
@@ -14,6 +15,8 @@ set(POMONA_FUZZ_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=unde
 # libFuzzer's main.
 add_library(pomona_fuzz_readers STATIC
   ${CMAKE_SOURCE_DIR}/pipeline/capture/camera_info.cpp
+  ${CMAKE_SOURCE_DIR}/pipeline/capture/camera_info_opencv.cpp
+  ${CMAKE_SOURCE_DIR}/pipeline/capture/camera_info_ros.cpp
   ${CMAKE_SOURCE_DIR}/pipeline/capture/capture.cpp
   ${CMAKE_SOURCE_DIR}/pipeline/capture/dataset.cpp
   ${CMAKE_SOURCE_DIR}/pipeline/capture/file_util.cpp
@@ -28,7 +31,7 @@ add_library(pomona_fuzz_readers STATIC
 target_include_directories(pomona_fuzz_readers PUBLIC ${CMAKE_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_compile_options(pomona_fuzz_readers PUBLIC ${POMONA_FUZZ_SANITIZE} -g -O1
   PRIVATE -fsanitize=fuzzer-no-link)
-target_link_libraries(pomona_fuzz_readers PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+target_link_libraries(pomona_fuzz_readers PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json ${YAML_CPP_LIBRARIES})
 
 set(POMONA_FUZZ_READERS
   camera_info capture_json labels masks pairs pfm ply safetensors synth_params trackplant)

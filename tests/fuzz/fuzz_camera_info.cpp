@@ -1,5 +1,6 @@
-// Feeds the input as the text of a ROS CameraInfo YAML file (camera_info.yml) to
-// CameraInfo::Parse, the parser behind CameraInfo::Load.
+// Feeds the input as the text of a camera_info file to CameraInfo::Parse, the parser behind
+// CameraInfo::Load: any of its forms (ROS message dump, camera_calibration file through
+// yaml-cpp, OpenCV FileStorage YAML or XML), chosen by the content as for a real file.
 #include <cstdint>
 #include <string>
 

@@ -1,11 +1,62 @@
 // Runs one embedded kernel through the installed library and checks the result; with a model
 // path (the installed share/pomona/models/pomona_assoc.safetensors), also loads that model,
-// which needs the installed shared shape encoder file beside it.
+// which needs the installed shared shape encoder file beside it. Then tracks two captures of a
+// made-up cluster with the installed Tracker (that model, else Desc-Assoc) in a season store,
+// reopens the store and checks that the second capture's fruitlets kept the first one's ids.
+#include <unistd.h>
+
 #include <cstdio>
+#include <random>
+#include <string>
 #include <vector>
 
 #include "kernels/add.h"
 #include "pipeline/matcher/matcher.h"
+#include "pipeline/track/tracker.h"
+
+namespace {
+
+// Five round fruitlets in a row; `shift` moves the whole cluster a little (a new camera pose).
+pomona::ClusterCloud MadeUpCapture(unsigned seed, float shift) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> g(0, 1);
+  pomona::ClusterCloud c;
+  for (int k = 0; k < 5; ++k) {
+    pomona::Fruitlet f;
+    f.id = k + 1;
+    for (int i = 0; i < 300; ++i) {
+      Eigen::Vector3f d(g(rng), g(rng), g(rng));
+      f.points.push_back(Eigen::Vector3f(0.012f * (k - 2) + shift, 0.004f * (k % 2), 0) + 0.004f * d.normalized());
+    }
+    c.fruitlets.push_back(f);
+  }
+  c.offset = Eigen::Vector3f(0, 0, 0.3f);
+  c.tag_id = 5;
+  return c;
+}
+
+int TrackTwoCaptures(const char* model) {
+  const std::string store = "/tmp/pomona_consumer_" + std::to_string(getpid()) + ".db";
+  pomona::TrackerOptions o;
+  if (model) o.method.model = model; else o.method.method = "desc";
+  std::vector<int64_t> first;
+  for (int day = 0; day < 2; ++day) {
+    auto t = pomona::Tracker::Open(store, o);  // reopened each day: the store carries the season
+    if (!t.ok()) return std::fprintf(stderr, "%s\n", t.error().c_str()), 1;
+    const pomona::CaptureInfo info{"cap" + std::to_string(day), "c1", day ? "2026-05-12" : "2026-05-10", 5};
+    auto r = (*t)->AddClouds(info, MadeUpCapture(7 + day, 0.001f * day));
+    if (!r.ok()) return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
+    std::printf("%s\n", pomona::TrackResultJson(*r).c_str());
+    for (size_t i = 0; i < r->fruitlets.size(); ++i) {
+      if (day == 0) first.push_back(r->fruitlets[i].fruitlet);
+      else if (r->fruitlets[i].fruitlet != first[i]) return std::fprintf(stderr, "fruitlet %zu changed id\n", i), 1;
+    }
+  }
+  for (const char* ext : {"", "-wal", "-shm"}) std::remove((store + ext).c_str());
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   auto ctx = pomona::Context::Create();
@@ -31,5 +82,5 @@ int main(int argc, char** argv) {
     }
     std::printf("loaded %s\n", argv[1]);
   }
-  return 0;
+  return TrackTwoCaptures(argc > 1 ? argv[1] : nullptr);
 }

@@ -1,4 +1,5 @@
 // pomona growth CAPTURE... [--method icp|transformer|desc] [--csv OUT.csv] [--plot OUT.png] [--json]
+// pomona growth --store SEASON.db [--csv OUT.csv] [--plot OUT.png] [--json]
 // Fruitlet growth over days and the fruitlet growth rate model's prediction: captures of one
 // or many clusters (told apart by their AprilTag) are chained into per-fruitlet tracks, each
 // fruitlet's diameter is measured per date from its cloud (pipeline/growth/diameter.h), its
@@ -6,10 +7,13 @@
 // A CAPTURE argument that is a dataset folder (no capture.json, capture folders inside) stands
 // for all its captures. Clouds already extracted by `pomona extract-dataset` (the capture's
 // ../clouds/<name>.ply) are used unless --no-cache; other image captures are extracted on the
-// device. With labels.json, --json also reports the check against the truth.
+// device. With labels.json, --json also reports the check against the truth. With --store, the
+// tracks are the persistent fruitlets of a season store written by `pomona track` (no
+// association runs; the clouds come from the store).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -19,6 +23,7 @@
 #include "pipeline/growth/growth_inputs.h"
 #include "pipeline/growth/growth_plot.h"
 #include "pipeline/growth/growth_report.h"
+#include "pipeline/track/store_tracks.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 #include "tools/pomona/progress.h"
@@ -28,6 +33,7 @@ namespace {
 
 const char* kUsage =
     "usage: pomona growth CAPTURE... [--method icp|transformer|desc] [--csv OUT.csv] [--plot OUT.png] [--json]\n"
+    "       pomona growth --store SEASON.db [--csv OUT.csv] [--plot OUT.png] [--json] [--sample ...] [--fit ...]\n"
     "                     [--sample dates|cluster|all] [--fit sphere|silhouette] [--top-fraction F]\n"
     "                     [--model F.safetensors] [--params F.json] [--batch N] [--no-cache]\n"
     "  CAPTURE: a capture folder, or a dataset folder standing for all its captures\n"
@@ -36,11 +42,17 @@ const char* kUsage =
 
 int Growth(const std::vector<std::string>& argv) {
   Args args(argv,
-            {"--method", "--csv", "--plot", "--sample", "--fit", "--top-fraction", "--model", "--params", "--batch"},
+            {"--method", "--csv", "--plot", "--sample", "--fit", "--top-fraction", "--model", "--params", "--batch",
+             "--store"},
             {"--json", "--no-cache"});
   if (args.has("--help")) return std::printf("%s", kUsage), 0;
-  if (!args.ok() || args.positional().empty()) {
-    std::fprintf(stderr, "pomona growth: %s\n%s", args.ok() ? "expected at least one CAPTURE" : args.error().c_str(), kUsage);
+  const bool from_store = args.has("--store");
+  if (!args.ok() || args.positional().empty() != from_store) {
+    std::fprintf(stderr, "pomona growth: %s\n%s",
+                 !args.ok() ? args.error().c_str()
+                 : from_store ? "give CAPTURE folders or --store, not both"
+                              : "expected at least one CAPTURE (or --store SEASON.db)",
+                 kUsage);
     return kExitUsage;
   }
   GrowthOptions go;
@@ -56,6 +68,35 @@ int Growth(const std::vector<std::string>& argv) {
     go.fruit_set.top_fraction = std::strtod(tf.c_str(), &end);
     if (*end || !(go.fruit_set.top_fraction > 0 && go.fruit_set.top_fraction <= 1))
       return std::fprintf(stderr, "pomona growth: --top-fraction must be in (0, 1], got '%s'\n", tf.c_str()), kExitUsage;
+  }
+  auto report = [&](const GrowthReport& rep, const std::string& method) {
+    if (args.has("--csv")) {
+      auto st = WriteGrowthCsv(args.get("--csv"), rep);
+      if (!st.ok()) return std::fprintf(stderr, "pomona growth: %s\n", st.error().c_str()), kExitError;
+    }
+    if (args.has("--plot")) {
+      auto st = WriteGrowthPlot(args.get("--plot"), rep);
+      if (!st.ok()) return std::fprintf(stderr, "pomona growth: %s\n", st.error().c_str()), kExitError;
+    }
+    if (args.has("--json")) {
+      std::printf("%s\n", GrowthJson(rep, method, go).dump(2).c_str());
+      return kExitOk;
+    }
+    for (const auto& n : rep.notes) std::fprintf(stderr, "note: %s\n", n.c_str());
+    std::fputs(GrowthSummary(rep).c_str(), stdout);
+    return kExitOk;
+  };
+  if (from_store) {
+    if (!std::filesystem::exists(args.get("--store")))
+      return std::fprintf(stderr, "pomona growth: %s: no such season store\n", args.get("--store").c_str()), kExitError;
+    auto store = SeasonStore::Open(args.get("--store"));
+    if (!store.ok()) return std::fprintf(stderr, "pomona growth: %s\n", store.error().c_str()), kExitError;
+    auto season = ReadSeason(**store);
+    if (!season.ok()) return std::fprintf(stderr, "pomona growth: %s\n", season.error().c_str()), kExitError;
+    const std::vector<const Labels*> none(season->captures.size(), nullptr);
+    auto rep = GrowthFromTracks(season->captures, none, season->clusters, season->tracks, go);
+    if (!rep.ok()) return std::fprintf(stderr, "pomona growth: %s\n", rep.error().c_str()), kExitError;
+    return report(*rep, "season store");
   }
   const auto batch_opt = args.integer("--batch", 4, 1);
   if (!batch_opt.ok()) return std::fprintf(stderr, "pomona growth: %s\n", batch_opt.error().c_str()), kExitUsage;
@@ -120,21 +161,7 @@ int Growth(const std::vector<std::string>& argv) {
   auto rep = AnalyseGrowth(gc, labels, **method, go);
   if (!rep.ok()) return std::fprintf(stderr, "pomona growth: %s\n", rep.error().c_str()), kExitError;
 
-  if (args.has("--csv")) {
-    auto st = WriteGrowthCsv(args.get("--csv"), *rep);
-    if (!st.ok()) return std::fprintf(stderr, "pomona growth: %s\n", st.error().c_str()), kExitError;
-  }
-  if (args.has("--plot")) {
-    auto st = WriteGrowthPlot(args.get("--plot"), *rep);
-    if (!st.ok()) return std::fprintf(stderr, "pomona growth: %s\n", st.error().c_str()), kExitError;
-  }
-  if (args.has("--json")) {
-    std::printf("%s\n", GrowthJson(*rep, (*method)->name(), go).dump(2).c_str());
-    return kExitOk;
-  }
-  for (const auto& n : rep->notes) std::fprintf(stderr, "note: %s\n", n.c_str());
-  std::fputs(GrowthSummary(*rep).c_str(), stdout);
-  return kExitOk;
+  return report(*rep, (*method)->name());
 }
 
 }  // namespace
