@@ -55,30 +55,38 @@ void GridCount(const float* p, uint32_t n, float r2, float inv, uint32_t need, u
     next[i] = head[slot];
     head[slot] = i;
   }
-  for (uint32_t i = 0; i < n; ++i) {
-    const float qx = p[4 * i], qy = p[4 * i + 1], qz = p[4 * i + 2];
-    uint32_t c = 0;
-    for (int o = 0; o < 27 && c < need; ++o) {
+  // Cell by cell, so that a cell's 27 neighbour lookups serve all of its points.
+  for (uint32_t h = 0; h < tsize; ++h) {
+    if (rep[h] == kNone) continue;
+    const Cell& cc = cell[rep[h]];
+    uint32_t nb[27];
+    for (int o = 0; o < 27; ++o) {
       const int oo = (o + 13) % 27;  // own cell first
-      const int d[3] = {oo % 3 - 1, (oo / 3) % 3 - 1, oo / 9 - 1};
-      float g2 = 0;
-      for (int a = 0; a < 3; ++a) {
-        const float g = d[a] < 0 ? frac[i][a] : d[a] > 0 ? 1.f - frac[i][a] : 0.f;
-        g2 += g * g;
-      }
-      if (g2 > 1.f) continue;  // the cell's box lies beyond the radius (the shader's rule)
-      const Cell nc{cell[i][0] + d[0], cell[i][1] + d[1], cell[i][2] + d[2]};
-      const uint32_t slot = find(nc, false, i);
-      if (slot == kNone) continue;
-      for (uint32_t j = head[slot]; j != kNone && c < need; j = next[j]) {
-        const float dx = qx - p[4 * j], dy = qy - p[4 * j + 1], dz = qz - p[4 * j + 2];
-        float d2 = dx * dx;
-        d2 = d2 + dy * dy;
-        d2 = d2 + dz * dz;
-        c += d2 <= r2;
-      }
+      nb[o] = find({cc[0] + oo % 3 - 1, cc[1] + (oo / 3) % 3 - 1, cc[2] + oo / 9 - 1}, false, 0);
     }
-    keep[i] = c >= need;
+    for (uint32_t i = head[h]; i != kNone; i = next[i]) {
+      const float qx = p[4 * i], qy = p[4 * i + 1], qz = p[4 * i + 2];
+      uint32_t c = 0;
+      for (int o = 0; o < 27 && c < need; ++o) {
+        if (nb[o] == kNone) continue;
+        const int oo = (o + 13) % 27;
+        const int d[3] = {oo % 3 - 1, (oo / 3) % 3 - 1, oo / 9 - 1};
+        float g2 = 0;
+        for (int a = 0; a < 3; ++a) {
+          const float g = d[a] < 0 ? frac[i][a] : d[a] > 0 ? 1.f - frac[i][a] : 0.f;
+          g2 += g * g;
+        }
+        if (g2 > 1.f) continue;  // the cell's box lies beyond the radius (the shader's rule)
+        for (uint32_t j = head[nb[o]]; j != kNone && c < need; j = next[j]) {
+          const float dx = qx - p[4 * j], dy = qy - p[4 * j + 1], dz = qz - p[4 * j + 2];
+          float d2 = dx * dx;
+          d2 = d2 + dy * dy;
+          d2 = d2 + dz * dz;
+          c += d2 <= r2;
+        }
+      }
+      keep[i] = c >= need;
+    }
   }
 }
 
