@@ -1,0 +1,96 @@
+// The shape encoder alone (voxelisation + sparse convolutions + mean) on real extracted fruitlet
+// clouds, with the shipped model's encoder, on both backends beside PyTorch CPU
+// (tools/train/model.py encode_shapes on tools/train/sparse.py) on the same clouds and the same
+// threads. Set POMONA_BENCH_CLOUDS to a dataset whose clouds are extracted (DATASET/clouds/*.ply,
+// e.g. `pomona synth` + `pomona extract-dataset`); skipped without it.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+#include <unistd.h>
+
+#include "bench/bench_util.h"
+#include "pipeline/assoc/cluster.h"
+#include "pipeline/matcher/matcher.h"
+
+namespace pomona::bench {
+namespace {
+
+constexpr size_t kClouds = 512;
+
+const std::vector<Cloud>& BenchClouds() {
+  static std::vector<Cloud> clouds = [] {
+    std::vector<Cloud> out;
+    const char* d = std::getenv("POMONA_BENCH_CLOUDS");
+    if (!d) return out;
+    std::vector<std::string> files;
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(d) / "clouds"))
+      if (e.path().extension() == ".ply") files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      auto cc = LoadClusterCloud(f);
+      if (!cc.ok()) continue;
+      for (const auto& fr : cc->fruitlets) {
+        if (fr.points.size() < 8 || out.size() >= kClouds) continue;
+        Cloud c;
+        for (const auto& p : fr.points) c.push_back({p.x(), p.y(), p.z()});
+        out.push_back(std::move(c));
+      }
+    }
+    return out;
+  }();
+  return clouds;
+}
+
+std::string Model() { return std::string(POMONA_SOURCE_DIR) + "/models/pomona_assoc.safetensors"; }
+
+void BM_encoder(benchmark::State& state, ContextFn make_ctx) {
+  const auto& clouds = BenchClouds();
+  if (clouds.empty()) return state.SkipWithError("set POMONA_BENCH_CLOUDS to a dataset with extracted clouds");
+  auto ctx = make_ctx();
+  auto m = Matcher::Load(ctx, Model());
+  if (!m.ok()) return state.SkipWithError(m.error().c_str());
+  (*m)->ShapeDescriptors(clouds).value();  // warm-up: buffers sized once
+  for (auto _ : state) benchmark::DoNotOptimize((*m)->ShapeDescriptors(clouds).value().data());
+  state.counters["descriptors/s"] = benchmark::Counter(double(clouds.size()), benchmark::Counter::kIsIterationInvariantRate);
+  LabelBackend(state, *ctx);
+}
+BENCHMARK_CAPTURE(BM_encoder, vulkan, &BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK_CAPTURE(BM_encoder, native, &NativeBenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+
+// PyTorch CPU on the same clouds (bench/encoder_torch_bench.py), the native backend's threads.
+void BM_encoder_torch(benchmark::State& state) {
+  const auto& clouds = BenchClouds();
+  if (clouds.empty()) return state.SkipWithError("set POMONA_BENCH_CLOUDS to a dataset with extracted clouds");
+  const std::string f = "/tmp/pomona_encoder_bench_" + std::to_string(::getpid()) + ".bin";
+  {
+    std::ofstream o(f, std::ios::binary);
+    const int32_t n = int32_t(clouds.size());
+    o.write(reinterpret_cast<const char*>(&n), 4);
+    for (const auto& c : clouds) {
+      const int32_t k = int32_t(c.size());
+      o.write(reinterpret_cast<const char*>(&k), 4);
+      o.write(reinterpret_cast<const char*>(c.data()), c.size() * 12);
+    }
+  }
+  double dps = 0;
+  for (auto _ : state) {
+    const std::string cmd = "/usr/bin/python3 " + std::string(POMONA_SOURCE_DIR) + "/bench/encoder_torch_bench.py " +
+                            Model() + " " + f + " " + std::to_string(NativeBenchThreads()) + " 3";
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p || std::fscanf(p, "descriptors_per_s %lf", &dps) != 1) dps = 0;
+    if (p) pclose(p);
+  }
+  std::remove(f.c_str());
+  if (dps <= 0) return state.SkipWithError("PyTorch peer failed (python3-torch?)");
+  state.counters["descriptors/s"] = dps;
+  state.counters["threads"] = NativeBenchThreads();
+}
+BENCHMARK(BM_encoder_torch)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+
+}  // namespace
+}  // namespace pomona::bench
