@@ -34,8 +34,23 @@ struct Coord {
 };
 static_assert(sizeof(Coord) == 16);
 
-// The shaders' hash (shaders/include/sparse.glsl), for host-side tables and tests.
-uint32_t HashCoord(const Coord& c);
+// The shaders' hash (shaders/include/sparse.glsl), for host-side tables and tests; inline, as
+// the native kernel maps call it 27 times per voxel.
+inline uint32_t HashCoord(const Coord& c) {
+  auto rotl = [](uint32_t v) { return (v << 13) | (v >> 19); };
+  uint32_t h = static_cast<uint32_t>(c.b) * 0x9E3779B1u;
+  h ^= static_cast<uint32_t>(c.x) * 0x85EBCA77u;
+  h = rotl(h);
+  h ^= static_cast<uint32_t>(c.y) * 0xC2B2AE3Du;
+  h = rotl(h);
+  h ^= static_cast<uint32_t>(c.z) * 0x27D4EB2Fu;
+  h ^= h >> 16;
+  h *= 0x85EBCA6Bu;
+  h ^= h >> 13;
+  h *= 0xC2B2AE35u;
+  h ^= h >> 16;
+  return h;
+}
 struct CoordHasher {
   size_t operator()(const Coord& c) const { return HashCoord(c); }
 };
