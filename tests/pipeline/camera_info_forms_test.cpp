@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <vector>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <random>
@@ -22,10 +23,21 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Folders of this test process, removed when it exits (each ctest case is one process).
+struct TempDirs {
+  std::vector<fs::path> dirs;
+  ~TempDirs() {
+    std::error_code ec;
+    for (const auto& d : dirs) fs::remove_all(d, ec);
+  }
+};
+
 std::string TempDir(const std::string& tag) {
+  static TempDirs made;
   fs::path p = fs::temp_directory_path() / ("pomona_caminfo_" + tag + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
+  made.dirs.push_back(p);
   return p.string();
 }
 
