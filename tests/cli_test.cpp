@@ -15,24 +15,12 @@
 #include <sstream>
 #include <string>
 
+#include "tests/cli_run.h"
+
 namespace pomona::test {
 namespace {
 
-struct Run {
-  int code;
-  std::string out;
-};
-
-Run Exec(const std::string& args) {
-  // From /tmp: the binary must not need the source tree.
-  const std::string cmd = std::string("cd /tmp && ") + POMONA_CLI + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  int status = pclose(p);
-  return {WEXITSTATUS(status), out};
-}
+CliRun Exec(const std::string& args) { return RunCli(args); }
 
 TEST(Cli, HelpAndVersion) {
   auto h = Exec("--help");

@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <vector>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <random>
@@ -16,6 +15,7 @@
 #include <tuple>
 
 #include "pipeline/capture/capture.h"
+#include "tests/cli_run.h"
 #include "tests/harness.h"
 
 namespace pomona::test {
@@ -23,25 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Folders of this test process, removed when it exits (each ctest case is one process).
-struct TempDirs {
-  std::vector<fs::path> dirs;
-  ~TempDirs() {
-    std::error_code ec;
-    for (const auto& d : dirs) fs::remove_all(d, ec);
-  }
-};
-
-std::string TempDir(const std::string& tag) {
-  static TempDirs made;
-  fs::path p = fs::temp_directory_path() / ("pomona_caminfo_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  made.dirs.push_back(p);
-  return p.string();
-}
-
-void WriteText(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+std::string TempDir(const std::string& tag) { return test::TempDir("pomona_caminfo_", tag); }
 
 // One line, naming the file.
 void ExpectOneLineError(const Result<CameraInfo>& r, const std::string& file, const std::string& want) {

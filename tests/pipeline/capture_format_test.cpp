@@ -8,7 +8,6 @@
 #include <algorithm>
 
 #include <filesystem>
-#include <vector>
 #include <fstream>
 #include <opencv2/imgproc.hpp>
 
@@ -17,6 +16,7 @@
 #include "pipeline/capture/pfm.h"
 #include "pipeline/capture/ply.h"
 #include "pipeline/capture/rle.h"
+#include "tests/cli_run.h"
 #include "tests/harness.h"
 
 namespace fs = std::filesystem;
@@ -24,25 +24,8 @@ using namespace pomona;
 
 namespace {
 
-// Folders of this test process, removed when it exits (each ctest case is one process).
-struct TempDirs {
-  std::vector<fs::path> dirs;
-  ~TempDirs() {
-    std::error_code ec;
-    for (const auto& d : dirs) fs::remove_all(d, ec);
-  }
-};
-
-std::string TempDir(const std::string& tag) {
-  static TempDirs made;
-  fs::path p = fs::temp_directory_path() / ("pomona_capture_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  made.dirs.push_back(p);
-  return p.string();
-}
-
-void WriteText(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+using pomona::test::WriteText;
+std::string TempDir(const std::string& tag) { return pomona::test::TempDir("pomona_capture_", tag); }
 
 Capture SmallCapture() {
   Capture c;

@@ -21,27 +21,15 @@
 #include <string>
 #include <vector>
 
+#include "tests/cli_run.h"
+
 namespace pomona::test {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int code;
-  std::string err;
-};
-
 // stderr only (stdout to /dev/null), on the native backend: bad input is the same on both.
-CliRun Exec(const std::string& args) {
-  const std::string cmd = std::string("cd /tmp && POMONA_DEVICE=cpu-native ") + POMONA_CLI + " " + args +
-                          " 2>&1 >/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WEXITSTATUS(status), out};
-}
+CliRun Exec(const std::string& args) { return RunCli(args, "2>&1 >/dev/null", "POMONA_DEVICE=cpu-native"); }
 
 std::string Read(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
@@ -49,7 +37,7 @@ std::string Read(const fs::path& p) {
   s << f.rdbuf();
   return s.str();
 }
-void Write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+void Write(const fs::path& p, const std::string& text) { WriteText(p.string(), text); }
 
 // The last line of stderr (progress lines may come before it) and how many error lines there are.
 std::string LastLine(const std::string& err) {
@@ -66,7 +54,7 @@ class CliBadInput : public ::testing::Test {
     fs::remove_all(root_);
     fs::create_directories(root_);
     const auto r = Exec("synth --out " + (root_ / "D").string() + " --clusters 1 --seed 5");
-    ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_EQ(r.code, 0) << r.out;
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
 
@@ -235,11 +223,11 @@ TEST_F(CliBadInput, EveryCommandRefusesBadInputInOneLineAndLeavesNothing) {
                                       "{C}", (d / cap).string()),
                               "{O}", out.string());
     const CliRun r = Exec(cmd);
-    EXPECT_EQ(r.code, 1) << cmd << "\n" << r.err;
-    const std::string line = LastLine(r.err);
-    EXPECT_NE(line.find(target.filename().string()), std::string::npos) << "the error names the file: " << r.err;
-    EXPECT_EQ(line.find("pomona "), 0u) << r.err;
-    EXPECT_EQ(r.err.find("terminate"), std::string::npos) << r.err;
+    EXPECT_EQ(r.code, 1) << cmd << "\n" << r.out;
+    const std::string line = LastLine(r.out);
+    EXPECT_NE(line.find(target.filename().string()), std::string::npos) << "the error names the file: " << r.out;
+    EXPECT_EQ(line.find("pomona "), 0u) << r.out;
+    EXPECT_EQ(r.out.find("terminate"), std::string::npos) << r.out;
     if (!c.output.empty()) {
       EXPECT_FALSE(fs::exists(out)) << out << " left behind";
       for (const auto& e : fs::directory_iterator(out.parent_path()))
@@ -257,7 +245,7 @@ TEST_F(CliBadInput, OddButLegalInputWorks) {
   Write(d / cap / "masks.json", "[]");
   fs::remove(d / cap / "labels.json");
   auto r = Exec("extract " + (d / cap).string() + " --out " + (d / "none.ply").string());
-  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(fs::exists(d / "none.ply"));
   // disparity with NaN and Inf pixels among valid ones
   const fs::path d2 = Fresh("legal_nan", false);
@@ -271,7 +259,7 @@ TEST_F(CliBadInput, OddButLegalInputWorks) {
   }
   Write(pfm, s);
   r = Exec("extract " + (d2 / cap).string() + " --out " + (d2 / "nan.ply").string());
-  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(fs::exists(d2 / "nan.ply"));
 }
 

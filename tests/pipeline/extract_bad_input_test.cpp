@@ -8,6 +8,7 @@
 #include "pipeline/assoc/cluster.h"
 #include "pipeline/capture/capture.h"
 #include "pipeline/capture/pfm.h"
+#include "tests/cli_run.h"
 #include "tests/harness.h"
 
 namespace pomona::test {
@@ -15,19 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Out {
-  int code;
-  std::string text;
-};
-
-Out Cli(const std::string& args) {
-  const std::string log = (fs::temp_directory_path() / ("pomona_extract_bad_" + std::to_string(getpid()) + ".log")).string();
-  const int st = std::system((std::string(POMONA_CLI) + " " + args + " > " + log + " 2>&1").c_str());
-  std::ifstream f(log);
-  std::stringstream s;
-  s << f.rdbuf();
-  return {WEXITSTATUS(st), s.str()};
-}
+CliRun Cli(const std::string& args) { return RunCli(args); }
 
 class ExtractBadInput : public ::testing::Test {
  protected:
@@ -58,8 +47,8 @@ TEST_F(ExtractBadInput, DisparityOfTheWrongSize) {
   ASSERT_TRUE(WritePfm(c + "/disparity.pfm", cv::Mat1f(10, 10, 50.f)).ok());
   auto r = Cli("extract " + c + " --out " + root_ + "/x.ply");
   EXPECT_NE(r.code, 0);
-  EXPECT_NE(r.text.find("disparity.pfm"), std::string::npos) << r.text;
-  EXPECT_EQ(std::count(r.text.begin(), r.text.end(), '\n'), 1) << r.text;
+  EXPECT_NE(r.out.find("disparity.pfm"), std::string::npos) << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   EXPECT_FALSE(fs::exists(root_ + "/x.ply"));
 }
 
@@ -69,7 +58,7 @@ TEST_F(ExtractBadInput, AllInvalidDisparity) {
   ASSERT_TRUE(WritePfm(c + "/disparity.pfm", cv::Mat1f(cap.height(), cap.width(), 0.f)).ok());
   auto r = Cli("extract " + c + " --out " + root_ + "/y.ply");
   EXPECT_NE(r.code, 0);
-  EXPECT_NE(r.text.find("every pixel is invalid"), std::string::npos) << r.text;
+  EXPECT_NE(r.out.find("every pixel is invalid"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(root_ + "/y.ply"));
 }
 
