@@ -324,11 +324,11 @@ Result<StoredObservation> ReadObservation(const Stmt& q, bool with_points, const
 
 }  // namespace
 
-Result<std::vector<StoredObservation>> SeasonStore::Observations(int64_t capture, bool with_points) {
-  Stmt q(db_, (std::string("SELECT ") + kObsCols +
-               " FROM observations o LEFT JOIN fruitlets f ON f.id = o.fruitlet WHERE o.capture = ? ORDER BY o.mask")
-                  .c_str());
-  q.Bind(1, capture);
+// Observations joined with their fruitlets, `tail` the rest of the query (joins, WHERE on ?, ORDER).
+Result<std::vector<StoredObservation>> SeasonStore::QueryObservations(const std::string& tail, int64_t key,
+                                                                     bool with_points) {
+  Stmt q(db_, (std::string("SELECT ") + kObsCols + " FROM observations o " + tail).c_str());
+  q.Bind(1, key);
   std::vector<StoredObservation> out;
   int rc;
   while ((rc = q.Step()) == SQLITE_ROW) {
@@ -339,20 +339,16 @@ Result<std::vector<StoredObservation>> SeasonStore::Observations(int64_t capture
   return out;
 }
 
+Result<std::vector<StoredObservation>> SeasonStore::Observations(int64_t capture, bool with_points) {
+  return QueryObservations("LEFT JOIN fruitlets f ON f.id = o.fruitlet WHERE o.capture = ? ORDER BY o.mask", capture,
+                           with_points);
+}
+
 Result<std::vector<StoredObservation>> SeasonStore::FruitletObservations(int64_t fruitlet, bool with_points) {
-  Stmt q(db_, (std::string("SELECT ") + kObsCols +
-               " FROM observations o JOIN fruitlets f ON f.id = o.fruitlet JOIN captures c ON c.id = o.capture"
-               " WHERE o.fruitlet = ? ORDER BY c.date, c.id")
-                  .c_str());
-  q.Bind(1, fruitlet);
-  std::vector<StoredObservation> out;
-  int rc;
-  while ((rc = q.Step()) == SQLITE_ROW) {
-    POMONA_ASSIGN(auto o, ReadObservation(q, with_points, path_));
-    out.push_back(std::move(o));
-  }
-  if (rc != SQLITE_DONE) return Fail(Error("reading observations"));
-  return out;
+  return QueryObservations(
+      "JOIN fruitlets f ON f.id = o.fruitlet JOIN captures c ON c.id = o.capture WHERE o.fruitlet = ? "
+      "ORDER BY c.date, c.id",
+      fruitlet, with_points);
 }
 
 Result<std::string> SeasonStore::Dump() {

@@ -130,6 +130,7 @@ class SeasonStore {
   SeasonStore() = default;
   Status Exec(const std::string& sql);
   std::string Error(const std::string& what) const;
+  Result<std::vector<StoredObservation>> QueryObservations(const std::string& tail, int64_t key, bool with_points);
   sqlite3* db_ = nullptr;
   std::string path_;
 };
