@@ -33,4 +33,9 @@ class ThreadPool {
   bool stop_ = false;
 };
 
+// fn(i) for every i in [0, n), items taken in turn by up to one thread per core (the caller
+// included), started for this call: for the host stages of a batch of captures (decoding,
+// semi-global matching, AprilTag), which must not wait behind the native backend's pool.
+void ForEachOnCores(size_t n, const std::function<void(size_t)>& fn);
+
 }  // namespace pomona

@@ -1,13 +1,12 @@
 #include "pipeline/clouds/capture_clouds.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <chrono>
 #include <string>
-#include <thread>
 
 #include "pipeline/apriltag.h"
+#include "runtime/thread_pool.h"
 
 namespace pomona {
 namespace {
@@ -164,15 +163,7 @@ Result<std::vector<CaptureClouds>> CaptureExtractor::Run(const std::vector<const
     if (c->IsScan()) return Fail(c->name + ": a scan capture has clouds already, nothing to extract");
   // Host stages of every capture on all cores; the device stages after, in capture order.
   std::vector<std::optional<Result<HostStage>>> host(n);
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t i; (i = next++) < n;) host[i].emplace(RunHostStage(*captures[i], opt, opt.detect_tag));
-  };
-  const size_t workers = std::min<size_t>(n, std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (size_t t = 1; t < workers; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+  ForEachOnCores(n, [&](size_t i) { host[i].emplace(RunHostStage(*captures[i], opt, opt.detect_tag)); });
 
   std::vector<CaptureClouds> out(n);
   std::vector<ExtractImage> images;

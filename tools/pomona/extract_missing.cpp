@@ -1,15 +1,14 @@
 #include "tools/pomona/extract_missing.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
-#include <thread>
 
 #include "pipeline/assoc/dataset_clouds.h"
 #include "pipeline/clouds/cloud_ply.h"
+#include "runtime/thread_pool.h"
 #include "tools/pomona/progress.h"
 
 namespace pomona::cli {
@@ -57,15 +56,7 @@ std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& tod
     // Image decoding is a host stage too: the batch's captures load on every core.
     const size_t nb = std::min(todo.size(), b0 + batch) - b0;
     std::vector<std::optional<Result<Capture>>> loaded(nb);
-    std::atomic<size_t> next{0};
-    auto load = [&] {
-      for (size_t i; (i = next++) < nb;) loaded[i].emplace(ds.LoadCapture(todo[b0 + i]));
-    };
-    std::vector<std::thread> threads;
-    for (size_t t = 1; t < std::min<size_t>(nb, std::max(1u, std::thread::hardware_concurrency())); ++t)
-      threads.emplace_back(load);
-    load();
-    for (auto& t : threads) t.join();
+    ForEachOnCores(nb, [&](size_t i) { loaded[i].emplace(ds.LoadCapture(todo[b0 + i])); });
     std::vector<Capture> caps;
     for (auto& c : loaded) {
       if (!c->ok()) return c->error();
