@@ -21,12 +21,12 @@ double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 // reaches left by the largest disparity in it, where the right view's pixels lie.
 // Returns the region; `need` gets the masks' grown boxes inside it (the leftward reach only
 // carries right-view pixels, so its left-view pixels are set invalid and cost nothing).
-cv::Rect RefineRegion(const std::vector<cv::Rect>& boxes, const cv::Mat1f& left, const cv::Mat1f* right,
+cv::Rect RefineRegion(const std::vector<cv::Rect>& boxes, const cv::Mat1f& left, bool has_right,
                       const RefineOptions& o, cv::Size size, cv::Rect* need) {
   const int margin = (o.bilateral ? o.bilateral_params.diameter / 2 : 0) + (o.discontinuity ? 3 : 0) + 1;
   cv::Rect r = MaskRegion(boxes, margin, size);
   *need = r;
-  if (r.area() == 0 || !right || !o.lr_check) return r;
+  if (r.area() == 0 || !has_right || !o.lr_check) return r;
   float dmax = 0;
   const cv::Mat1f sub = left(r);
   for (int y = 0; y < sub.rows; ++y)
@@ -44,6 +44,7 @@ struct HostStage {
   cv::Rect roi;     // the matcher's region (masks' boxes + roi_margin)
   cv::Rect refine;  // the refinement's region (see RefineRegion)
   cv::Rect need;    // the part of it whose disparities the filters read (the rest is 0)
+  std::vector<std::vector<uint32_t>> pixels;  // per mask, its pixels as y * width + x
   bool computed = false;
   std::optional<int> tag_id;
   double stereo_ms = 0, tag_ms = 0;
@@ -60,7 +61,12 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
   }
   HostStage hs;
   std::vector<cv::Rect> boxes;
-  for (const auto& m : c.masks) boxes.push_back(m.bbox);
+  for (const auto& m : c.masks) {
+    boxes.push_back(m.bbox);
+    std::vector<uint32_t> px;
+    for (const auto& p : m.Pixels()) px.push_back(uint32_t(p.y) * w + uint32_t(p.x));
+    hs.pixels.push_back(std::move(px));
+  }
   hs.roi = MaskRegion(boxes, opt.roi_margin, {w, h});
   const auto t_stereo = Clock::now();
   if (!c.disparity.empty()) {
@@ -75,11 +81,9 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
     } else {
       DisparityBand band = BandFromRig(c.camera->f(), c.camera->baseline(), opt.z_near, opt.z_far);
       if (opt.narrow_band) {
-        std::vector<cv::Point> px;
-        for (const auto& m : c.masks) {
-          const auto all = m.Pixels();
-          for (size_t k = 0; k < all.size(); k += 4) px.push_back(all[k]);
-        }
+        std::vector<cv::Point> px;  // every 4th mask pixel is plenty for percentiles
+        for (const auto& mp : hs.pixels)
+          for (size_t k = 0; k < mp.size(); k += 4) px.emplace_back(int(mp[k] % w), int(mp[k] / w));
         band = NarrowBand(c.left, c.right, hs.roi, band, px, opt.sgbm);
       }
       POMONA_ASSIGN(hs.left, SgbmDisparity(c.left, c.right, hs.roi, band, opt.sgbm));
@@ -90,7 +94,7 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
     }
   }
   hs.stereo_ms = MsSince(t_stereo);
-  hs.refine = RefineRegion(boxes, hs.left, hs.right.empty() ? nullptr : &hs.right, opt.refine, {w, h}, &hs.need);
+  hs.refine = RefineRegion(boxes, hs.left, !hs.right.empty(), opt.refine, {w, h}, &hs.need);
   if (hs.roi.area() > 0 || !hs.computed) {
     int valid = 0;
     for (int y = 0; y < hs.left.rows && !valid; ++y) {
@@ -184,14 +188,11 @@ Result<std::vector<CaptureClouds>> CaptureExtractor::Run(const std::vector<const
     ExtractImage im;
     im.camera = {c.camera->f(), c.camera->P[5], c.camera->cx(), c.camera->cy(), c.camera->baseline(), 0.0};
     im.disparity = out[i].disparity;
-    const int w = c.width();
     for (const auto& m : c.masks) {
       out[i].detections.push_back(m.id);
       im.mask_ids.push_back(m.id);
-      std::vector<uint32_t> px;
-      for (const auto& p : m.Pixels()) px.push_back(uint32_t(p.y) * w + uint32_t(p.x));
-      im.pixels.push_back(std::move(px));
     }
+    im.pixels = std::move(hs.pixels);
     images.push_back(std::move(im));
   }
   const auto t_clouds = Clock::now();
