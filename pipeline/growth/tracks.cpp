@@ -22,6 +22,12 @@ const char* ToString(TagSource s) {
   return s == TagSource::kDetected ? "detected" : s == TagSource::kCaptureJson ? "capture.json" : "cluster_id";
 }
 
+ClusterTag ClusterTagOf(int detected, std::optional<int> json_tag_id) {
+  if (detected >= 0) return {detected, TagSource::kDetected};
+  if (json_tag_id) return {*json_tag_id, TagSource::kCaptureJson};
+  return {-1, TagSource::kClusterId};
+}
+
 Result<std::vector<ClusterSeries>> GroupClusters(const std::vector<GrowthCapture>& caps, std::vector<std::string>* notes) {
   // Key: (0, tag) for a tag, (1, cluster_id) without one.
   std::map<std::pair<int, std::string>, ClusterSeries> groups;
@@ -30,14 +36,10 @@ Result<std::vector<ClusterSeries>> GroupClusters(const std::vector<GrowthCapture
     const GrowthCapture& c = caps[i];
     if (!IsValidDate(c.date)) return Fail(c.name + "/capture.json: bad date '" + c.date + "'");
     if (!c.cloud) return Fail(c.name + ": no fruitlet clouds");
-    int tag = c.cloud->tag_id;
-    TagSource src = TagSource::kDetected;
-    if (tag < 0 && c.json_tag_id) {
-      tag = *c.json_tag_id;
-      src = TagSource::kCaptureJson;
+    const auto [tag, src] = ClusterTagOf(c.cloud->tag_id, c.json_tag_id);
+    if (src == TagSource::kCaptureJson) {
       if (notes) notes->push_back(c.name + ": no AprilTag detected; using capture.json tag_id " + std::to_string(tag));
-    } else if (tag < 0) {
-      src = TagSource::kClusterId;
+    } else if (src == TagSource::kClusterId) {
       if (notes) notes->push_back(c.name + ": no AprilTag detected and no tag_id in capture.json; grouped by cluster_id '" +
                                   c.cluster_id + "'");
     } else if (c.json_tag_id && *c.json_tag_id != tag && notes) {

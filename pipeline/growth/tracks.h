@@ -35,6 +35,14 @@ struct GrowthCapture {
 enum class TagSource { kDetected, kCaptureJson, kClusterId };
 const char* ToString(TagSource s);  // detected | capture.json | cluster_id
 
+// The tag that names a capture's cluster: the detected one, else capture.json's tag_id, else
+// none (-1: the capture goes by its cluster_id), with where it came from.
+struct ClusterTag {
+  int tag = -1;
+  TagSource source = TagSource::kDetected;
+};
+ClusterTag ClusterTagOf(int detected, std::optional<int> json_tag_id);
+
 struct ClusterSeries {
   std::string cluster;                      // cluster_id of its first capture
   int tag_id = -1;                          // -1: no tag (grouped by cluster_id)

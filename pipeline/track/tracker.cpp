@@ -116,14 +116,7 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
   POMONA_ASSIGN(auto have, store_->FindCapture(info.name));
   if (have) return Existing(*have);
 
-  int tag = cloud.tag_id;
-  TagSource source = TagSource::kDetected;
-  if (tag < 0 && info.json_tag_id) {
-    tag = *info.json_tag_id;
-    source = TagSource::kCaptureJson;
-  } else if (tag < 0) {
-    source = TagSource::kClusterId;
-  }
+  const auto [tag, source] = ClusterTagOf(cloud.tag_id, info.json_tag_id);
   const std::string key = SeasonStore::ClusterKey(tag, info.cluster_id);
   POMONA_ASSIGN(auto cluster, store_->FindCluster(key));
   std::vector<StoredCapture> recent;
