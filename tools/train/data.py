@@ -257,14 +257,67 @@ MATCHER_AUG = {
     "min_points": 30,
     "drop_fruitlet_p": 0.4, "flip_p": 0.5, "swap_p": 0.5,
     "z_rot_deg": 0.0,            # extra whole-image rotation about z (the laser scans' test rotation)
+    "growth": 0.0,               # one image's fruitlets all grown by U(1, 1 + growth) about their centroids
+    "merge_p": 0.0,              # per image: two neighbouring clouds become one (the larger's identity)
+    "split_p": 0.0,              # per image: one cloud becomes two halves (one keeps the identity)
 }
 
 
-def augment_image(rng, clouds, flip, aug=MATCHER_AUG):
+def merge_split_clouds(caps, names, min_points=30):
+    """The extra clouds the merge / split augmentation uses, {(capture, key): points}: each
+    cloud merged with its nearest neighbour (key ("merge", mask, other)) and each cloud of at
+    least 2 * min_points points cut in two across its longest axis (keys ("split", mask, 0|1)),
+    as organs (or fruitlets in touching masks) merge and split from one day to the next."""
+    out = {}
+    for n in names:
+        fr = caps[n].fruitlets
+        cen = np.array([f.points.mean(0) for f in fr]) if fr else np.zeros((0, 3))
+        for i, f in enumerate(fr):
+            if len(fr) > 1:
+                d = np.linalg.norm(cen - cen[i], axis=1)
+                d[i] = np.inf
+                j = int(np.argmin(d))
+                out[(n, ("merge", f.mask_id, fr[j].mask_id))] = np.concatenate([f.points, fr[j].points])
+            if len(f.points) >= 2 * min_points:
+                x = f.points - cen[i]
+                axis = np.linalg.svd(x, full_matrices=False)[2][0]
+                side = x @ axis >= 0
+                if min(side.sum(), (~side).sum()) >= min_points:
+                    out[(n, ("split", f.mask_id, 0))] = f.points[side]
+                    out[(n, ("split", f.mask_id, 1))] = f.points[~side]
+    return out
+
+
+def merge_split(rng, name, fruitlets, extra, merge_of, aug):
+    """One image's clouds with, at aug's rates, a cloud merged with its nearest neighbour (the
+    merged cloud keeps the larger's identity) or cut in two (the larger half keeps it).
+    merge_of: {(capture, mask): its key in extra for the merge}."""
+    fr = list(fruitlets)
+    if len(fr) > 2 and rng.random() < aug.get("merge_p", 0.0):
+        i = int(rng.integers(len(fr)))
+        key = merge_of.get((name, fr[i].mask_id))
+        j = next((t for t, f in enumerate(fr) if key and f.mask_id == key[1][2]), None)
+        if j is not None:
+            big = fr[i] if len(fr[i].points) >= len(fr[j].points) else fr[j]
+            merged = Fruitlet(key[1], extra[key], big.fruitlet_id)
+            fr = [f for t, f in enumerate(fr) if t not in (i, j)] + [merged]
+    if rng.random() < aug.get("split_p", 0.0) and fr:
+        i = int(rng.integers(len(fr)))
+        halves = [(name, ("split", fr[i].mask_id, h)) for h in (0, 1)]
+        if isinstance(fr[i].mask_id, int) and halves[0] in extra:
+            a, b = extra[halves[0]], extra[halves[1]]
+            keep = 0 if len(a) >= len(b) else 1
+            parts = [Fruitlet(halves[h][1], extra[halves[h]], fr[i].fruitlet_id if h == keep else None) for h in (0, 1)]
+            fr = fr[:i] + fr[i + 1:] + parts
+    return fr
+
+
+def augment_image(rng, clouds, flip, aug=MATCHER_AUG, grow=1.0):
     """Matcher augmentation of one image's fruitlet clouds (metres, per-image centred frame).
     Cluster: scale +-10 %, rotation <= 10 deg about the image origin; each fruitlet: rotation
     <= 10 deg and scale +-10 % about its centroid, Gaussian shift, point drop, Gaussian jitter;
-    flip negates x (decided per pair so both images flip together)."""
+    flip negates x (decided per pair so both images flip together); grow scales every fruitlet
+    about its centroid (the growth between two capture days, drawn per pair)."""
     R = random_rotation(rng, aug["cluster_rot_deg"])
     if aug.get("z_rot_deg", 0.0) > 0:
         R = z_rotation(math.radians(rng.uniform(-aug["z_rot_deg"], aug["z_rot_deg"]))) @ R
@@ -279,7 +332,7 @@ def augment_image(rng, clouds, flip, aug=MATCHER_AUG):
         c = p.mean(0)
         Rf = random_rotation(rng, aug["fruit_rot_deg"])
         sf = 1.0 + rng.uniform(-aug["fruit_scale"], aug["fruit_scale"])
-        q = (p - c) @ Rf.T * sf + c + rng.normal(scale=aug["shift_m"], size=3)
+        q = (p - c) @ Rf.T * (sf * grow) + c + rng.normal(scale=aug["shift_m"], size=3)
         q = q + rng.normal(scale=aug["jitter_m"], size=q.shape)
         q = (q @ R.T) * sc
         if flip:
@@ -323,8 +376,11 @@ class PairBatcher:
     """Turns pairs into padded matcher inputs; training applies MATCHER_AUG and uses, for the
     shape part, one of the cached augmented descriptors of each fruitlet."""
 
-    def __init__(self, caps, pairs, max_tokens, pos_mode, aug=MATCHER_AUG):
+    def __init__(self, caps, pairs, max_tokens, pos_mode, aug=MATCHER_AUG, extra=None):
+        """extra: merge_split_clouds() of the training captures (when aug merges or splits)."""
         self.caps, self.pairs, self.T, self.pos_mode, self.aug = caps, pairs, max_tokens, pos_mode, aug
+        self.extra = extra or {}
+        self.merge_of = {(k[0], k[1][1]): k for k in self.extra if k[1][0] == "merge"}
 
     def sample(self, rng, pair, train):
         from model import position_corners
@@ -339,6 +395,10 @@ class PairBatcher:
             cb = [f.points for f in fb]
             flip = False
         else:
+            if self.extra:
+                fa = merge_split(rng, A.name, fa, self.extra, self.merge_of, self.aug)
+                fb = merge_split(rng, B.name, fb, self.extra, self.merge_of, self.aug)
+                ka, kb = [(A.name, f.mask_id) for f in fa], [(B.name, f.mask_id) for f in fb]
             if rng.random() < self.aug["swap_p"]:
                 fa, fb, ka, kb = fb, fa, kb, ka
             ia = rng.permutation(len(fa))[: self.T]
@@ -348,8 +408,11 @@ class PairBatcher:
             fa, ka = [fa[i] for i in ia], [ka[i] for i in ia]
             fb, kb = [fb[i] for i in ib], [kb[i] for i in ib]
             flip = rng.random() < self.aug["flip_p"]
-            ca = augment_image(rng, [f.points for f in fa], flip, self.aug)
-            cb = augment_image(rng, [f.points for f in fb], flip, self.aug)
+            grow = [1.0, 1.0]
+            if self.aug.get("growth", 0.0) > 0:  # more growth between the days than the pair has
+                grow[int(rng.integers(2))] = 1.0 + rng.uniform(0.0, self.aug["growth"])
+            ca = augment_image(rng, [f.points for f in fa], flip, self.aug, grow[0])
+            cb = augment_image(rng, [f.points for f in fb], flip, self.aug, grow[1])
         cor_a = [position_corners(c, self.pos_mode) for c in ca]
         cor_b = [position_corners(c, self.pos_mode) for c in cb]
         m0, m1 = gt_matches([f.fruitlet_id for f in fa], [f.fruitlet_id for f in fb])

@@ -20,6 +20,7 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import runtime_setup  # noqa: E402
+import resume  # noqa: E402
 import data  # noqa: E402
 import model as M  # noqa: E402
 
@@ -52,13 +53,25 @@ def val_loss(enc, dec, clouds, batch):
 
 
 def pretrain(data_root, out, steps=10 ** 9, minutes=15.0, batch=64, lr=1e-3, seed=0,
-             eval_every=50, n_val=128, log=print, threads=None):
+             eval_every=50, n_val=128, log=print, threads=None, init=None, clouds=None):
+    """init: a shape encoder to start from (a pretrain.py checkpoint or a .safetensors model /
+    encoder file), e.g. the fruitlet encoder fine-tuned on organ scans; the decoder starts
+    fresh unless init is a checkpoint that has one. With out, the state is saved at every
+    validation (resume.py): the same call after a kill goes on from there, and --minutes is
+    the budget of all the runs together. clouds: (train, val) lists of point arrays to use
+    instead of the data root's train / val fruitlets (data_root then only names them)."""
     runtime_setup.setup(threads)
+    settings = {"data": os.path.abspath(data_root), "batch": batch, "lr": lr, "seed": seed, "init": init}
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    caps, pairs = data.load_dataset(data_root)
-    train = fruitlet_clouds(caps, pairs, "train")
-    val = fruitlet_clouds(caps, pairs, "val")
+    if clouds is None:
+        caps, pairs = data.load_dataset(data_root)
+        train = fruitlet_clouds(caps, pairs, "train")
+        val = fruitlet_clouds(caps, pairs, "val")
+    else:
+        train, val = clouds
+        settings["clouds"] = (len(train), len(val))
+    st = resume.load(out, settings) if out else None
     if not val:
         val = train[: max(1, len(train) // 10)]
     val = [val[i] for i in np.random.default_rng(1).permutation(len(val))[:n_val]]
@@ -66,7 +79,18 @@ def pretrain(data_root, out, steps=10 ** 9, minutes=15.0, batch=64, lr=1e-3, see
     cfg = dict(M.DEFAULT_CONFIG)
     enc = M.ShapeEncoder(cfg["encoder_channels"])
     dec = M.ShapeDecoder(cfg["shape_dim"], cfg["decoder_channels"])
+    if init:
+        if init.endswith(".safetensors"):
+            import safetensors_io
+            sd = safetensors_io.load_model(init)[0]
+        else:
+            sd = torch.load(init)["state_dict"]
+        enc.load_state_dict({k[len("shape_encoder."):]: v for k, v in sd.items() if k.startswith("shape_encoder.")})
+        dsd = {k[len("shape_decoder."):]: v for k, v in sd.items() if k.startswith("shape_decoder.")}
+        if dsd:
+            dec.load_state_dict(dsd)
     opt = torch.optim.Adam(list(enc.parameters()) + list(dec.parameters()), lr=lr)
+    clock = resume.Clock(st["elapsed_s"] if st else 0.0)
     t0 = time.time()
     best = (math.inf, None)
     hist = []
@@ -75,8 +99,15 @@ def pretrain(data_root, out, steps=10 ** 9, minutes=15.0, batch=64, lr=1e-3, see
     pos = 0
     budget = minutes * 60.0
     step_times = []
+    if st:
+        enc.load_state_dict(st["enc"])
+        dec.load_state_dict(st["dec"])
+        opt.load_state_dict(st["opt"])
+        resume.set_rng_state(rng, st["rng"])
+        best, hist, step, order, pos, step_times = st["best"], st["hist"], st["step"], st["order"], st["pos"], st["step_times"]
+        log("pretrain: resuming at step %d (%.0f s of %.0f done)" % (step, clock.elapsed(), budget))
     while True:
-        frac = max(step / steps, (time.time() - t0) / budget)
+        frac = max(step / steps, clock.elapsed() / budget)
         if frac >= 1.0:
             break
         cur = lr * (0.1 ** min(3, int(4 * frac)))
@@ -104,6 +135,11 @@ def pretrain(data_root, out, steps=10 ** 9, minutes=15.0, batch=64, lr=1e-3, see
                 best = (vl, {k: v.detach().clone() for k, v in
                              list(("shape_encoder." + k, v) for k, v in enc.state_dict().items()) +
                              list(("shape_decoder." + k, v) for k, v in dec.state_dict().items())})
+            if out:
+                resume.save(out, {"settings": settings, "enc": enc.state_dict(), "dec": dec.state_dict(),
+                                  "opt": opt.state_dict(), "rng": resume.rng_state(rng), "best": best,
+                                  "hist": hist, "step": step, "order": order, "pos": pos,
+                                  "step_times": step_times, "elapsed_s": clock.elapsed()})
     vl = val_loss(enc, dec, val, batch)
     if vl < best[0] or best[1] is None:
         best = (vl, {k: v.detach().clone() for k, v in
@@ -111,12 +147,15 @@ def pretrain(data_root, out, steps=10 ** 9, minutes=15.0, batch=64, lr=1e-3, see
                      list(("shape_decoder." + k, v) for k, v in dec.state_dict().items())})
     ck = {"state_dict": best[1], "config": cfg, "val_loss": best[0], "steps": step,
           "train_loss": hist, "step_time_s": float(np.mean(step_times)) if step_times else None,
-          "batch": batch, "data": os.path.abspath(data_root)}
+          "batch": batch, "data": os.path.abspath(data_root), "init": init, "budget_minutes": minutes,
+          "wall_s": clock.elapsed()}
     if out:
         os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-        torch.save(ck, out)
+        torch.save(ck, out + ".tmp")
+        os.replace(out + ".tmp", out)
+        resume.finish(out)
     log("pretrain done: %d steps, best val %.4f, mean step %.2fs, %.0fs" % (
-        step, best[0], ck["step_time_s"] or 0, time.time() - t0))
+        step, best[0], ck["step_time_s"] or 0, clock.elapsed()))
     return ck
 
 
@@ -131,8 +170,12 @@ def main():
     ap.add_argument("--eval-every", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--init", default=None, help="start from this shape encoder (.pt checkpoint or .safetensors)")
     a = ap.parse_args()
-    pretrain(a.data, a.out, a.steps, a.minutes, a.batch, a.lr, a.seed, a.eval_every, threads=a.threads)
+    if os.path.exists(a.out) and not os.path.exists(resume.state_path(a.out)):
+        print("%s: already trained (delete it to train again)" % a.out)
+        return
+    pretrain(a.data, a.out, a.steps, a.minutes, a.batch, a.lr, a.seed, a.eval_every, threads=a.threads, init=a.init)
 
 
 if __name__ == "__main__":

@@ -266,6 +266,58 @@ class TrainingTest(unittest.TestCase):
             losses.append(float(loss))
         self.assertLess(losses[-1], losses[0] * 0.95, losses)
 
+    def test_merge_and_split_augmentation(self):
+        caps, pairs = data.load_dataset(self.root)
+        name = pairs[0]["a"]
+        fr = caps[name].fruitlets
+        extra = data.merge_split_clouds(caps, [name], min_points=5)
+        pb = data.PairBatcher(caps, pairs, 12, "median_z", dict(data.MATCHER_AUG, merge_p=1.0), extra)
+        rng = np.random.default_rng(0)
+        merged = data.merge_split(rng, name, fr, extra, pb.merge_of, dict(merge_p=1.0))
+        self.assertEqual(len(merged), len(fr) - 1)
+        m = merged[-1]
+        self.assertEqual(m.mask_id[0], "merge")
+        parts = [f for f in fr if f.mask_id in m.mask_id[1:]]
+        self.assertEqual(len(m.points), sum(len(f.points) for f in parts))
+        self.assertEqual(m.fruitlet_id, max(parts, key=lambda f: len(f.points)).fruitlet_id)
+        split = data.merge_split(rng, name, fr, extra, pb.merge_of, dict(split_p=1.0))
+        self.assertEqual(len(split), len(fr) + 1)
+        a, b = split[-2:]
+        whole = next(f for f in fr if f.mask_id == a.mask_id[1])
+        self.assertEqual(len(a.points) + len(b.points), len(whole.points))
+        self.assertEqual(sorted([a.fruitlet_id is None, b.fruitlet_id is None]), [False, True])
+
+    def test_matcher_training_resumes_after_a_kill(self):
+        """A run killed right after an epoch's save and then given again ends as an uninterrupted
+        run ends (same steps, same weights), counting two runs; its resume files are gone."""
+        kw = dict(ablation="no-pretrain", epochs=3, minutes=1e4, batch=4, variants=2, seed=5,
+                  log=lambda *a: None, threads=1, gap_power=1.0, aug=dict(data.MATCHER_AUG, growth=0.3),
+                  cfg_overrides=dict(dropout=0.0, d_model=64, n_heads=4, n_layers=2))
+        ref = TR.train(self.root, os.path.join(self.dir, "ref.pt"), **kw)
+        out = os.path.join(self.dir, "killed.pt")
+        real = TR.resume.save
+
+        def save_then_die(o, st):
+            real(o, st)
+            raise KeyboardInterrupt
+
+        TR.resume.save = save_then_die
+        try:
+            with self.assertRaises(KeyboardInterrupt):
+                TR.train(self.root, out, **kw)
+        finally:
+            TR.resume.save = real
+        self.assertTrue(os.path.exists(out + ".resume"))
+        got = TR.train(self.root, out, **kw)
+        self.assertFalse(os.path.exists(out + ".resume") or os.path.exists(out + ".shapes"))
+        self.assertEqual((got["steps"], got["epochs_run"], got["runs"]), (ref["steps"], ref["epochs_run"], 2))
+        for k, v in ref["state_dict"].items():
+            torch.testing.assert_close(got["state_dict"][k], v, msg=k)
+        with self.assertRaises(SystemExit):  # other settings: refused, not mixed into this run
+            TR.resume.save(out, {"settings": {"seed": 6}})
+            TR.train(self.root, out, **kw)
+        os.remove(TR.resume.state_path(out))
+
     def test_matcher_train_export_reload(self):
         torch.manual_seed(0)
         caps, pairs = data.load_dataset(self.root)

@@ -18,6 +18,7 @@ Ablations: no-shape (tokens = positional descriptor only), no-pos (tokens = Line
 no-pretrain (the shape encoder keeps its random initialisation; it is still frozen)."""
 import argparse
 import datetime
+import hashlib
 import json
 import math
 import os
@@ -29,6 +30,7 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import runtime_setup  # noqa: E402
+import resume  # noqa: E402
 import data  # noqa: E402
 import evaluate as E  # noqa: E402
 import model as M  # noqa: E402
@@ -49,10 +51,14 @@ def shape_variant(rng, pts, flip, max_deg=14.0):
     return q
 
 
-def build_shape_cache(net, caps, pairs, variants, rng, log):
-    """{(capture, mask): tensor [variants, 256]}; rows [0, V/2) unflipped, [V/2, V) flipped."""
+def build_shape_cache(net, caps, pairs, variants, rng, log, extra=None):
+    """{(capture, mask): tensor [variants, 256]}; rows [0, V/2) unflipped, [V/2, V) flipped.
+    extra: more clouds by key (data.merge_split_clouds), encoded the same way."""
     keys = sorted({(n, f.mask_id) for p in pairs for n in (p["a"], p["b"]) for f in caps[n].fruitlets})
     pts = {(n, f.mask_id): f.points for n in caps for f in caps[n].fruitlets}
+    if extra:
+        keys += sorted(extra, key=repr)
+        pts.update(extra)
     half = max(1, variants // 2)
     clouds = [shape_variant(rng, pts[k], v >= half) for k in keys for v in range(2 * half)]
     t0 = time.time()
@@ -65,24 +71,50 @@ def build_shape_cache(net, caps, pairs, variants, rng, log):
 
 
 def load_pretrained_encoder(net, pretrained):
-    """Loads the shape encoder of a pretrain.py checkpoint into net; -> the checkpoint."""
-    ck = torch.load(pretrained)
+    """Loads a shape encoder into net: from a pretrain.py checkpoint (.pt) or from an exported
+    model or shared encoder file (.safetensors; models/pomona_shape_encoder.safetensors is the
+    shipped one). -> a dict of what was loaded (the checkpoint's fields for a .pt)."""
+    if pretrained.endswith(".safetensors"):
+        import safetensors_io
+        tensors, meta = safetensors_io.load_model(pretrained)
+        ck = {"state_dict": tensors, "steps": None, "val_loss": None, "step_time_s": None}
+    else:
+        ck = torch.load(pretrained)
     enc_sd = {k[len("shape_encoder."):]: v for k, v in ck["state_dict"].items() if k.startswith("shape_encoder.")}
+    if not enc_sd:
+        raise SystemExit("%s: holds no shape_encoder.* tensors" % pretrained)
     net.shape_encoder.load_state_dict(enc_sd, strict=True)
     return ck
 
 
+def epoch_order(rng, tr, gap_power):
+    """The training pairs of one epoch: a permutation, or, with gap_power > 0, as many pairs
+    drawn with probability proportional to day_gap ** gap_power (long gaps, rare in a season's
+    pairs and the hardest, are seen more often)."""
+    if gap_power <= 0:
+        return rng.permutation(len(tr))
+    w = np.array([max(1, p["day_gap"]) ** gap_power for p in tr], np.float64)
+    return rng.choice(len(tr), len(tr), p=w / w.sum())
+
+
 def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35.0, batch=64,
           lr=1e-4, warmup=0.05, variants=4, seed=0, log=print, threads=None, command=None,
-          dataset=None, cfg_overrides=None, aug=None, shape_cache=None):
+          dataset=None, cfg_overrides=None, aug=None, shape_cache=None, gap_power=0.0):
     """dataset: (captures, pairs) already loaded (data_root then only names the data in the
     checkpoint); cfg_overrides: model config changes (e.g. pos_mode "box"); aug: the matcher
     augmentation (data.MATCHER_AUG when None); shape_cache: (cache, half) of build_shape_cache
-    made with the same encoder, reused instead of encoding the training clouds again."""
+    made with the same encoder, reused instead of encoding the training clouds again.
+    With out, the run saves its state after every epoch (resume.py) and the same call after a
+    kill goes on from there; --minutes is the budget of all those runs together."""
     threads = runtime_setup.setup(threads)
+    aug = aug or data.MATCHER_AUG
+    settings = {"data": os.path.abspath(data_root) if data_root else None, "pretrained": pretrained,
+                "ablation": ablation, "epochs": epochs, "batch": batch, "lr": lr,
+                "variants": variants, "seed": seed, "gap_power": gap_power, "aug": dict(aug),
+                "cfg_overrides": cfg_overrides or {}}
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    t_start = time.time()
+    clock = resume.Clock()
     cfg = dict(M.DEFAULT_CONFIG)
     cfg.update(cfg_overrides or {})
     if ablation == "no-shape":
@@ -102,35 +134,57 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
     caps, pairs = dataset if dataset is not None else data.load_dataset(data_root)
     tr = [p for p in pairs if p["split"] == "train"]
     va = [p for p in pairs if p["split"] == "val"] or tr[: max(1, len(tr) // 5)]
-    log("train: %d train pairs, %d val pairs, ablation %s, %d threads" % (len(tr), len(va), ablation, threads))
+    settings["pairs"] = hashlib.sha1(json.dumps([(p["a"], p["b"], p["split"]) for p in pairs]).encode()).hexdigest()
+    st = resume.load(out, settings)
+    runs = st["runs"] + 1 if st else 1
+    if st:
+        clock = resume.Clock(st["elapsed_s"])
+    log("train: %d train pairs, %d val pairs, ablation %s, %d threads%s" % (
+        len(tr), len(va), ablation, threads, ", resuming at epoch %d" % st["epoch"] if st else ""))
+    extra = None
+    if aug.get("merge_p", 0.0) > 0 or aug.get("split_p", 0.0) > 0:
+        extra = data.merge_split_clouds(caps, sorted({n for p in tr for n in (p["a"], p["b"])}), aug["min_points"])
     cache, half = (None, 1)
     if cfg["use_shape"]:
-        cache, half = shape_cache or build_shape_cache(net, caps, tr, variants, rng, log)
+        shapes = out + ".shapes" if out else None
+        if st and shapes and os.path.exists(shapes):
+            cache, half = torch.load(shapes)
+        else:
+            cache, half = shape_cache or build_shape_cache(net, caps, tr, variants, rng, log, extra)
+            if shapes:
+                torch.save((cache, half), shapes + ".tmp")
+                os.replace(shapes + ".tmp", shapes)
         net.shape_encoder.requires_grad_(False)
     val_batch = E.prepare(net, caps, va, cfg)
     params = [p for n, p in net.named_parameters() if not n.startswith("shape_encoder.")]
     opt = torch.optim.Adam(params, lr=lr)
-    pb = data.PairBatcher(caps, tr, cfg["max_tokens"], cfg["pos_mode"], aug or data.MATCHER_AUG)
+    pb = data.PairBatcher(caps, tr, cfg["max_tokens"], cfg["pos_mode"], aug, extra)
     steps_per_epoch = max(1, math.ceil(len(tr) / batch))
     total = epochs * steps_per_epoch
-    # --minutes covers the whole run: what the shape cache and the validation set-up took
+    # --minutes covers the whole training: what the shape cache and the validation set-up took
     # comes off the training loop's budget
-    budget = max(60.0, minutes * 60.0 - (time.time() - t_start))
-    t0 = time.time()
+    setup_s = st["setup_s"] if st else clock.elapsed()
+    budget = max(60.0, minutes * 60.0 - setup_s)  # a resumed run may be given a longer budget
+    loop = resume.Clock(st["loop_s"] if st else 0.0)
     best = {"f1": -1.0}
     hist = []
     step, epoch, frac = 0, 0, 0.0
     times = {"sample": [], "step": []}
+    if st:
+        net.load_state_dict(st["net"])
+        opt.load_state_dict(st["opt"])
+        resume.set_rng_state(rng, st["rng"])
+        best, hist, step, epoch, times = st["best"], st["hist"], st["step"], st["epoch"], st["times"]
 
     def shape_of(key, flip):
         return cache[key][int(rng.integers(half)) + (half if flip else 0)]
 
     while frac < 1.0:
         net.train()
-        order = rng.permutation(len(tr))
+        order = epoch_order(rng, tr, gap_power)
         losses = []
         for s in range(steps_per_epoch):
-            frac = max(step / total, (time.time() - t0) / budget)
+            frac = max(step / total, loop.elapsed() / budget)
             if frac >= 1.0:
                 break
             cur = lr * (frac / warmup if frac < warmup else max(0.0, (1.0 - frac) / (1.0 - warmup)))
@@ -157,15 +211,20 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         cands = E.candidates(E.log_assign(net, val_batch), val_batch["counts"])
         th, m = E.best_threshold(cands, val_batch)
         hist.append({"epoch": epoch, "step": step, "loss": float(np.mean(losses)) if losses else None,
-                     "val_f1": m["mean"]["f1"], "threshold": th, "elapsed_s": time.time() - t0})
+                     "val_f1": m["mean"]["f1"], "threshold": th, "elapsed_s": loop.elapsed()})
         log("epoch %d step %d lr %.1e loss %.4f | val F1 %.2f (P %.2f R %.2f) @ %.2f | sample %.3fs step %.3fs | %.0fs" % (
             epoch, step, cur, hist[-1]["loss"] or float("nan"), 100 * m["mean"]["f1"],
             100 * m["mean"]["precision"], 100 * m["mean"]["recall"], th,
             np.mean(times["sample"][-steps_per_epoch:]), np.mean(times["step"][-steps_per_epoch:]),
-            time.time() - t0))
+            loop.elapsed()))
         if m["mean"]["f1"] > best["f1"]:
             best = {"f1": m["mean"]["f1"], "threshold": th, "metrics": m, "epoch": epoch,
                     "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()}}
+        if out:
+            resume.save(out, {"settings": settings, "net": net.state_dict(), "opt": opt.state_dict(),
+                              "rng": resume.rng_state(rng), "best": best, "hist": hist, "step": step,
+                              "epoch": epoch, "times": times, "elapsed_s": clock.elapsed(),
+                              "loop_s": loop.elapsed(), "setup_s": setup_s, "runs": runs})
     ck = {"config": cfg, "state_dict": best["state_dict"], "threshold": best["threshold"],
           "val_metrics": best["metrics"], "best_epoch": best["epoch"], "epochs_run": epoch,
           "steps": step, "history": hist, "ablation": ablation, "pretrained": pre_info,
@@ -173,14 +232,19 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
           "batch": batch, "lr": lr, "variants": 2 * half, "threads": threads,
           "step_time_s": float(np.mean(times["step"])) if times["step"] else None,
           "sample_time_s": float(np.mean(times["sample"])) if times["sample"] else None,
-          "wall_s": time.time() - t_start,
+          "wall_s": clock.elapsed(), "budget_minutes": minutes, "gap_power": gap_power,
+          "aug": dict(aug), "runs": runs,
           "date": datetime.datetime.now().isoformat(timespec="seconds"),
           "command": command or " ".join(sys.argv)}
     if out:
         os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-        torch.save(ck, out)
+        torch.save(ck, out + ".tmp")
+        os.replace(out + ".tmp", out)
+        resume.finish(out)
+        if os.path.exists(out + ".shapes"):
+            os.remove(out + ".shapes")
     log("train done: best val mean F1 %.2f @ threshold %.2f (epoch %d of %d), %.0fs" % (
-        100 * best["f1"], best["threshold"], best["epoch"], epoch, time.time() - t_start))
+        100 * best["f1"], best["threshold"], best["epoch"], epoch, clock.elapsed()))
     return ck
 
 
@@ -197,9 +261,17 @@ def main():
     ap.add_argument("--variants", type=int, default=4)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--gap-power", type=float, default=0.0,
+                    help="draw training pairs with probability ~ day_gap ** P (0: every pair once an epoch)")
+    ap.add_argument("--growth", type=float, default=0.0,
+                    help="grow one image's fruitlets by U(1, 1 + G) about their centroids (data.MATCHER_AUG growth)")
     a = ap.parse_args()
+    if os.path.exists(a.out) and not os.path.exists(resume.state_path(a.out)):
+        print("%s: already trained (delete it to train again)" % a.out)
+        return
     train(a.data, a.out, a.pretrained, a.ablation, a.epochs, a.minutes, a.batch, a.lr,
-          variants=a.variants, seed=a.seed, threads=a.threads,
+          variants=a.variants, seed=a.seed, threads=a.threads, gap_power=a.gap_power,
+          aug=dict(data.MATCHER_AUG, growth=a.growth),
           command="/usr/bin/python3 " + " ".join(sys.argv))
 
 

@@ -1,0 +1,106 @@
+"""The fruitlet association model (models/pomona_assoc.safetensors) from one command: data
+generation, extraction, shape pre-training (or the shipped encoder), matcher training, export.
+
+    /usr/bin/python3 tools/train/fruitlets.py --work runs/fruitlets --out models/pomona_assoc.safetensors \\
+        [--orchard default] [--orchard 424242:60] [--orchard 9101:10] [--matcher-minutes 55] \\
+        [--pretrain-minutes 0] [--gap-power 1] [--growth 0.25] [--threads 1] [--pomona build/pomona]
+
+Stages, each skipped when its output exists and the training ones resumable (resume.py), so
+the same command after a kill goes on where it stopped:
+1. WORK/<orchard>: `pomona synth` (default: the calibrated default orchard, 166 clusters, seed 1;
+   SEED:CLUSTERS another draw) and `pomona extract-dataset`.
+2. WORK/mix: the orchards merged (merge_datasets.py). The default orchard keeps its
+   train / val / test split (its test split is README's default figure); every other orchard
+   gives its train and test clusters to training and its val clusters to the threshold choice.
+   Never pass the evaluation seeds of tools/orchard_figures.py (5501-5503).
+3. WORK/pretrain.pt when --pretrain-minutes > 0 (pretrain.py on the mix); otherwise the shipped
+   frozen encoder models/pomona_shape_encoder.safetensors, so the new model shares that file.
+4. WORK/matcher.pt (train.py on the mix: pairs drawn ~ day_gap ** --gap-power, --growth).
+5. --out with its golden file (export.py, compact), the card naming this command and budget."""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import data  # noqa: E402
+import export as X  # noqa: E402
+import pretrain as P  # noqa: E402
+import train as T  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ENCODER = os.path.join(HERE, "..", "..", "models", "pomona_shape_encoder.safetensors")
+EVAL_SEEDS = {5501, 5502, 5503}
+
+
+def run(cmd):
+    print("+ " + " ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)
+
+
+def orchard(pomona, work, spec):
+    name = "default" if spec == "default" else "s" + spec.replace(":", "_c")
+    d = os.path.join(work, name)
+    if not os.path.exists(os.path.join(d, "pairs.json")):
+        cmd = [pomona, "synth", "--out", d, "--force"]
+        if spec != "default":
+            seed, clusters = spec.split(":")
+            if int(seed) in EVAL_SEEDS:
+                raise SystemExit("orchard seed %s is an evaluation seed of tools/orchard_figures.py" % seed)
+            cmd += ["--seed", seed, "--clusters", clusters]
+        run(cmd)
+    if not os.path.exists(os.path.join(d, "clouds", ".complete")):
+        run([pomona, "extract-dataset", d])
+        open(os.path.join(d, "clouds", ".complete"), "w").close()
+    return d
+
+
+def mix(work, dirs):
+    out = os.path.join(work, "mix")
+    if not os.path.exists(os.path.join(out, "pairs.json")):
+        run(["/usr/bin/python3", os.path.join(HERE, "merge_datasets.py"), "--out", out] + dirs)
+        with open(os.path.join(out, "pairs.json")) as f:
+            pairs = json.load(f)
+        for p in pairs:
+            if not p["a"].startswith("default__") and p["split"] == "test":
+                p["split"] = "train"
+        with open(os.path.join(out, "pairs.json.tmp"), "w") as f:
+            json.dump(pairs, f, indent=1)
+        os.replace(os.path.join(out, "pairs.json.tmp"), os.path.join(out, "pairs.json"))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--orchard", action="append", default=None, help="default, or SEED:CLUSTERS (repeatable)")
+    ap.add_argument("--pomona", default=os.path.join(HERE, "..", "..", "build", "pomona"))
+    ap.add_argument("--pretrain-minutes", type=float, default=0.0)
+    ap.add_argument("--matcher-minutes", type=float, default=55.0)
+    ap.add_argument("--gap-power", type=float, default=1.0)
+    ap.add_argument("--growth", type=float, default=0.25)
+    ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    work = os.path.abspath(a.work)
+    os.makedirs(work, exist_ok=True)
+    dirs = [orchard(a.pomona, work, s) for s in (a.orchard or ["default", "424242:60", "9101:10"])]
+    root = mix(work, dirs)
+    pre = os.path.abspath(ENCODER)
+    if a.pretrain_minutes > 0:
+        pre = os.path.join(work, "pretrain.pt")
+        if not os.path.exists(pre) or os.path.exists(pre + ".resume"):
+            P.pretrain(root, pre, minutes=a.pretrain_minutes, seed=a.seed, threads=a.threads)
+    ck_path = os.path.join(work, "matcher.pt")
+    cmd = "/usr/bin/python3 " + " ".join(sys.argv)
+    if not os.path.exists(ck_path) or os.path.exists(ck_path + ".resume"):
+        T.train(root, ck_path, pretrained=pre, minutes=a.matcher_minutes, seed=a.seed, threads=a.threads,
+                gap_power=a.gap_power, aug=dict(data.MATCHER_AUG, growth=a.growth), command=cmd)
+    out, g, card = X.export(ck_path, a.out, pre if pre.endswith(".pt") else None, root, command=cmd, compact=True)
+    print("wrote", out, "and", g, "| threshold", card["threshold"], "| val F1", card["validation"]["f1"])
+
+
+if __name__ == "__main__":
+    main()
