@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <unordered_map>
@@ -30,6 +31,16 @@ struct Inputs {
   std::vector<float> corners;
 };
 
+// RMS distance of an image's points from its origin (model.py image_scale); 1 for no points.
+double ImageScale(const std::vector<Cloud>& side) {
+  double ss = 0;
+  size_t n = 0;
+  for (const auto& c : side)
+    for (const auto& q : c) ss += double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2], ++n;
+  const double s = n ? std::sqrt(ss / double(n)) : 0.0;
+  return s > 0 ? s : 1.0;
+}
+
 Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const MatcherConfig& cfg, FruitletCache& cache) {
   const uint32_t T = cfg.max_tokens, nc = cfg.corner_values();
   Inputs in;
@@ -40,6 +51,7 @@ Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Matcher
       const auto& side = g ? pairs[p].b : pairs[p].a;
       if (side.size() > T) return Fail("pair " + std::to_string(p) + " has more than " + std::to_string(T) + " fruitlets");
       in.counts[p * 2 + g] = uint32_t(side.size());
+      const double inv_scale = cfg.pos_norm_rms ? 1.0 / ImageScale(side) : 1.0;
       for (uint32_t t = 0; t < side.size(); ++t) {
         if (side[t].empty()) return Fail("pair " + std::to_string(p) + ": fruitlet without points");
         const uint32_t row = (p * 2 + g) * T + t;
@@ -50,7 +62,7 @@ Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Matcher
         if (cfg.use_pos) {
           if (e.corners.empty())
             for (double v : Matcher::PositionCorners(side[t], cfg.pos_box)) e.corners.push_back(float(v));
-          std::copy(e.corners.begin(), e.corners.end(), in.corners.begin() + uint64_t(row) * nc);
+          for (uint32_t k = 0; k < nc; ++k) in.corners[uint64_t(row) * nc + k] = float(e.corners[k] * inv_scale);
         }
       }
     }
@@ -190,6 +202,11 @@ Result<MatcherConfig> ConfigFromModelCard(const std::string& text) {
     const std::string m = k["pos_mode"].get<std::string>();
     if (m != "median_z" && m != "box") return Fail("model card: pos_mode " + m + " is not median_z or box");
     c.pos_box = m == "box";
+  }
+  if (k.contains("pos_norm")) {
+    const std::string m = k["pos_norm"].get<std::string>();
+    if (m != "none" && m != "image_rms") return Fail("model card: pos_norm " + m + " is not none or image_rms");
+    c.pos_norm_rms = m == "image_rms";
   }
   return c;
 }

@@ -36,6 +36,9 @@ struct MatcherConfig {
   // Positional descriptor input: the 4 PCA-box corners at the median third coordinate
   // (stereo clouds, the default) or the full box's 8 corners (laser scans, pos_mode "box").
   bool pos_box = false;
+  // pos_norm "image_rms": each image's corners divided by the RMS distance of its points from
+  // the image's origin (plants of any size give corners of one magnitude; model.py image_scale).
+  bool pos_norm_rms = false;
   uint32_t corner_values() const { return pos_box ? 24 : 12; }
 };
 

@@ -9,10 +9,12 @@ namespace pomona {
 
 namespace fs = std::filesystem;
 
-Result<std::string> ResolveModelPath(const std::string& model, const std::string& ablation) {
+Result<std::string> ResolveModelPath(const std::string& model, const std::string& ablation, bool scans) {
   if (!model.empty()) return model;
   if (const char* env = std::getenv("POMONA_MODEL"); env && *env && ablation.empty()) return std::string(env);
-  const std::string file = "pomona_assoc" + (ablation.empty() ? std::string() : "_" + ablation) + ".safetensors";
+  const std::string file = !ablation.empty() ? "pomona_assoc_" + ablation + ".safetensors"
+                           : scans          ? std::string("pomona_plants.safetensors")
+                                            : std::string("pomona_assoc.safetensors");
   std::vector<fs::path> tried;
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);

@@ -81,8 +81,8 @@ class TransformerAssociator : public Associator {
 }  // namespace
 
 Result<std::unique_ptr<Associator>> MakeTransformerAssociator(const std::string& model, const std::string& ablation,
-                                                              std::shared_ptr<Context> ctx) {
-  POMONA_ASSIGN(std::string path, ResolveModelPath(model, ablation));
+                                                              std::shared_ptr<Context> ctx, bool scans) {
+  POMONA_ASSIGN(std::string path, ResolveModelPath(model, ablation, scans));
   if (!ctx) {
     POMONA_ASSIGN(ctx, Context::Create());
   }

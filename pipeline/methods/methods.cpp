@@ -8,7 +8,7 @@ namespace pomona {
 bool UsesDevice(const AssociatorOptions& o) { return o.method == "transformer"; }
 
 Result<std::unique_ptr<Associator>> MakeAssociator(const AssociatorOptions& o, std::shared_ptr<Context> ctx) {
-  if (o.method == "transformer") return MakeTransformerAssociator(o.model, o.ablation, std::move(ctx));
+  if (o.method == "transformer") return MakeTransformerAssociator(o.model, o.ablation, std::move(ctx), o.scans);
   if (o.method == "icp") {
     POMONA_ASSIGN(IcpAssocParams p, LoadIcpParams(o.params));
     return MakeIcpAssociator(p, o.threads);

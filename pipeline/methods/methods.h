@@ -13,6 +13,7 @@ struct AssociatorOptions {
   std::string method = "transformer";  // transformer | icp | desc
   std::string model;                   // transformer: safetensors file ("" = shipped model)
   std::string ablation;                // "", no-shape, no-pos, no-pretrain: picks the shipped ablation model
+  bool scans = false;                  // laser scans of plants: the shipped plant model is the default
   std::string params;                  // baselines: JSON file with tuned parameters ("" = defaults)
   int threads = 0;                     // baselines: 0 = cores
 };

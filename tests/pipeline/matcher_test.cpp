@@ -3,6 +3,7 @@
 // initialised model + golden written by tests/pipeline/matcher_golden.py with the project's
 // tools/train code (so the test covers the real PyTorch model before any training).
 #include "pipeline/matcher/matcher.h"
+#include "pipeline/matcher/model_path.h"
 
 #include <cstdlib>
 #include <filesystem>
@@ -194,6 +195,22 @@ TEST_F(DeviceTest, MatcherRejectsMisfitTensorByName) {
   auto m = Matcher::Load(ctx, d + "/bad.safetensors");
   ASSERT_FALSE(m.ok());
   EXPECT_NE(m.error().find("layers.1.cross_block.attn.k.weight"), std::string::npos) << m.error();
+}
+
+// Scans default to the plant model, stereo captures to the fruitlet one; an ablation names its own.
+TEST(ModelPath, ScansDefaultToThePlantModel) {
+  const char* env = std::getenv("POMONA_MODEL");
+  const std::string saved = env ? env : "";
+  ::unsetenv("POMONA_MODEL");
+  const auto name = [](bool scans, const std::string& ablation) {
+    auto r = ResolveModelPath("", ablation, scans);
+    return r.ok() ? std::filesystem::path(*r).filename().string() : r.error();
+  };
+  EXPECT_EQ(name(true, ""), "pomona_plants.safetensors");
+  EXPECT_EQ(name(false, ""), "pomona_assoc.safetensors");
+  EXPECT_EQ(name(true, "no-pos"), "pomona_assoc_no-pos.safetensors");
+  EXPECT_EQ(*ResolveModelPath("given.safetensors", "", true), "given.safetensors");
+  if (!saved.empty()) ::setenv("POMONA_MODEL", saved.c_str(), 1);
 }
 
 }  // namespace pomona::test

@@ -46,7 +46,8 @@ int Associate(const std::vector<std::string>& argv) {
   }
   auto clusters = CaptureClusters(ctx, {&caps[0], &caps[1]});
   if (!clusters.ok()) return std::fprintf(stderr, "pomona associate: %s\n", clusters.error().c_str()), kExitError;
-  const AssociatorOptions o = MethodOptions(args);
+  AssociatorOptions o = MethodOptions(args);
+  o.scans = caps[0].IsScan() && caps[1].IsScan();
   auto method = MakeAssociator(o, ctx);  // one device context for extraction and matching
   if (!method.ok()) return std::fprintf(stderr, "pomona associate: %s\n", method.error().c_str()), ExitCodeFor(method.error());
   auto res = (*method)->Run({{&(*clusters)[0], &(*clusters)[1]}});

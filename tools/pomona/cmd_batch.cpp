@@ -153,7 +153,8 @@ int Batch(const std::vector<std::string>& argv) {
     std::fprintf(stderr, "pomona batch: %s exists (use --resume to continue it, or remove it)\n", out.c_str());
     return kExitError;
   }
-  const AssociatorOptions o = MethodOptions(args);
+  AssociatorOptions o = MethodOptions(args);
+  o.scans = ScanPairs(*ds, pairs);
   std::shared_ptr<Context> ctx;  // one per process, made here and handed to the method
   if (UsesDevice(o)) {
     auto c = Context::Create();

@@ -73,7 +73,8 @@ int Eval(const std::vector<std::string>& argv) {
     std::fprintf(stderr, "pomona eval: %s/pairs.json: no pairs in split '%s'\n", ds->dir.c_str(), split.c_str());
     return kExitError;
   }
-  const AssociatorOptions o = MethodOptions(args);
+  AssociatorOptions o = MethodOptions(args);
+  o.scans = ScanPairs(*ds, pairs);
   std::shared_ptr<Context> ctx;  // one per process, made here and handed to the method
   if (UsesDevice(o)) {
     auto c = Context::Create();

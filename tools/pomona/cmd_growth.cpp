@@ -156,6 +156,7 @@ int Growth(const std::vector<std::string>& argv) {
   ao.method = args.get("--method", "transformer");
   ao.model = args.get("--model");
   ao.params = args.get("--params");
+  ao.scans = !caps.empty() && std::all_of(caps.begin(), caps.end(), [](const Capture& c) { return c.IsScan(); });
   auto method = MakeAssociator(ao, device);
   if (!method.ok()) return std::fprintf(stderr, "pomona growth: %s\n", method.error().c_str()), ExitCodeFor(method.error());
   auto rep = AnalyseGrowth(gc, labels, **method, go);

@@ -258,6 +258,7 @@ MATCHER_AUG = {
     "drop_fruitlet_p": 0.4, "flip_p": 0.5, "swap_p": 0.5,
     "z_rot_deg": 0.0,            # extra whole-image rotation about z (the laser scans' test rotation)
     "growth": 0.0,               # one image's fruitlets all grown by U(1, 1 + growth) about their centroids
+    "pair_log_scale": 0.0,       # both images scaled by exp(U(-s, s)) about the origin (plants of other sizes)
     "merge_p": 0.0,              # per image: two neighbouring clouds become one (the larger's identity)
     "split_p": 0.0,              # per image: one cloud becomes two halves (one keeps the identity)
 }
@@ -312,16 +313,17 @@ def merge_split(rng, name, fruitlets, extra, merge_of, aug):
     return fr
 
 
-def augment_image(rng, clouds, flip, aug=MATCHER_AUG, grow=1.0):
+def augment_image(rng, clouds, flip, aug=MATCHER_AUG, grow=1.0, scale=1.0):
     """Matcher augmentation of one image's fruitlet clouds (metres, per-image centred frame).
     Cluster: scale +-10 %, rotation <= 10 deg about the image origin; each fruitlet: rotation
     <= 10 deg and scale +-10 % about its centroid, Gaussian shift, point drop, Gaussian jitter;
     flip negates x (decided per pair so both images flip together); grow scales every fruitlet
-    about its centroid (the growth between two capture days, drawn per pair)."""
+    about its centroid (the growth between two capture days, drawn per pair); scale scales the
+    whole image about its origin (drawn per pair, so both images of a pair share it)."""
     R = random_rotation(rng, aug["cluster_rot_deg"])
     if aug.get("z_rot_deg", 0.0) > 0:
         R = z_rotation(math.radians(rng.uniform(-aug["z_rot_deg"], aug["z_rot_deg"]))) @ R
-    sc = 1.0 + rng.uniform(-aug["cluster_scale"], aug["cluster_scale"])
+    sc = (1.0 + rng.uniform(-aug["cluster_scale"], aug["cluster_scale"])) * scale
     out = []
     for p in clouds:
         p = np.asarray(p, np.float64)
@@ -376,14 +378,16 @@ class PairBatcher:
     """Turns pairs into padded matcher inputs; training applies MATCHER_AUG and uses, for the
     shape part, one of the cached augmented descriptors of each fruitlet."""
 
-    def __init__(self, caps, pairs, max_tokens, pos_mode, aug=MATCHER_AUG, extra=None):
-        """extra: merge_split_clouds() of the training captures (when aug merges or splits)."""
+    def __init__(self, caps, pairs, max_tokens, pos_mode, aug=MATCHER_AUG, extra=None, pos_norm="none"):
+        """extra: merge_split_clouds() of the training captures (when aug merges or splits);
+        pos_norm: the model's (model.image_corners)."""
         self.caps, self.pairs, self.T, self.pos_mode, self.aug = caps, pairs, max_tokens, pos_mode, aug
+        self.pos_norm = pos_norm
         self.extra = extra or {}
         self.merge_of = {(k[0], k[1][1]): k for k in self.extra if k[1][0] == "merge"}
 
     def sample(self, rng, pair, train):
-        from model import position_corners
+        from model import image_corners
         A, B = self.caps[pair["a"]], self.caps[pair["b"]]
         fa, fb = list(A.fruitlets), list(B.fruitlets)
         ka, kb = [(A.name, f.mask_id) for f in fa], [(B.name, f.mask_id) for f in fb]
@@ -411,10 +415,13 @@ class PairBatcher:
             grow = [1.0, 1.0]
             if self.aug.get("growth", 0.0) > 0:  # more growth between the days than the pair has
                 grow[int(rng.integers(2))] = 1.0 + rng.uniform(0.0, self.aug["growth"])
-            ca = augment_image(rng, [f.points for f in fa], flip, self.aug, grow[0])
-            cb = augment_image(rng, [f.points for f in fb], flip, self.aug, grow[1])
-        cor_a = [position_corners(c, self.pos_mode) for c in ca]
-        cor_b = [position_corners(c, self.pos_mode) for c in cb]
+            scale = 1.0
+            if self.aug.get("pair_log_scale", 0.0) > 0:  # a plant of another size: positions scale, shapes do not
+                scale = math.exp(rng.uniform(-self.aug["pair_log_scale"], self.aug["pair_log_scale"]))
+            ca = augment_image(rng, [f.points for f in fa], flip, self.aug, grow[0], scale)
+            cb = augment_image(rng, [f.points for f in fb], flip, self.aug, grow[1], scale)
+        cor_a = image_corners(ca, self.pos_mode, self.pos_norm)
+        cor_b = image_corners(cb, self.pos_mode, self.pos_norm)
         m0, m1 = gt_matches([f.fruitlet_id for f in fa], [f.fruitlet_id for f in fb])
         return {"keys": (ka, kb), "corners": (cor_a, cor_b), "m": (m0, m1), "flip": flip,
                 "clouds": (ca, cb), "day_gap": pair["day_gap"]}

@@ -28,7 +28,7 @@ def prepare(net, caps, pairs, cfg, shape_cache=None):
     """Clean (unaugmented) padded inputs for a list of pairs. shape_cache: {(capture, mask): [256]}
     (computed with net.shape_encoder when None and the model uses shape)."""
     T = cfg["max_tokens"]
-    pb = data.PairBatcher(caps, pairs, T, cfg["pos_mode"])
+    pb = data.PairBatcher(caps, pairs, T, cfg["pos_mode"], pos_norm=cfg.get("pos_norm", "none"))
     samples = [pb.sample(None, p, train=False) for p in pairs]
     if cfg["use_shape"] and shape_cache is None:
         shape_cache = encode_all(net, caps, samples)

@@ -41,7 +41,7 @@ def build_golden(net, dec, caps, pairs, cfg, threshold, n_pairs, full=False):
     """Inputs and outputs of a few dataset pairs (the largest), computed exactly as inference does."""
     pairs = sorted(pairs, key=lambda p: (-(len(caps[p["a"]].fruitlets) + len(caps[p["b"]].fruitlets)),
                                          p["a"], p["b"]))[:n_pairs]
-    pb = data.PairBatcher(caps, pairs, cfg["max_tokens"], cfg["pos_mode"])
+    pb = data.PairBatcher(caps, pairs, cfg["max_tokens"], cfg["pos_mode"], pos_norm=cfg.get("pos_norm", "none"))
     samples = [pb.sample(None, p, train=False) for p in pairs]
     out = golden_tensors(net, dec, [s["clouds"] for s in samples], cfg, threshold, full=full)
     meta = {"format": FORMAT + "-golden", "threshold": repr(float(threshold)),
@@ -75,7 +75,8 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold, full=False):
            "token_index": np.array(index, np.float32)}
     net.eval()
     with torch.no_grad():
-        cor = np.stack([M.position_corners(c, cfg["pos_mode"]) for c in clouds]).astype(np.float32)
+        cor = np.stack([c for sides in pair_clouds for side in sides
+                        for c in M.image_corners(side, cfg["pos_mode"], cfg.get("pos_norm", "none"))]).astype(np.float32)
         out["corners"] = cor
         corners = torch.zeros(G, 2, T, M.pos_dim(cfg))
         shape = torch.zeros(G, 2, T, cfg["shape_dim"]) if cfg["use_shape"] else None
@@ -185,7 +186,9 @@ def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, gol
                        "micro": vm.get("micro"), "pairs": vm.get("pairs")},
         "training": {"best_epoch": ck.get("best_epoch"), "epochs_run": ck.get("epochs_run"), "steps": ck.get("steps"),
                      "batch": ck.get("batch"), "wall_s": ck.get("wall_s"), "pretrained": ck.get("pretrained"),
-                     "step_time_s": ck.get("step_time_s")},
+                     "step_time_s": ck.get("step_time_s"), "budget_minutes": ck.get("budget_minutes"),
+                     "runs": ck.get("runs"), "threads": ck.get("threads"), "gap_power": ck.get("gap_power"),
+                     "augmentation": ck.get("aug")},
         "date": datetime.datetime.now().isoformat(timespec="seconds"),
         "trained": ck.get("date"),
         "command": {"train": ck.get("command"), "export": command or " ".join(sys.argv)},

@@ -23,6 +23,8 @@ import os
 import subprocess
 import sys
 
+import torch
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import data  # noqa: E402
 import export as X  # noqa: E402
@@ -91,14 +93,22 @@ def main():
     pre = os.path.abspath(ENCODER)
     if a.pretrain_minutes > 0:
         pre = os.path.join(work, "pretrain.pt")
-        if not os.path.exists(pre) or os.path.exists(pre + ".resume"):
+        if not os.path.exists(pre) or os.path.exists(pre + ".resume"):  # a kept state: trains on if --minutes grew
             P.pretrain(root, pre, minutes=a.pretrain_minutes, seed=a.seed, threads=a.threads)
     ck_path = os.path.join(work, "matcher.pt")
     cmd = "/usr/bin/python3 " + " ".join(sys.argv)
     if not os.path.exists(ck_path) or os.path.exists(ck_path + ".resume"):
         T.train(root, ck_path, pretrained=pre, minutes=a.matcher_minutes, seed=a.seed, threads=a.threads,
                 gap_power=a.gap_power, aug=dict(data.MATCHER_AUG, growth=a.growth), command=cmd)
-    out, g, card = X.export(ck_path, a.out, pre if pre.endswith(".pt") else None, root, command=cmd, compact=True)
+    ck = torch.load(ck_path)
+    specs = a.orchard or ["default", "424242:60", "9101:10"]
+    ck["data"] = ("pomona synth orchards %s (default: seed 1, 166 clusters, its train split trains and its val "
+                  "split chooses the threshold; SEED:CLUSTERS: train and test clusters train, val clusters choose "
+                  "the threshold), clouds by pomona extract-dataset, merged in %s" % (", ".join(specs), root))
+    tmp = ck_path + ".export.tmp"
+    torch.save(ck, tmp)
+    out, g, card = X.export(tmp, a.out, pre if pre.endswith(".pt") else None, root, command=cmd, compact=True)
+    os.remove(tmp)
     print("wrote", out, "and", g, "| threshold", card["threshold"], "| val F1", card["validation"]["f1"])
 
 

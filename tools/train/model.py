@@ -36,6 +36,8 @@ DEFAULT_CONFIG = {
     "pos_mode": "median_z",     # "median_z": 4 corners at the median 3rd PCA coordinate (stereo)
                                 # "box": the 8 corners of the full PCA box (laser clouds)
     "pos_scale": 20.0,          # corners (metres) are multiplied by this before the MLP
+    "pos_norm": "none",         # "image_rms": each image's corners divided by image_scale() first
+                                # (plants of other sizes: the scans' positional descriptor)
     "use_shape": True,
     "use_pos": True,
     "layernorm_eps": 1e-5,
@@ -120,6 +122,27 @@ def position_corners(points, mode="median_z"):
         raise ValueError("pos_mode must be median_z or box, not %r" % mode)
     box = np.asarray(box, dtype=np.float64)
     return (mu[None, :] + box @ E.T).reshape(-1)
+
+
+def image_scale(clouds):
+    """RMS distance from the origin of all points of an image's clouds (the image's centred
+    frame; the clouds the matcher gets, after the token selection): the plant's size."""
+    n = sum(len(c) for c in clouds)
+    ss = sum(float(np.sum(np.square(np.asarray(c, np.float64)))) for c in clouds)
+    s = math.sqrt(ss / n) if n else 0.0
+    return s if s > 0 else 1.0
+
+
+def image_corners(clouds, mode="median_z", norm="none"):
+    """position_corners of each cloud of one image; with norm "image_rms" divided by the
+    image's image_scale(), so that plants of any size give corners of the same magnitude."""
+    cor = [position_corners(c, mode) for c in clouds]
+    if norm == "image_rms":
+        s = image_scale(clouds)
+        cor = [c / s for c in cor]
+    elif norm != "none":
+        raise ValueError("pos_norm must be none or image_rms, not %r" % norm)
+    return cor
 
 
 # ----------------------------------------------------------------------------------------------

@@ -20,9 +20,11 @@ again after a kill goes on where it stopped:
    the budgets and steps of every stage and the command.
 The augmentation is the fruitlet matcher's plus what scans of other plants need: rotation about
 the vertical (+-20 deg, the test rotation), scale, point density, organ dropout, growth, and
-organs merging and splitting (data.merge_split)."""
+organs merging and splitting (data.merge_split), and the whole pair scaled by a factor in
+[1/4, 4] (maize plants here are ~3x the size of tomato plants: rms radius 0.46 m against 0.16)."""
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -39,8 +41,9 @@ import trackplant as TP  # noqa: E402
 
 SPECIES = ("maize", "tomato")
 AUG = dict(data.MATCHER_AUG, z_rot_deg=TP.TEST_ROT_DEG, cluster_scale=0.2, fruit_scale=0.15,
-           keep_min=0.4, drop_fruitlet_p=0.5, growth=0.2, merge_p=0.15, split_p=0.15)
-CFG = {"pos_mode": "box"}
+           keep_min=0.4, drop_fruitlet_p=0.5, growth=0.2, merge_p=0.15, split_p=0.15,
+           pair_log_scale=math.log(4.0))
+CFG = {"pos_mode": "box", "pos_norm": "image_rms", "pos_scale": 1.0}
 GAPS_TRAIN = (1, 2, 3)
 ENCODER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "models",
                        "pomona_shape_encoder.safetensors")
@@ -79,6 +82,7 @@ def main():
     ap.add_argument("--matcher-minutes", type=float, default=8.0)
     ap.add_argument("--ship-minutes", type=float, default=10.0)
     ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--epochs", type=int, default=100000, help="a cap; the minutes end training first")
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--gap", type=int, default=2)
     ap.add_argument("--threads", type=int, default=None)
@@ -106,7 +110,7 @@ def main():
         return out
 
     def matcher(species, out, minutes):
-        return T.train(a.data, out, pretrained=encoder_for(species), minutes=minutes, threads=a.threads,
+        return T.train(a.data, out, pretrained=encoder_for(species), minutes=minutes, epochs=a.epochs, threads=a.threads,
                        batch=a.batch, seed=a.seed, dataset=(caps, matcher_pairs(pairs, species)),
                        cfg_overrides=CFG, aug=AUG, command="/usr/bin/python3 " + " ".join(sys.argv))
 

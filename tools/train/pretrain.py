@@ -153,7 +153,7 @@ def pretrain(data_root, out, steps=10 ** 9, minutes=15.0, batch=64, lr=1e-3, see
         os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
         torch.save(ck, out + ".tmp")
         os.replace(out + ".tmp", out)
-        resume.finish(out)
+
     log("pretrain done: %d steps, best val %.4f, mean step %.2fs, %.0fs" % (
         step, best[0], ck["step_time_s"] or 0, clock.elapsed()))
     return ck
@@ -172,9 +172,6 @@ def main():
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--init", default=None, help="start from this shape encoder (.pt checkpoint or .safetensors)")
     a = ap.parse_args()
-    if os.path.exists(a.out) and not os.path.exists(resume.state_path(a.out)):
-        print("%s: already trained (delete it to train again)" % a.out)
-        return
     pretrain(a.data, a.out, a.steps, a.minutes, a.batch, a.lr, a.seed, a.eval_every, threads=a.threads, init=a.init)
 
 

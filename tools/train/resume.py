@@ -1,6 +1,7 @@
 """Resumable training: a run's state saved atomically beside its output (OUT.resume), so a run
 killed at any point goes on from its last save when the same command is given again, and a
-time budget (--minutes) spans all the runs of one training, not each run."""
+time budget (--minutes) spans all the runs of one training, not each run. The state stays after
+the training ends: the same command with a larger --minutes trains on from there."""
 import os
 import time
 
@@ -30,12 +31,6 @@ def load(out, want):
     if diff:
         raise SystemExit("%s: made with other settings %s; delete it to start afresh" % (p, diff))
     return st
-
-
-def finish(out):
-    """The run is complete: its resume state goes."""
-    if out and os.path.exists(state_path(out)):
-        os.remove(state_path(out))
 
 
 class Clock:

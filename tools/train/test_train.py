@@ -146,6 +146,17 @@ class GeometryTest(unittest.TestCase):
         self.assertLess(d.max(), 1e-9)
         self.assertEqual(M.position_corners(p, "box").shape, (24,))
 
+    def test_image_rms_corners_do_not_depend_on_the_plant_size(self):
+        rng = np.random.default_rng(4)
+        clouds = [rng.normal(size=(50, 3)) * 0.05 + rng.normal(size=3) * 0.2 for _ in range(4)]
+        a = M.image_corners(clouds, "box", "image_rms")
+        b = M.image_corners([c * 3.0 for c in clouds], "box", "image_rms")
+        for x, y in zip(a, b):
+            np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-12)
+        s = M.image_scale(clouds)
+        np.testing.assert_allclose(s, math.sqrt(np.mean(np.sum(np.concatenate(clouds) ** 2, 1))))
+        np.testing.assert_allclose(a[0] * s, M.position_corners(clouds[0], "box"))
+
     def test_shape_normalisation(self):
         rng = np.random.default_rng(1)
         p = rng.normal(size=(200, 3)) * np.array([0.004, 0.002, 0.001]) + 0.3
@@ -309,10 +320,12 @@ class TrainingTest(unittest.TestCase):
             TR.resume.save = real
         self.assertTrue(os.path.exists(out + ".resume"))
         got = TR.train(self.root, out, **kw)
-        self.assertFalse(os.path.exists(out + ".resume") or os.path.exists(out + ".shapes"))
         self.assertEqual((got["steps"], got["epochs_run"], got["runs"]), (ref["steps"], ref["epochs_run"], 2))
         for k, v in ref["state_dict"].items():
             torch.testing.assert_close(got["state_dict"][k], v, msg=k)
+        again = TR.train(self.root, out, **kw)  # the state stays: a finished run given again trains no more
+        self.assertEqual((again["steps"], again["runs"]), (ref["steps"], 3))
+        torch.testing.assert_close(again["state_dict"], got["state_dict"])
         with self.assertRaises(SystemExit):  # other settings: refused, not mixed into this run
             TR.resume.save(out, {"settings": {"seed": 6}})
             TR.train(self.root, out, **kw)

@@ -7,7 +7,7 @@ full PCA box ("box" mode) instead of the median-z corners.
     pomona import-trackplant ../shared/data/trackplant3d --out TP
     /usr/bin/python3 tools/train/trackplant.py --data TP --species maize \\
         --pretrained tools/train/runs/pretrain.pt --minutes-per-fold 2 --ship-minutes 4 \\
-        --out models/pomona_trackplant_maize.safetensors --json runs/trackplant_maize.json
+        --out runs/pomona_trackplant_maize.safetensors --json runs/trackplant_maize.json
 
 The shape encoder is the fruitlet pre-trained one, frozen (organ clouds are PCA-normalised to
 unit size like fruitlets); the matcher is trained per fold on the other plants' pairs with day

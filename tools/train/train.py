@@ -104,8 +104,9 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
     checkpoint); cfg_overrides: model config changes (e.g. pos_mode "box"); aug: the matcher
     augmentation (data.MATCHER_AUG when None); shape_cache: (cache, half) of build_shape_cache
     made with the same encoder, reused instead of encoding the training clouds again.
-    With out, the run saves its state after every epoch (resume.py) and the same call after a
-    kill goes on from there; --minutes is the budget of all those runs together."""
+    With out, the run saves its state after every epoch (resume.py, OUT.resume, and the shape
+    cache as OUT.shapes) and the same call after a kill goes on from there; --minutes is the
+    budget of all those runs together, and a larger one trains a finished run on."""
     threads = runtime_setup.setup(threads)
     aug = aug or data.MATCHER_AUG
     settings = {"data": os.path.abspath(data_root) if data_root else None, "pretrained": pretrained,
@@ -158,7 +159,7 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
     val_batch = E.prepare(net, caps, va, cfg)
     params = [p for n, p in net.named_parameters() if not n.startswith("shape_encoder.")]
     opt = torch.optim.Adam(params, lr=lr)
-    pb = data.PairBatcher(caps, tr, cfg["max_tokens"], cfg["pos_mode"], aug, extra)
+    pb = data.PairBatcher(caps, tr, cfg["max_tokens"], cfg["pos_mode"], aug, extra, cfg.get("pos_norm", "none"))
     steps_per_epoch = max(1, math.ceil(len(tr) / batch))
     total = epochs * steps_per_epoch
     # --minutes covers the whole training: what the shape cache and the validation set-up took
@@ -240,9 +241,6 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
         torch.save(ck, out + ".tmp")
         os.replace(out + ".tmp", out)
-        resume.finish(out)
-        if os.path.exists(out + ".shapes"):
-            os.remove(out + ".shapes")
     log("train done: best val mean F1 %.2f @ threshold %.2f (epoch %d of %d), %.0fs" % (
         100 * best["f1"], best["threshold"], best["epoch"], epoch, clock.elapsed()))
     return ck
@@ -266,9 +264,6 @@ def main():
     ap.add_argument("--growth", type=float, default=0.0,
                     help="grow one image's fruitlets by U(1, 1 + G) about their centroids (data.MATCHER_AUG growth)")
     a = ap.parse_args()
-    if os.path.exists(a.out) and not os.path.exists(resume.state_path(a.out)):
-        print("%s: already trained (delete it to train again)" % a.out)
-        return
     train(a.data, a.out, a.pretrained, a.ablation, a.epochs, a.minutes, a.batch, a.lr,
           variants=a.variants, seed=a.seed, threads=a.threads, gap_power=a.gap_power,
           aug=dict(data.MATCHER_AUG, growth=a.growth),
