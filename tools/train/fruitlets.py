@@ -34,6 +34,7 @@ import train as T  # noqa: E402
 HERE = os.path.dirname(os.path.abspath(__file__))
 ENCODER = os.path.join(HERE, "..", "..", "models", "pomona_shape_encoder.safetensors")
 EVAL_SEEDS = {5501, 5502, 5503}
+ORCHARDS = ["default", "424242:60", "9101:10"]  # what the shipped model was trained on
 
 
 def run(cmd):
@@ -88,7 +89,8 @@ def main():
     a = ap.parse_args()
     work = os.path.abspath(a.work)
     os.makedirs(work, exist_ok=True)
-    dirs = [orchard(a.pomona, work, s) for s in (a.orchard or ["default", "424242:60", "9101:10"])]
+    specs = a.orchard or ORCHARDS
+    dirs = [orchard(a.pomona, work, s) for s in specs]
     root = mix(work, dirs)
     pre = os.path.abspath(ENCODER)
     if a.pretrain_minutes > 0:
@@ -101,7 +103,6 @@ def main():
         T.train(root, ck_path, pretrained=pre, minutes=a.matcher_minutes, seed=a.seed, threads=a.threads,
                 gap_power=a.gap_power, aug=dict(data.MATCHER_AUG, growth=a.growth), command=cmd)
     ck = torch.load(ck_path)
-    specs = a.orchard or ["default", "424242:60", "9101:10"]
     ck["data"] = ("pomona synth orchards %s (default: seed 1, 166 clusters, its train split trains and its val "
                   "split chooses the threshold; SEED:CLUSTERS: train and test clusters train, val clusters choose "
                   "the threshold), clouds by pomona extract-dataset, merged in %s" % (", ".join(specs), root))

@@ -124,6 +124,20 @@ def position_corners(points, mode="median_z"):
     return (mu[None, :] + box @ E.T).reshape(-1)
 
 
+def read_checkpoint(path):
+    """A pretrain.py / train.py checkpoint (.pt), or an exported model or shared encoder file
+    (.safetensors, its shared encoder file resolved) as {"state_dict": tensors}."""
+    if path.endswith(".safetensors"):
+        import safetensors_io
+        return {"state_dict": safetensors_io.load_model(path)[0]}
+    return torch.load(path)
+
+
+def sub_state(state_dict, prefix):
+    """The tensors of one submodule ("shape_encoder.", "shape_decoder.") with the prefix cut."""
+    return {k[len(prefix):]: v for k, v in state_dict.items() if k.startswith(prefix)}
+
+
 def image_scale(clouds):
     """RMS distance from the origin of all points of an image's clouds (the image's centred
     frame; the clouds the matcher gets, after the token selection): the plant's size."""

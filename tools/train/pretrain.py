@@ -80,13 +80,9 @@ def pretrain(data_root, out, steps=10 ** 9, minutes=15.0, batch=64, lr=1e-3, see
     enc = M.ShapeEncoder(cfg["encoder_channels"])
     dec = M.ShapeDecoder(cfg["shape_dim"], cfg["decoder_channels"])
     if init:
-        if init.endswith(".safetensors"):
-            import safetensors_io
-            sd = safetensors_io.load_model(init)[0]
-        else:
-            sd = torch.load(init)["state_dict"]
-        enc.load_state_dict({k[len("shape_encoder."):]: v for k, v in sd.items() if k.startswith("shape_encoder.")})
-        dsd = {k[len("shape_decoder."):]: v for k, v in sd.items() if k.startswith("shape_decoder.")}
+        sd = M.read_checkpoint(init)["state_dict"]
+        enc.load_state_dict(M.sub_state(sd, "shape_encoder."))
+        dsd = M.sub_state(sd, "shape_decoder.")
         if dsd:
             dec.load_state_dict(dsd)
     opt = torch.optim.Adam(list(enc.parameters()) + list(dec.parameters()), lr=lr)
@@ -153,7 +149,6 @@ def pretrain(data_root, out, steps=10 ** 9, minutes=15.0, batch=64, lr=1e-3, see
         os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
         torch.save(ck, out + ".tmp")
         os.replace(out + ".tmp", out)
-
     log("pretrain done: %d steps, best val %.4f, mean step %.2fs, %.0fs" % (
         step, best[0], ck["step_time_s"] or 0, clock.elapsed()))
     return ck

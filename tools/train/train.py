@@ -74,13 +74,8 @@ def load_pretrained_encoder(net, pretrained):
     """Loads a shape encoder into net: from a pretrain.py checkpoint (.pt) or from an exported
     model or shared encoder file (.safetensors; models/pomona_shape_encoder.safetensors is the
     shipped one). -> a dict of what was loaded (the checkpoint's fields for a .pt)."""
-    if pretrained.endswith(".safetensors"):
-        import safetensors_io
-        tensors, meta = safetensors_io.load_model(pretrained)
-        ck = {"state_dict": tensors, "steps": None, "val_loss": None, "step_time_s": None}
-    else:
-        ck = torch.load(pretrained)
-    enc_sd = {k[len("shape_encoder."):]: v for k, v in ck["state_dict"].items() if k.startswith("shape_encoder.")}
+    ck = M.read_checkpoint(pretrained)
+    enc_sd = M.sub_state(ck["state_dict"], "shape_encoder.")
     if not enc_sd:
         raise SystemExit("%s: holds no shape_encoder.* tensors" % pretrained)
     net.shape_encoder.load_state_dict(enc_sd, strict=True)
