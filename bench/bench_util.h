@@ -43,6 +43,13 @@ inline std::shared_ptr<Context> NativeBenchContext() {
   return ctx;
 }
 
+// The native backend in fp32 throughout, beside NativeBenchContext's bf16 tiles on AMX CPUs
+// (ContextOptions::bf16; elsewhere both are fp32).
+inline std::shared_ptr<Context> NativeFp32BenchContext() {
+  static std::shared_ptr<Context> ctx = MakeBenchContext({.device = Context::kNativeName, .bf16 = 0});
+  return ctx;
+}
+
 // The native backend's thread count: threaded peers (Eigen, OpenCV) are set to the same.
 inline int NativeBenchThreads() { return static_cast<int>(NativeBenchContext()->pool().size()); }
 
@@ -51,7 +58,7 @@ using ContextFn = std::shared_ptr<Context> (*)();
 
 // Labels the run with the backend ("llvmpipe ...", "cpu-native (N threads)").
 inline void LabelBackend(benchmark::State& state, const Context& ctx) {
-  state.SetLabel(ctx.caps().name);
+  state.SetLabel(ctx.caps().name + (ctx.bf16() ? " bf16" : ""));
   if (ctx.native()) state.counters["threads"] = ctx.pool().size();
 }
 

@@ -61,6 +61,7 @@ void BM_encoder(benchmark::State& state, ContextFn make_ctx) {
 }
 BENCHMARK_CAPTURE(BM_encoder, vulkan, &BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK_CAPTURE(BM_encoder, native, &NativeBenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+BENCHMARK_CAPTURE(BM_encoder, native_fp32, &NativeFp32BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 
 // PyTorch CPU on the same clouds (bench/encoder_torch_bench.py), the native backend's threads.
 void BM_encoder_torch(benchmark::State& state) {

@@ -1,6 +1,6 @@
 // Sparse conv gather-GEMM (the shape encoder's cost) on both backends in one run: the Vulkan
 // shader at the encoder's widest layers for per-invocation tiles (rows x channel groups of 4), the
-// native CPU backend on every encoder layer, beside the plain CPU reference.
+// native CPU backend on every encoder layer (bf16 tiles where the CPU has them, and fp32), beside the plain CPU reference.
 // A random kernel map with 30 % of the neighbours present, as on the encoder's voxel shells.
 #include "bench/bench_util.h"
 #include "kernels/coord_hash.h"
@@ -60,6 +60,8 @@ BENCHMARK_CAPTURE(BM_sparse_conv, vulkan, &BenchContext, true)
     ->Args({5, 8, 1})->Args({5, 8, 2})->Args({5, 8, 4})->Args({5, 4, 4})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_sparse_conv, native, &NativeBenchContext, false)
+    ->ArgName("layer")->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_sparse_conv, native_fp32, &NativeFp32BenchContext, false)
     ->ArgName("layer")->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The plain reference at the two widest layers: single-threaded (not threadable as written).

@@ -34,6 +34,7 @@ Status SparseConv::SetWeights(const std::vector<float>& W, const std::vector<flo
                 " floats for [" + std::to_string(kv_) + ", " + std::to_string(cin_) + ", " + std::to_string(cout_) + "]");
   POMONA_ASSIGN(w_, DeviceVector(ctx_, W));
   POMONA_ASSIGN(b_, DeviceVector(ctx_, b));
+  if (ctx_->native() && ctx_->bf16()) PackBf16(W);
   return {};
 }
 

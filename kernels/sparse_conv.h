@@ -6,6 +6,8 @@
 
 namespace pomona {
 
+struct Bf16Weights;  // kernels/cpu/bf16_gemm.h
+
 // Work per invocation: `rows` output rows x `groups` vec4 channel groups (0 = the defaults: 8
 // rows x the largest of 4, 2, 1 groups dividing Cout / 4); `wg` invocations per workgroup.
 struct SparseConvTile {
@@ -30,6 +32,9 @@ class SparseConv {
 
  private:
   void RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot, uint64_t max_out, Buffer& out) const;
+  void PackBf16(const std::vector<float>& W);  // kernels/cpu/sparse_conv.cpp
+  // Native backend with Context::bf16(): each W_k packed once for the bf16 tiles.
+  std::shared_ptr<std::vector<Bf16Weights>> w_bf16_;
   bool relu_ = false;
   std::string label_;  // sparse_conv_<cin>x<cout>k<kv>: per-layer timings
   std::shared_ptr<Context> ctx_;

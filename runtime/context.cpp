@@ -9,6 +9,7 @@
 
 #include <unistd.h>
 
+#include "runtime/cpu_features.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona {
@@ -95,6 +96,7 @@ Capabilities NativeCapabilities(uint32_t index, unsigned threads) {
   c.driver = "pomona native CPU backend";
   c.subgroup_size = c.min_subgroup_size = c.max_subgroup_size = 1;
   c.fp16 = c.int8 = c.storage16 = false;
+  c.bf16 = AmxBf16Available();
   c.max_workgroup_invocations = 1u << 30;
   for (int i = 0; i < 3; ++i) c.max_workgroup_size[i] = c.max_workgroup_count[i] = 0xFFFFFFFFu;
   c.max_storage_buffer_range = uint64_t{1} << 62;  // host memory: no binding limit
@@ -343,6 +345,11 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
     ctx->caps_ = listing.devices[listing.selected];
     ctx->range_limit_ = options.storage_range_limit;
     ctx->pool_ = std::make_unique<ThreadPool>(NativeThreads(options.threads));
+    const char* precision = std::getenv("POMONA_PRECISION");
+    const bool want = options.bf16 >= 0             ? options.bf16 > 0
+                      : precision && *precision ? std::string(precision) == "bf16"
+                                                : true;
+    ctx->bf16_ = want && ctx->caps_.bf16;
     return ctx;
   }
   POMONA_ASSIGN(InstanceBundle b, MakeInstance(validation, &dbg));

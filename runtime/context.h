@@ -29,6 +29,7 @@ struct Capabilities {
   uint32_t subgroup_size = 0;    // default subgroup size; shaders never assume it
   uint32_t min_subgroup_size = 0, max_subgroup_size = 0;
   bool fp16 = false, int8 = false, storage16 = false;
+  bool bf16 = false;             // bf16 products in hardware (native: AMX-BF16 tiles)
   uint32_t shared_memory_bytes = 0;
   uint32_t max_workgroup_invocations = 0;
   uint32_t max_workgroup_size[3] = {0, 0, 0};
@@ -60,6 +61,11 @@ struct ContextOptions {
   // Launch shapes (runtime/schedule.h): 1 the GPU ones, 0 the CPU-driver ones, -1 reads
   // $POMONA_SCHEDULE (gpu|cpu), else by device type (CI runs the GPU shapes on lavapipe too).
   int gpu_schedule = -1;
+  // Reduced precision on the native backend where the CPU has bf16 tiles (Capabilities::bf16):
+  // 1 the sparse convolutions' GEMMs take bf16 inputs with fp32 sums (~4x faster; the shipped
+  // models' golden pairs stay within 2e-4, matches identical), 0 fp32 everywhere, -1 reads
+  // $POMONA_PRECISION (bf16|fp32), else bf16 where the CPU has the tiles.
+  int bf16 = -1;
 };
 
 class ThreadPool;
@@ -96,6 +102,8 @@ class Context {
   bool staged() const { return staged_; }
   // Element-wise kernels take the GPU launch shapes (see ContextOptions::gpu_schedule).
   bool gpu_schedule() const { return gpu_schedule_; }
+  // Native ops with a bf16 path take it (see ContextOptions::bf16).
+  bool bf16() const { return bf16_; }
   // The native CPU backend: no Vulkan objects, buffers are host memory, streams run host tasks.
   bool native() const { return pool_ != nullptr; }
   ThreadPool& pool() const { return *pool_; }
@@ -130,6 +138,7 @@ class Context {
   uint64_t range_limit_ = 0;
   bool staged_ = false;
   bool gpu_schedule_ = false;
+  bool bf16_ = false;
   std::unique_ptr<ThreadPool> pool_;
   mutable std::mutex messages_mutex_;
   std::vector<std::string> messages_;

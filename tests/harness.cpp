@@ -1,5 +1,7 @@
 #include "tests/harness.h"
 
+#include <cstring>
+
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -45,9 +47,32 @@ std::shared_ptr<Context> NativeContext() {
     ContextOptions o;
     o.device = Context::kNativeName;
     o.threads = 2;
+    o.bf16 = 0;  // fp32 whatever $POMONA_PRECISION says: the op tests' tolerances are fp32's
     return Context::Create(o).value();
   }();
   return ctx;
+}
+
+std::shared_ptr<Context> NativeBf16Context() {
+  static std::shared_ptr<Context> ctx = []() -> std::shared_ptr<Context> {
+    ContextOptions o;
+    o.device = Context::kNativeName;
+    o.threads = 2;
+    o.bf16 = 1;
+    auto c = Context::Create(o).value();
+    return c->bf16() ? c : nullptr;
+  }();
+  return ctx;
+}
+
+std::vector<float> RoundToBf16(std::vector<float> x) {
+  for (float& v : x) {
+    uint32_t u;
+    std::memcpy(&u, &v, 4);
+    u = (u + 0x7fffu + ((u >> 16) & 1u)) & 0xffff0000u;
+    std::memcpy(&v, &u, 4);
+  }
+  return x;
 }
 
 void DeviceTest::ForEachBackend(const std::function<void()>& body) {

@@ -29,6 +29,12 @@ std::shared_ptr<Context> SharedContext();
 // The native CPU backend (2 threads whatever the machine, so thread splits are exercised).
 std::shared_ptr<Context> NativeContext();
 
+// The native backend with bf16 tiles on (ContextOptions::bf16), or null where the CPU has none.
+std::shared_ptr<Context> NativeBf16Context();
+
+// x rounded to bf16 (nearest even) and back: the inputs a bf16 kernel really multiplies.
+std::vector<float> RoundToBf16(std::vector<float> x);
+
 // A second context whose storage range is capped, so buffer splitting runs on small data.
 std::shared_ptr<Context> SmallRangeContext(uint64_t range_bytes);
 

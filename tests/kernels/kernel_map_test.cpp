@@ -6,30 +6,39 @@
 
 namespace pomona::test {
 
-// K=3 at the same level (stride 2) and K=2 from stride 2 to its stride-4 downsampling.
+// K=3 at the same level (stride 2) and K=2 from stride 2 to its stride-4 downsampling. With
+// `repeat`, some coordinates appear twice: the native backend's symmetric submanifold map needs
+// distinct ones and must fall back to the full search.
+void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat) {
+  const uint64_t seed = FreshSeed();
+  auto in = RandomCoords(8000, 5, 30, 2, seed);
+  if (repeat) in.insert(in.end(), in.begin(), in.begin() + 100);
+  auto down = Downsample::Reference(in, 4);
+  auto hash = CoordHash::Create(ctx).value();
+  auto din = UploadVec(ctx, in), dout = UploadVec(ctx, down);
+  auto counts = Counts(ctx, {uint32_t(in.size()), uint32_t(down.size())});
+  auto table = Buffer::Create(ctx, HashCapacity(in.size()) * 4).value();
+  auto status = CoordHash::CreateStatus(ctx).value();
+  auto m3 = KernelMap::Create(ctx, 3).value(), m2 = KernelMap::Create(ctx, 2).value();
+  auto n3 = Buffer::Create(ctx, in.size() * 27 * 4).value(), n2 = Buffer::Create(ctx, down.size() * 8 * 4).value();
+  n3->Fill(0x1234).value();
+  n2->Fill(0x1234).value();
+  auto s = Stream::Create(ctx).value();
+  hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
+  m3.Record(*s, *din, *counts, 0, in.size(), *din, 0, *table, 2, *n3).value();
+  m2.Record(*s, *dout, *counts, 1, down.size(), *din, 0, *table, 2, *n2).value();
+  ASSERT_TRUE(s->Run().ok());
+  ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
+  EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, 2)) << "seed " << seed;
+  EXPECT_EQ(ReadVec<uint32_t>(*n2, down.size() * 8), KernelMap::Reference(down, in, 2, 2)) << "seed " << seed;
+}
+
 TEST_F(DeviceTest, KernelMapMatchesReference) {
-  ForEachBackend([&] {
-    const uint64_t seed = FreshSeed();
-    auto in = RandomCoords(8000, 5, 30, 2, seed);
-    auto down = Downsample::Reference(in, 4);
-    auto hash = CoordHash::Create(ctx).value();
-    auto din = UploadVec(ctx, in), dout = UploadVec(ctx, down);
-    auto counts = Counts(ctx, {uint32_t(in.size()), uint32_t(down.size())});
-    auto table = Buffer::Create(ctx, HashCapacity(in.size()) * 4).value();
-    auto status = CoordHash::CreateStatus(ctx).value();
-    auto m3 = KernelMap::Create(ctx, 3).value(), m2 = KernelMap::Create(ctx, 2).value();
-    auto n3 = Buffer::Create(ctx, in.size() * 27 * 4).value(), n2 = Buffer::Create(ctx, down.size() * 8 * 4).value();
-    n3->Fill(0x1234).value();
-    n2->Fill(0x1234).value();
-    auto s = Stream::Create(ctx).value();
-    hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
-    m3.Record(*s, *din, *counts, 0, in.size(), *din, 0, *table, 2, *n3).value();
-    m2.Record(*s, *dout, *counts, 1, down.size(), *din, 0, *table, 2, *n2).value();
-    ASSERT_TRUE(s->Run().ok());
-    ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
-    EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, 2)) << "seed " << seed;
-    EXPECT_EQ(ReadVec<uint32_t>(*n2, down.size() * 8), KernelMap::Reference(down, in, 2, 2)) << "seed " << seed;
-  });
+  ForEachBackend([&] { CheckKernelMap(ctx, false); });
+}
+
+TEST_F(DeviceTest, KernelMapMatchesReferenceWithRepeatedCoordinates) {
+  ForEachBackend([&] { CheckKernelMap(ctx, true); });
 }
 
 }  // namespace pomona::test

@@ -98,6 +98,35 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
   });
 }
 
+// bf16 tiles (native backend, AMX CPUs, layers of 32 input channels or more): exact against the
+// reference on bf16-rounded inputs up
+// to fp32 summation order (1e-6), and within bf16's stated 5e-3 of the fp32 reference (~2e-3 seen).
+TEST_P(SparseConvTest, Bf16TilesMatchReferenceOnRoundedInputs) {
+  const auto bf16 = NativeBf16Context();
+  if (!bf16) GTEST_SKIP() << "this CPU has no AMX-BF16 tiles";
+  const ConvCase c = GetParam();
+  const uint64_t seed = FreshSeed();
+  auto in = RandomCoords(3000, 6, 10 * c.s_in, c.s_in, seed);
+  const uint32_t kv = c.K * c.K * c.K;
+  auto x = Random(in.size() * c.cin, seed + 1);
+  auto W = Random(uint64_t{kv} * c.cin * c.cout, seed + 2, -0.2f, 0.2f);
+  auto b = Random(c.cout, seed + 3);
+  std::vector<Coord> oc;
+  std::vector<float> of;
+  RunDevice(bf16, c, in, x, W, b, oc, of);
+  if (HasFatalFailure()) return;
+  const auto nbr = KernelMap::Reference(oc, in, c.K, int32_t(c.s_in));
+  std::vector<float> ref, rounded;
+  SparseConv::Reference(x, nbr, oc.size(), W, b, c.cin, c.cout, kv, false, ref);
+  if (c.cin < 32) {  // below one tile's depth the layer stays fp32 (kernels/cpu/sparse_conv.cpp)
+    EXPECT_TRUE(WithinRel(of, ref, 1e-5)) << "seed " << seed;
+    return;
+  }
+  SparseConv::Reference(RoundToBf16(x), nbr, oc.size(), RoundToBf16(W), b, c.cin, c.cout, kv, false, rounded);
+  EXPECT_TRUE(WithinRel(of, rounded, 1e-6)) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(of, ref, 5e-3)) << "seed " << seed;
+}
+
 INSTANTIATE_TEST_SUITE_P(Cases, SparseConvTest,
                          ::testing::Values(ConvCase{3, 1, 1, 1, 16}, ConvCase{3, 1, 2, 32, 32},
                                            ConvCase{2, 2, 1, 16, 32}, ConvCase{2, 2, 8, 128, 256},

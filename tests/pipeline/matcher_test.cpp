@@ -56,7 +56,9 @@ Golden ReadGolden(const std::string& path) {
   return g;
 }
 
-void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, const std::string& golden) {
+// `tol`: 1e-4 for fp32; the bf16 tiles are held to the 1e-3 the speed issue sets, matches identical.
+void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, const std::string& golden,
+                 double tol = 1e-4) {
   auto m = Matcher::Load(ctx, model);
   ASSERT_TRUE(m.ok()) << m.error();
   Golden g = ReadGolden(golden);
@@ -64,7 +66,7 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
   ASSERT_TRUE(desc.ok()) << desc.error();
   const double de = RelError(*desc, g.desc);
   ::testing::Test::RecordProperty("shape_descriptor_rel_error", std::to_string(de));
-  EXPECT_TRUE(ErrorWithin(de, 1e-4)) << "shape descriptors";
+  EXPECT_TRUE(ErrorWithin(de, tol)) << "shape descriptors";
   MatcherRunOptions o;
   o.log_assign = true;
   auto r = (*m)->Run(g.pairs, o);
@@ -74,7 +76,7 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
   const double le = RelError(la, g.log_assign);
   ::testing::Test::RecordProperty("log_assignment_rel_error", std::to_string(le));
   std::printf("parity %s: shape descriptors rel err %.3g, log assignment rel err %.3g\n", model.c_str(), de, le);
-  EXPECT_TRUE(ErrorWithin(le, 1e-4)) << "log assignment";
+  EXPECT_TRUE(ErrorWithin(le, tol)) << "log assignment";
   int matches = 0;
   for (uint32_t p = 0; p < g.G; ++p) {
     for (size_t i = 0; i < (*r)[p].m0.size(); ++i) {
@@ -97,8 +99,8 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
     const auto& q = (*r2)[2 * g.G - 1 - p].log_assign;
     second.insert(second.end(), q.begin(), q.end());
   }
-  EXPECT_TRUE(WithinRel(first, g.log_assign, 1e-4)) << "repeated clouds, first copy";
-  EXPECT_TRUE(WithinRel(second, g.log_assign, 1e-4)) << "repeated clouds, second copy";
+  EXPECT_TRUE(WithinRel(first, g.log_assign, tol)) << "repeated clouds, first copy";
+  EXPECT_TRUE(WithinRel(second, g.log_assign, tol)) << "repeated clouds, second copy";
 }
 
 std::string RandomModelDir() {
@@ -130,23 +132,37 @@ TEST_F(DeviceTest, MatcherMatchesPyTorchRandomModel) {
   });
 }
 
+// `check(model, golden)` for every shipped model with a golden file.
+void CheckShippedGoldens(const std::function<void(const std::string&, const std::string&)>& check) {
+  const std::string models = std::string(POMONA_SOURCE_DIR) + "/models";
+  int n = 0;
+  if (std::filesystem::exists(models))
+    for (const auto& e : std::filesystem::directory_iterator(models)) {
+      const std::string p = e.path().string();
+      const std::string suffix = ".golden.safetensors";
+      if (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0) {
+        const std::string model = p.substr(0, p.size() - suffix.size()) + ".safetensors";
+        if (!std::filesystem::exists(model)) continue;
+        check(model, p);
+        ++n;
+      }
+    }
+  if (!n) GTEST_SKIP() << "no models/*.golden.safetensors yet";
+}
+
 TEST_F(DeviceTest, MatcherMatchesShippedGolden) {
   ForEachBackend([&] {
-    const std::string models = std::string(POMONA_SOURCE_DIR) + "/models";
-    int n = 0;
-    if (std::filesystem::exists(models))
-      for (const auto& e : std::filesystem::directory_iterator(models)) {
-        const std::string p = e.path().string();
-        const std::string suffix = ".golden.safetensors";
-        if (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0) {
-          const std::string model = p.substr(0, p.size() - suffix.size()) + ".safetensors";
-          if (!std::filesystem::exists(model)) continue;
-          CheckParity(ctx, model, p);
-          ++n;
-        }
-      }
-    if (!n) GTEST_SKIP() << "no models/*.golden.safetensors yet";
+    CheckShippedGoldens([&](const std::string& model, const std::string& golden) { CheckParity(ctx, model, golden); });
   });
+}
+
+// The native backend's bf16 sparse convolutions (AMX CPUs) keep every shipped model's golden
+// pairs within 1e-3 and their matches identical.
+TEST_F(DeviceTest, MatcherMatchesShippedGoldenInBf16) {
+  const auto bf16 = NativeBf16Context();
+  if (!bf16) GTEST_SKIP() << "this CPU has no AMX-BF16 tiles";
+  CheckShippedGoldens(
+      [&](const std::string& model, const std::string& golden) { CheckParity(bf16, model, golden, 1e-3); });
 }
 
 // Every model file in models/ (the shared shape encoder file aside) loads and checks out

@@ -45,6 +45,7 @@ int Devices(const std::vector<std::string>& args) {
                      {"fp16", c.fp16},
                      {"int8", c.int8},
                      {"storage16", c.storage16},
+                     {"bf16", c.bf16},
                      {"shared_memory_bytes", c.shared_memory_bytes},
                      {"max_workgroup_invocations", c.max_workgroup_invocations},
                      {"max_workgroup_size", {c.max_workgroup_size[0], c.max_workgroup_size[1], c.max_workgroup_size[2]}},
@@ -63,6 +64,8 @@ int Devices(const std::vector<std::string>& args) {
     if (c.type == pomona::DeviceType::kNative) {
       std::printf("      %s: every op's native implementation on a thread pool, %.1f GiB host memory\n",
                   c.driver.c_str(), double(c.device_local_bytes) / (1 << 30));
+      std::printf("      bf16 tiles (AMX): %s\n", c.bf16 ? "yes, sparse convolutions in bf16 unless POMONA_PRECISION=fp32"
+                                                       : "no, fp32 throughout");
       continue;
     }
     std::printf("      Vulkan %s, driver %s\n", c.api_version.c_str(), c.driver.c_str());

@@ -1,0 +1,28 @@
+// One thread's bf16 GEMM on AMX tiles (Intel Sapphire Rapids and later) for the native CPU
+// backend: C[m, n] = A[m, k] * B[k, n] with A and B rounded to bf16 (round to nearest even) and
+// the products summed in fp32. Each product sum carries ~2e-3 relative error (bf16 keeps 8
+// mantissa bits) where fp32's carries ~1e-7, for ~4-5x OpenBLAS's fp32 speed at the encoder's
+// shapes (bench: BM_sparse_conv/native-bf16). Callers choose it through Context::bf16().
+#pragma once
+#include <cstdint>
+#include <vector>
+
+namespace pomona {
+
+// B packed once in the tiles' layout: 32-deep k blocks x 16-wide n blocks, each 16 rows of
+// (k, k+1) pairs, zero-padded to whole blocks.
+struct Bf16Weights {
+  uint32_t k = 0, n = 0, kp = 0, np = 0;
+  std::vector<uint16_t> data;
+  // B [k, n] row-major, or (trans) [n, k] as Gemm's weights are.
+  static Bf16Weights Pack(const float* B, uint32_t k, uint32_t n, bool trans = false);
+};
+
+// C[dst[i], :] += sum_j rows[i][j] * B[j, :] for i < m: rows[i] points at k floats (a sparse
+// convolution's gathered neighbours), dst[i] names the output row (C is [*, ldc], n columns
+// added), so the gather, the GEMM and the scatter-add are one pass over the tiles' output.
+// Only callable where AmxBf16Available() (runtime/cpu_features.h).
+void GemmBf16ScatterAdd(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
+                        uint32_t ldc);
+
+}  // namespace pomona
