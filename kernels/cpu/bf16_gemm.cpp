@@ -124,9 +124,9 @@ __attribute__((target("amx-tile,amx-bf16"))) void Tiles(const uint16_t* A, uint3
 
 }  // namespace
 
-void GemmBf16ScatterAdd(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
-                        uint32_t ldc) {
-  if (m == 0) return;
+namespace {
+// The tiles' product of m rows into a thread-local [mp, np] buffer, returned.
+const float* Product(const float* const* rows, uint32_t m, const Bf16Weights& B) {
   if (!AmxBf16Available()) std::abort();
   thread_local std::vector<uint16_t> a;
   thread_local std::vector<float> c;
@@ -135,12 +135,21 @@ void GemmBf16ScatterAdd(const float* const* rows, const uint32_t* dst, uint32_t 
   if (c.size() < size_t{mp} * B.np) c.resize(size_t{mp} * B.np);
   PackRows(rows, m, B.k, B.kp, mp, a.data());
   Tiles(a.data(), mp, B.kp, B.data.data(), B.np, c.data());
+  return c.data();
+}
+}  // namespace
+
+void GemmBf16ScatterAdd(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
+                        uint32_t ldc) {
+  if (m == 0) return;
+  const float* t = Product(rows, m, B);
   for (uint32_t i = 0; i < m; ++i) {
     float* y = C + size_t{dst[i]} * ldc;
-    const float* t = c.data() + size_t{i} * B.np;
-    for (uint32_t j = 0; j < B.n; ++j) y[j] += t[j];
+    const float* p = t + size_t{i} * B.np;
+    for (uint32_t j = 0; j < B.n; ++j) y[j] += p[j];
   }
 }
+
 #else
 void GemmBf16ScatterAdd(const float* const*, const uint32_t*, uint32_t, const Bf16Weights&, float*, uint32_t) {
   std::abort();

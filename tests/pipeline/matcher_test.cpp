@@ -57,8 +57,10 @@ Golden ReadGolden(const std::string& path) {
 }
 
 // `tol`: 1e-4 for fp32; the bf16 tiles are held to the 1e-3 the speed issue sets, matches identical.
+// The golden pairs also run `copies` times in one batch (at least twice), so that batch-sized
+// paths (bf16 GEMMs from 256 rows) are checked too.
 void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, const std::string& golden,
-                 double tol = 1e-4) {
+                 double tol = 1e-4, int copies = 2) {
   auto m = Matcher::Load(ctx, model);
   ASSERT_TRUE(m.ok()) << m.error();
   Golden g = ReadGolden(golden);
@@ -87,20 +89,24 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
   }
   ::testing::Test::RecordProperty("matches", matches);
 
-  // Every cloud twice in one batch (as a capture recurs in all its pairs): each distinct cloud
-  // is encoded once and copied to its rows, and neither copy's result may change.
-  std::vector<ClusterPair> twice = g.pairs;
-  twice.insert(twice.end(), g.pairs.rbegin(), g.pairs.rend());
-  auto r2 = (*m)->Run(twice, o);
+  // Every cloud `copies` times in one batch (as a capture recurs in all its pairs), every other
+  // copy reversed: each distinct cloud is encoded once and copied to its rows, and no copy's
+  // result may change.
+  std::vector<ClusterPair> many;
+  for (int c = 0; c < std::max(2, copies); ++c)
+    if (c % 2) many.insert(many.end(), g.pairs.rbegin(), g.pairs.rend());
+    else many.insert(many.end(), g.pairs.begin(), g.pairs.end());
+  auto r2 = (*m)->Run(many, o);
   ASSERT_TRUE(r2.ok()) << r2.error();
-  std::vector<float> first, second;
-  for (uint32_t p = 0; p < g.G; ++p) {
-    first.insert(first.end(), (*r2)[p].log_assign.begin(), (*r2)[p].log_assign.end());
-    const auto& q = (*r2)[2 * g.G - 1 - p].log_assign;
-    second.insert(second.end(), q.begin(), q.end());
+  for (int c = 0; c < std::max(2, copies); ++c) {
+    std::vector<float> copy;
+    for (uint32_t p = 0; p < g.G; ++p) {
+      const auto& q = (*r2)[c * g.G + (c % 2 ? g.G - 1 - p : p)];
+      copy.insert(copy.end(), q.log_assign.begin(), q.log_assign.end());
+      EXPECT_EQ(q.m0, (*r)[p].m0) << "copy " << c << " pair " << p;
+    }
+    EXPECT_TRUE(WithinRel(copy, g.log_assign, tol)) << "repeated clouds, copy " << c;
   }
-  EXPECT_TRUE(WithinRel(first, g.log_assign, tol)) << "repeated clouds, first copy";
-  EXPECT_TRUE(WithinRel(second, g.log_assign, tol)) << "repeated clouds, second copy";
 }
 
 std::string RandomModelDir() {
@@ -162,7 +168,7 @@ TEST_F(DeviceTest, MatcherMatchesShippedGoldenInBf16) {
   const auto bf16 = NativeBf16Context();
   if (!bf16) GTEST_SKIP() << "this CPU has no AMX-BF16 tiles";
   CheckShippedGoldens(
-      [&](const std::string& model, const std::string& golden) { CheckParity(bf16, model, golden, 1e-3); });
+      [&](const std::string& model, const std::string& golden) { CheckParity(bf16, model, golden, 1e-3, 32); });
 }
 
 // Every model file in models/ (the shared shape encoder file aside) loads and checks out

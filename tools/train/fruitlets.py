@@ -4,6 +4,7 @@ generation, extraction, shape pre-training (or the shipped encoder), matcher tra
     /usr/bin/python3 tools/train/fruitlets.py --work runs/fruitlets --out models/pomona_assoc.safetensors \\
         [--orchard default] [--orchard 424242:60] [--orchard 9101:10] [--matcher-minutes 55] \\
         [--pretrain-minutes 0] [--gap-power 1] [--growth 0.25] [--threads 1] [--pomona build/pomona]
+        [--init MATCHER.pt --lr 5e-5]   (fine-tune a trained matcher on a larger mix)
 
 Stages, each skipped when its output exists and the training ones resumable (resume.py), so
 the same command after a kill goes on where it stopped:
@@ -86,6 +87,8 @@ def main():
     ap.add_argument("--growth", type=float, default=0.25)
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--init", default=None, help="matcher checkpoint (.pt / .safetensors) training starts from")
+    ap.add_argument("--lr", type=float, default=1e-4)
     a = ap.parse_args()
     work = os.path.abspath(a.work)
     os.makedirs(work, exist_ok=True)
@@ -100,8 +103,8 @@ def main():
     ck_path = os.path.join(work, "matcher.pt")
     cmd = "/usr/bin/python3 " + " ".join(sys.argv)
     if not os.path.exists(ck_path) or os.path.exists(ck_path + ".resume"):
-        T.train(root, ck_path, pretrained=pre, minutes=a.matcher_minutes, seed=a.seed, threads=a.threads,
-                gap_power=a.gap_power, aug=dict(data.MATCHER_AUG, growth=a.growth), command=cmd)
+        T.train(root, ck_path, pretrained=pre, minutes=a.matcher_minutes, seed=a.seed, threads=a.threads, lr=a.lr,
+                gap_power=a.gap_power, aug=dict(data.MATCHER_AUG, growth=a.growth), command=cmd, init=a.init)
     ck = torch.load(ck_path)
     ck["data"] = ("pomona synth orchards %s (default: seed 1, 166 clusters, its train split trains and its val "
                   "split chooses the threshold; SEED:CLUSTERS: train and test clusters train, val clusters choose "

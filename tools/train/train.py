@@ -94,20 +94,22 @@ def epoch_order(rng, tr, gap_power):
 
 def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35.0, batch=64,
           lr=1e-4, warmup=0.05, variants=4, seed=0, log=print, threads=None, command=None,
-          dataset=None, cfg_overrides=None, aug=None, shape_cache=None, gap_power=0.0):
+          dataset=None, cfg_overrides=None, aug=None, shape_cache=None, gap_power=0.0, init=None):
     """dataset: (captures, pairs) already loaded (data_root then only names the data in the
     checkpoint); cfg_overrides: model config changes (e.g. pos_mode "box"); aug: the matcher
     augmentation (data.MATCHER_AUG when None); shape_cache: (cache, half) of build_shape_cache
     made with the same encoder, reused instead of encoding the training clouds again.
     With out, the run saves its state after every epoch (resume.py, OUT.resume, and the shape
     cache as OUT.shapes) and the same call after a kill goes on from there; --minutes is the
-    budget of all those runs together, and a larger one trains a finished run on."""
+    budget of all those runs together, and a larger one trains a finished run on.
+    init: a matcher checkpoint (.pt or exported .safetensors) of the same config whose
+    weights training starts from (fine-tuning on new data), recorded in the checkpoint."""
     threads = runtime_setup.setup(threads)
     aug = aug or data.MATCHER_AUG
     settings = {"data": os.path.abspath(data_root) if data_root else None, "pretrained": pretrained,
                 "ablation": ablation, "epochs": epochs, "batch": batch, "lr": lr,
                 "variants": variants, "seed": seed, "gap_power": gap_power, "aug": dict(aug),
-                "cfg_overrides": cfg_overrides or {}}
+                "cfg_overrides": cfg_overrides or {}, "init": init}
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     clock = resume.Clock()
@@ -127,6 +129,17 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         ck = load_pretrained_encoder(net, pretrained)
         pre_info = {"path": os.path.abspath(pretrained), "val_loss": ck.get("val_loss"),
                     "steps": ck.get("steps"), "step_time_s": ck.get("step_time_s")}
+    init_info = None
+    if init:
+        ick = M.read_checkpoint(init)
+        init_info = {"path": os.path.abspath(init), "command": ick.get("command"), "data": ick.get("data"),
+                     "budget_minutes": ick.get("budget_minutes"), "steps": ick.get("steps"), "init": ick.get("init")}
+        own = {k: v for k, v in ick["state_dict"].items() if not k.startswith("shape_encoder.")}
+        missing = [k for k in net.state_dict() if not k.startswith("shape_encoder.") and k not in own]
+        if missing:
+            raise SystemExit("%s: not a matcher of this config (no %s)" % (init, missing[0]))
+        net.load_state_dict({k: v.float() for k, v in own.items()}, strict=False)
+        log("train: matcher weights from %s" % init)
     caps, pairs = dataset if dataset is not None else data.load_dataset(data_root)
     tr = [p for p in pairs if p["split"] == "train"]
     va = [p for p in pairs if p["split"] == "val"] or tr[: max(1, len(tr) // 5)]
@@ -229,7 +242,7 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
           "step_time_s": float(np.mean(times["step"])) if times["step"] else None,
           "sample_time_s": float(np.mean(times["sample"])) if times["sample"] else None,
           "wall_s": clock.elapsed(), "budget_minutes": minutes, "gap_power": gap_power,
-          "aug": dict(aug), "runs": runs,
+          "aug": dict(aug), "runs": runs, "init": init_info,
           "date": datetime.datetime.now().isoformat(timespec="seconds"),
           "command": command or " ".join(sys.argv)}
     if out:
@@ -254,6 +267,7 @@ def main():
     ap.add_argument("--variants", type=int, default=4)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--init", default=None, help="matcher checkpoint to start from (fine-tuning)")
     ap.add_argument("--gap-power", type=float, default=0.0,
                     help="draw training pairs with probability ~ day_gap ** P (0: every pair once an epoch)")
     ap.add_argument("--growth", type=float, default=0.0,
@@ -261,7 +275,7 @@ def main():
     a = ap.parse_args()
     train(a.data, a.out, a.pretrained, a.ablation, a.epochs, a.minutes, a.batch, a.lr,
           variants=a.variants, seed=a.seed, threads=a.threads, gap_power=a.gap_power,
-          aug=dict(data.MATCHER_AUG, growth=a.growth),
+          aug=dict(data.MATCHER_AUG, growth=a.growth), init=a.init,
           command="/usr/bin/python3 " + " ".join(sys.argv))
 
 
