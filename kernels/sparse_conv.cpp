@@ -1,5 +1,7 @@
 #include "kernels/sparse_conv.h"
 
+#include <algorithm>
+
 namespace pomona {
 
 namespace {
@@ -17,12 +19,18 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   c.cin_ = cin;
   c.cout_ = cout;
   c.kv_ = kv;
-  c.wg_ = tile.wg ? tile.wg : 64;
+  // By device type (Context::gpu_schedule): a CPU driver runs a workgroup as one thread's SIMD
+  // lanes and amortises each invocation over 8 rows x 4 channel groups (BM_sparse_conv/vulkan's
+  // best on lavapipe); a GPU wants many light invocations to hide latency: 4 rows x 2 groups,
+  // 128 per workgroup (within the device's limit). tools/gpu-check.sh benches the alternatives.
+  const bool gpu = ctx->gpu_schedule();
+  const uint32_t wg_limit = ctx->caps().max_workgroup_invocations ? ctx->caps().max_workgroup_invocations : 64;
+  c.wg_ = tile.wg ? tile.wg : gpu ? std::min(128u, wg_limit) : 64;
   c.relu_ = relu;
   c.label_ = "sparse_conv_" + std::to_string(cin) + "x" + std::to_string(cout) + "k" + std::to_string(kv);
-  c.rpt_ = tile.rows ? tile.rows : 8;
-  const uint32_t cg = cout / 4;
-  c.gpt_ = tile.groups ? tile.groups : (cg % 4 == 0 ? 4 : cg % 2 == 0 ? 2 : 1);
+  c.rpt_ = tile.rows ? tile.rows : gpu ? 4 : 8;
+  const uint32_t cg = cout / 4, most = gpu ? 2 : 4;
+  c.gpt_ = tile.groups ? tile.groups : (cg % most == 0 ? most : cg % 2 == 0 ? 2 : 1);
   if (cg % c.gpt_) return Fail("sparse_conv: " + std::to_string(c.gpt_) + " channel groups do not divide Cout/4");
   POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, KernelSpec::For<SparseConvPush>("sparse_conv", 6, {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_})));
   return c;

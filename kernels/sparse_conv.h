@@ -8,10 +8,11 @@ namespace pomona {
 
 struct Bf16Weights;  // kernels/cpu/bf16_gemm.h
 
-// Work per invocation: `rows` output rows x `groups` vec4 channel groups (0 = the defaults: 8
-// rows x the largest of 4, 2, 1 groups dividing Cout / 4); `wg` invocations per workgroup.
+// Work per invocation: `rows` output rows x `groups` vec4 channel groups; `wg` invocations per
+// workgroup; 0 = the device type's defaults (CPU drivers 8 rows x up to 4 groups, 64; GPUs 4 x up
+// to 2, 128; see sparse_conv.cpp).
 struct SparseConvTile {
-  uint32_t rows = 0, groups = 0, wg = 64;
+  uint32_t rows = 0, groups = 0, wg = 0;
 };
 
 class SparseConv {

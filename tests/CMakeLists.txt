@@ -51,8 +51,9 @@ if(POMONA_PYTHON)
 endif()
 
 # The GPU launch shapes (runtime/schedule.h) on whatever device runs the suite: the element-wise
-# kernels give the same results with 256-wide workgroups and fewer elements per invocation.
+# kernels give the same results with 256-wide workgroups and fewer elements per invocation, the
+# sparse convolution with its GPU tile (4 rows x 2 channel groups, 128 per workgroup).
 add_test(NAME Schedule.GpuShapesGiveTheSameResults COMMAND pomona_tests
-  "--gtest_filter=DeviceTest.Add*:DeviceTest.Backproject*:DeviceTest.Bilateral*:DeviceTest.Discontinuity*:DeviceTest.LrCheck*:DeviceTest.RadiusOutlier*:DeviceTest.CoordHash*:DeviceTest.KernelMap*:DeviceTest.ExtractionNativeMatchesVulkan:Sizes/DiscontinuityTest.*")
+  "--gtest_filter=DeviceTest.Add*:DeviceTest.Backproject*:DeviceTest.Bilateral*:DeviceTest.Discontinuity*:DeviceTest.LrCheck*:DeviceTest.RadiusOutlier*:DeviceTest.CoordHash*:DeviceTest.KernelMap*:DeviceTest.ExtractionNativeMatchesVulkan:Sizes/DiscontinuityTest.*:Cases/SparseConvTest.MatchesReference*")
 set_tests_properties(Schedule.GpuShapesGiveTheSameResults PROPERTIES
   ENVIRONMENT "POMONA_VALIDATION=1;POMONA_SCHEDULE=gpu" TIMEOUT 600)
