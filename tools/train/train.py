@@ -234,6 +234,8 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
                               "rng": resume.rng_state(rng), "best": best, "hist": hist, "step": step,
                               "epoch": epoch, "times": times, "elapsed_s": clock.elapsed(),
                               "loop_s": loop.elapsed(), "setup_s": setup_s, "runs": runs})
+    if st and step == st["step"]:
+        runs = st["runs"]  # a finished run called again (to export it) trained nothing
     ck = {"config": cfg, "state_dict": best["state_dict"], "threshold": best["threshold"],
           "val_metrics": best["metrics"], "best_epoch": best["epoch"], "epochs_run": epoch,
           "steps": step, "history": hist, "ablation": ablation, "pretrained": pre_info,
