@@ -323,8 +323,8 @@ class TrainingTest(unittest.TestCase):
         self.assertEqual((got["steps"], got["epochs_run"], got["runs"]), (ref["steps"], ref["epochs_run"], 2))
         for k, v in ref["state_dict"].items():
             torch.testing.assert_close(got["state_dict"][k], v, msg=k)
-        again = TR.train(self.root, out, **kw)  # the state stays: a finished run given again trains no more
-        self.assertEqual((again["steps"], again["runs"]), (ref["steps"], 3))
+        again = TR.train(self.root, out, **kw)  # the state stays: a finished run given again trains no
+        self.assertEqual((again["steps"], again["runs"]), (ref["steps"], 2))  # more, and is no run of its own
         torch.testing.assert_close(again["state_dict"], got["state_dict"])
         with self.assertRaises(SystemExit):  # other settings: refused, not mixed into this run
             TR.resume.save(out, {"settings": {"seed": 6}})
