@@ -30,7 +30,7 @@ uint32_t RoundUp(uint32_t x, uint32_t m) { return (x + m - 1) / m * m; }
 
 }  // namespace
 
-Bf16Weights Bf16Weights::Pack(const float* B, uint32_t k, uint32_t n, bool trans) {
+Bf16Weights Bf16Weights::Pack(const float* B, uint32_t k, uint32_t n) {
   Bf16Weights w;
   w.k = k;
   w.n = n;
@@ -40,7 +40,7 @@ Bf16Weights Bf16Weights::Pack(const float* B, uint32_t k, uint32_t n, bool trans
   const uint32_t nblocks = w.np / 16;
   for (uint32_t kk = 0; kk < k; ++kk)
     for (uint32_t c = 0; c < n; ++c) {
-      const float v = trans ? B[size_t{c} * k + kk] : B[size_t{kk} * n + c];
+      const float v = B[size_t{kk} * n + c];
       const size_t tile = size_t{kk / 32} * nblocks + c / 16;
       w.data[(tile * 16 + (kk % 32) / 2) * 32 + 2 * (c % 16) + kk % 2] = ToBf16(v);
     }
@@ -122,9 +122,6 @@ __attribute__((target("amx-tile,amx-bf16"))) void Tiles(const uint16_t* A, uint3
   _tile_release();  // a thread holding no tile state switches as cheaply as before
 }
 
-}  // namespace
-
-namespace {
 // The tiles' product of m rows into a thread-local [mp, np] buffer, returned.
 const float* Product(const float* const* rows, uint32_t m, const Bf16Weights& B) {
   if (!AmxBf16Available()) std::abort();

@@ -1,8 +1,9 @@
 // One thread's bf16 GEMM on AMX tiles (Intel Sapphire Rapids and later) for the native CPU
 // backend: C[m, n] = A[m, k] * B[k, n] with A and B rounded to bf16 (round to nearest even) and
 // the products summed in fp32. Each product sum carries ~2e-3 relative error (bf16 keeps 8
-// mantissa bits) where fp32's carries ~1e-7, for ~4-5x OpenBLAS's fp32 speed at the encoder's
-// shapes (bench: BM_sparse_conv/native-bf16). Callers choose it through Context::bf16().
+// mantissa bits) where fp32's carries ~1e-7, for ~4x OpenBLAS's fp32 speed at the encoder's
+// widest layers (BM_sparse_conv/native against native_fp32). Callers choose it through
+// Context::bf16().
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -14,8 +15,8 @@ namespace pomona {
 struct Bf16Weights {
   uint32_t k = 0, n = 0, kp = 0, np = 0;
   std::vector<uint16_t> data;
-  // B [k, n] row-major, or (trans) [n, k] as Gemm's weights are.
-  static Bf16Weights Pack(const float* B, uint32_t k, uint32_t n, bool trans = false);
+  // B [k, n] row-major.
+  static Bf16Weights Pack(const float* B, uint32_t k, uint32_t n);
 };
 
 // C[dst[i], :] += sum_j rows[i][j] * B[j, :] for i < m: rows[i] points at k floats (a sparse
