@@ -2,12 +2,15 @@
 
 #include <sqlite3.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <thread>
 
 namespace pomona {
 namespace {
+constexpr int kBusyTimeoutMs = 600000;  // how long a process waits for another one's transaction
 
 const char* kSchema = R"sql(
 CREATE TABLE clusters(
@@ -95,14 +98,21 @@ std::string SeasonStore::Error(const std::string& what) const {
   return path_ + ": " + what + ": " + (db_ ? sqlite3_errmsg(db_) : "cannot open");
 }
 
+// SQLITE_BUSY that the busy handler did not wait out: two processes opening a new store at once
+// race on switching it to WAL (an exclusive lock SQLite does not wait for), ~40 % of tries here
+// with the CPUs loaded. Every statement Exec runs (pragmas, BEGIN IMMEDIATE, the schema under
+// its write lock) can simply run again, so it does, for as long as the busy timeout allows.
 Status SeasonStore::Exec(const std::string& sql) {
-  char* msg = nullptr;
-  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &msg) != SQLITE_OK) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(kBusyTimeoutMs);
+  for (;;) {
+    char* msg = nullptr;
+    const int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &msg);
+    if (rc == SQLITE_OK) return {};
     std::string m = path_ + ": " + (msg ? msg : "SQLite error");
     sqlite3_free(msg);
-    return Fail(m);
+    if ((rc & 0xff) != SQLITE_BUSY || std::chrono::steady_clock::now() > until) return Fail(m);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  return {};
 }
 
 Result<std::unique_ptr<SeasonStore>> SeasonStore::Open(const std::string& path) {
@@ -111,7 +121,7 @@ Result<std::unique_ptr<SeasonStore>> SeasonStore::Open(const std::string& path) 
   if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr) !=
       SQLITE_OK)
     return Fail(s->Error("cannot open the season store"));
-  sqlite3_busy_timeout(s->db_, 600000);  // another process's capture takes well under a second
+  sqlite3_busy_timeout(s->db_, kBusyTimeoutMs);  // another process's capture takes well under a second
   sqlite3_extended_result_codes(s->db_, 1);
   // A file that is not SQLite fails here, on the first read.
   {
