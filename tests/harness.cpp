@@ -42,24 +42,26 @@ std::shared_ptr<Context> SmallRangeContext(uint64_t range_bytes) {
   return r.value();
 }
 
+namespace {
+// The native backend on 2 threads whatever the machine, precision fixed whatever
+// $POMONA_PRECISION says (the op tests' tolerances are fp32's unless a test asks for bf16).
+std::shared_ptr<Context> MakeNativeContext(int bf16) {
+  ContextOptions o;
+  o.device = Context::kNativeName;
+  o.threads = 2;
+  o.bf16 = bf16;
+  return Context::Create(o).value();
+}
+}  // namespace
+
 std::shared_ptr<Context> NativeContext() {
-  static std::shared_ptr<Context> ctx = [] {
-    ContextOptions o;
-    o.device = Context::kNativeName;
-    o.threads = 2;
-    o.bf16 = 0;  // fp32 whatever $POMONA_PRECISION says: the op tests' tolerances are fp32's
-    return Context::Create(o).value();
-  }();
+  static std::shared_ptr<Context> ctx = MakeNativeContext(0);
   return ctx;
 }
 
 std::shared_ptr<Context> NativeBf16Context() {
-  static std::shared_ptr<Context> ctx = []() -> std::shared_ptr<Context> {
-    ContextOptions o;
-    o.device = Context::kNativeName;
-    o.threads = 2;
-    o.bf16 = 1;
-    auto c = Context::Create(o).value();
+  static std::shared_ptr<Context> ctx = [] {
+    auto c = MakeNativeContext(1);
     return c->bf16() ? c : nullptr;
   }();
   return ctx;

@@ -22,9 +22,10 @@ struct Bf16Weights {
 // C[dst[i], :] += sum_j rows[i][j] * B[j, :] for i < m: rows[i] points at k floats (a sparse
 // convolution's gathered neighbours), dst[i] names the output row (C is [*, ldc], n columns
 // added), so the gather, the GEMM and the scatter-add are one pass over the tiles' output.
+// Only callable where AmxBf16Available() (runtime/cpu_features.h).
 void GemmBf16ScatterAdd(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
                         uint32_t ldc);
-// Only callable where AmxBf16Available() (runtime/cpu_features.h).
+
 // The transformer's GEMMs stay fp32: in bf16 the golden pairs' log assignment moved 1.1e-3
 // (matches unchanged), past the 1e-3 the encoder keeps (1.4e-4 descriptors, 4.6e-5 assignment).
 

@@ -48,6 +48,32 @@ void RunDevice(const std::shared_ptr<Context>& ctx, const ConvCase& c, const std
   out_c = ReadVec<Coord>(*outc, n);
   out_f = Download(*out, uint64_t{n} * c.cout);
 }
+// One case's fresh random inputs run on `ctx`, with the CPU reference's kernel map on the
+// output coordinates the device chose.
+struct ConvRun {
+  uint64_t seed;
+  uint32_t kv;
+  std::vector<Coord> in, oc;
+  std::vector<float> x, W, b, of;
+  std::vector<uint32_t> nbr;
+  std::vector<float> Reference(const ConvCase& c, const std::vector<float>& xs, const std::vector<float>& Ws) const {
+    std::vector<float> ref;
+    SparseConv::Reference(xs, nbr, oc.size(), Ws, b, c.cin, c.cout, kv, false, ref);
+    return ref;
+  }
+};
+
+void RunCase(const std::shared_ptr<Context>& ctx, const ConvCase& c, ConvRun& r) {
+  r.seed = FreshSeed();
+  r.in = RandomCoords(3000, 6, 10 * c.s_in, c.s_in, r.seed);
+  r.kv = c.K * c.K * c.K;
+  r.x = Random(r.in.size() * c.cin, r.seed + 1);
+  r.W = Random(uint64_t{r.kv} * c.cin * c.cout, r.seed + 2, -0.2f, 0.2f);
+  r.b = Random(c.cout, r.seed + 3);
+  RunDevice(ctx, c, r.in, r.x, r.W, r.b, r.oc, r.of);
+  if (::testing::Test::HasFatalFailure()) return;
+  r.nbr = KernelMap::Reference(r.oc, r.in, c.K, int32_t(c.s_in));
+}
 }  // namespace
 
 class SparseConvTest : public DeviceTest, public ::testing::WithParamInterface<ConvCase> {};
@@ -55,22 +81,13 @@ class SparseConvTest : public DeviceTest, public ::testing::WithParamInterface<C
 TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
   ForEachBackend([&] {
     const ConvCase c = GetParam();
-    const uint64_t seed = FreshSeed();
-    auto in = RandomCoords(3000, 6, 10 * c.s_in, c.s_in, seed);
-    const uint32_t kv = c.K * c.K * c.K;
-    auto x = Random(in.size() * c.cin, seed + 1);
-    auto W = Random(uint64_t{kv} * c.cin * c.cout, seed + 2, -0.2f, 0.2f);
-    auto b = Random(c.cout, seed + 3);
-    std::vector<Coord> oc;
-    std::vector<float> of;
-    RunDevice(ctx, c, in, x, W, b, oc, of);
+    ConvRun r;
+    RunCase(ctx, c, r);
     if (HasFatalFailure()) return;
-
-    // CPU reference on the same coordinates.
-    const auto nbr = KernelMap::Reference(oc, in, c.K, int32_t(c.s_in));
-    std::vector<float> ref;
-    SparseConv::Reference(x, nbr, oc.size(), W, b, c.cin, c.cout, kv, false, ref);
-    EXPECT_TRUE(WithinRel(of, ref, 1e-5)) << "seed " << seed;
+    const auto &in = r.in, &oc = r.oc;
+    const auto &x = r.x, &W = r.W, &b = r.b, &of = r.of;
+    const uint64_t seed = r.seed;
+    EXPECT_TRUE(WithinRel(of, r.Reference(c, x, W), 1e-5)) << "seed " << seed;  // on the same coordinates
 
     // PyTorch (tools/train/sparse.py) on the same inputs: same output coordinate set, same rows.
     if (!TorchAvailable()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/sparse.py";
@@ -99,32 +116,22 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
 }
 
 // bf16 tiles (native backend, AMX CPUs, layers of 32 input channels or more): exact against the
-// reference on bf16-rounded inputs up
-// to fp32 summation order (1e-6), and within bf16's stated 5e-3 of the fp32 reference (~2e-3 seen).
+// reference on bf16-rounded inputs up to fp32 summation order (1e-6), and within bf16's stated
+// 5e-3 of the fp32 reference (~2e-3 seen).
 TEST_P(SparseConvTest, Bf16TilesMatchReferenceOnRoundedInputs) {
   const auto bf16 = NativeBf16Context();
   if (!bf16) GTEST_SKIP() << "this CPU has no AMX-BF16 tiles";
   const ConvCase c = GetParam();
-  const uint64_t seed = FreshSeed();
-  auto in = RandomCoords(3000, 6, 10 * c.s_in, c.s_in, seed);
-  const uint32_t kv = c.K * c.K * c.K;
-  auto x = Random(in.size() * c.cin, seed + 1);
-  auto W = Random(uint64_t{kv} * c.cin * c.cout, seed + 2, -0.2f, 0.2f);
-  auto b = Random(c.cout, seed + 3);
-  std::vector<Coord> oc;
-  std::vector<float> of;
-  RunDevice(bf16, c, in, x, W, b, oc, of);
+  ConvRun r;
+  RunCase(bf16, c, r);
   if (HasFatalFailure()) return;
-  const auto nbr = KernelMap::Reference(oc, in, c.K, int32_t(c.s_in));
-  std::vector<float> ref, rounded;
-  SparseConv::Reference(x, nbr, oc.size(), W, b, c.cin, c.cout, kv, false, ref);
+  const auto ref = r.Reference(c, r.x, r.W);
   if (c.cin < 32) {  // below one tile's depth the layer stays fp32 (kernels/cpu/sparse_conv.cpp)
-    EXPECT_TRUE(WithinRel(of, ref, 1e-5)) << "seed " << seed;
+    EXPECT_TRUE(WithinRel(r.of, ref, 1e-5)) << "seed " << r.seed;
     return;
   }
-  SparseConv::Reference(RoundToBf16(x), nbr, oc.size(), RoundToBf16(W), b, c.cin, c.cout, kv, false, rounded);
-  EXPECT_TRUE(WithinRel(of, rounded, 1e-6)) << "seed " << seed;
-  EXPECT_TRUE(WithinRel(of, ref, 5e-3)) << "seed " << seed;
+  EXPECT_TRUE(WithinRel(r.of, r.Reference(c, RoundToBf16(r.x), RoundToBf16(r.W)), 1e-6)) << "seed " << r.seed;
+  EXPECT_TRUE(WithinRel(r.of, ref, 5e-3)) << "seed " << r.seed;
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, SparseConvTest,

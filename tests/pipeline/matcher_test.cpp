@@ -57,8 +57,8 @@ Golden ReadGolden(const std::string& path) {
 }
 
 // `tol`: 1e-4 for fp32; the bf16 tiles are held to the 1e-3 the speed issue sets, matches identical.
-// The golden pairs also run `copies` times in one batch (at least twice), so that batch-sized
-// paths (bf16 GEMMs from 256 rows) are checked too.
+// The golden pairs also run `copies` times in one batch (at least twice), so that a batch of
+// many pairs (many rows per encoder and transformer dispatch) is checked too.
 void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, const std::string& golden,
                  double tol = 1e-4, int copies = 2) {
   auto m = Matcher::Load(ctx, model);
