@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "runtime/weights.h"
+#include "tests/cli_run.h"
 #include "tests/harness.h"
 
 namespace pomona::test {
@@ -111,11 +112,10 @@ void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, 
 
 std::string RandomModelDir() {
   static std::string dir = [] {
-    const std::string d = (std::filesystem::temp_directory_path() / ("pomona_matcher_" + std::to_string(::getpid()))).string();
+    const std::string d = TempDir("pomona_matcher", "");  // removed when the test process exits
     const std::string cmd = "/usr/bin/python3 " + std::string(POMONA_SOURCE_DIR) +
                             "/tests/pipeline/matcher_golden.py " + d + " 6 " + std::to_string(FreshSeed() % 100000) +
-                            " > " + d + ".log 2>&1";
-    std::filesystem::create_directories(d);
+                            " > " + d + "/log.txt 2>&1";
     if (std::system(cmd.c_str()) != 0) return std::string();
     return d;
   }();
