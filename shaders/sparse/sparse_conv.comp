@@ -4,7 +4,10 @@
 // o < counts[out_slot]; W is [KV, CIN, COUT] (COUT a multiple of 4), missing neighbours
 // (EMPTY) contribute nothing. Each invocation computes RPT consecutive rows x GPT groups of 4
 // channels: every gathered x value feeds GPT vec4 FMAs and every weight vec4 RPT of them
-// (gathers are the cost on CPU drivers, which scalarise per-lane loads).
+// (gathers are the cost on CPU drivers, which scalarise per-lane loads). Where CIN % 4 == 0
+// the rows' inputs are read as vec4s (binding 6 views x so), and a missing neighbour is row 0
+// weighted 0 rather than a branch per row: on lavapipe this halves the time of the
+// 128- and 256-channel layers.
 #include "common.glsl"
 #include "sparse.glsl"
 
@@ -14,7 +17,8 @@ layout(constant_id = 3) const uint COUT = 16;
 layout(constant_id = 4) const uint KV = 27;
 layout(constant_id = 5) const uint RELU = 1;
 layout(constant_id = 6) const uint GPT = 1;  // divides COUT / 4
-const uint CG = COUT / 4u, CGT = CG / GPT;
+layout(constant_id = 7) const uint X4 = 0;  // CIN % 4 == 0: x read 4 channels at a time
+const uint CG = COUT / 4u, CGT = CG / GPT, XS = X4 != 0u ? 4u : 1u;
 
 layout(std430, binding = 0) readonly buffer X { float x[]; };
 layout(std430, binding = 1) readonly buffer Nbr { uint nbr[]; };
@@ -22,6 +26,7 @@ layout(std430, binding = 2) readonly buffer W { vec4 w[]; };
 layout(std430, binding = 3) readonly buffer B { vec4 bias[]; };
 layout(std430, binding = 4) writeonly buffer Out { vec4 o[]; };
 layout(std430, binding = 5) readonly buffer Counts { uint counts[]; };
+layout(std430, binding = 6) readonly buffer XQuads { vec4 x4[]; };  // x again, read where X4
 layout(push_constant) uniform P { uint out_slot; } p;
 
 void main() {
@@ -39,14 +44,20 @@ void main() {
       any = any || nb[r] != EMPTY;
     }
     if (!any) continue;
-    for (uint ci = 0; ci < CIN; ++ci) {
-      vec4 wv[GPT];
-      [[unroll]] for (uint g = 0; g < GPT; ++g) wv[g] = w[(k * CIN + ci) * CG + g0 + g];
-      [[unroll]] for (uint r = 0; r < RPT; ++r)
-        if (nb[r] != EMPTY) {
-          const float xv = x[nb[r] * CIN + ci];
-          [[unroll]] for (uint g = 0; g < GPT; ++g) acc[r * GPT + g] += xv * wv[g];
-        }
+    for (uint c0 = 0; c0 < CIN; c0 += XS) {
+      // RPT rows' next XS input channels (a missing neighbour reads row 0, weighted 0).
+      vec4 xq[RPT];
+      [[unroll]] for (uint r = 0; r < RPT; ++r) {
+        const uint j = nb[r] != EMPTY ? nb[r] : 0u;
+        xq[r] = X4 != 0u ? x4[j * (CIN / 4u) + c0 / 4u] : vec4(x[j * CIN + c0]);
+        xq[r] *= nb[r] != EMPTY ? 1.0 : 0.0;
+      }
+      [[unroll]] for (uint c = 0; c < XS; ++c) {
+        vec4 wv[GPT];
+        [[unroll]] for (uint g = 0; g < GPT; ++g) wv[g] = w[(k * CIN + c0 + c) * CG + g0 + g];
+        [[unroll]] for (uint r = 0; r < RPT; ++r)
+          [[unroll]] for (uint g = 0; g < GPT; ++g) acc[r * GPT + g] += xq[r][c] * wv[g];
+      }
     }
   }
   [[unroll]] for (uint r = 0; r < RPT; ++r)

@@ -89,6 +89,11 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-pretrain", action="store_true", help="use --encoder as it is (no organ pre-training)")
     ap.add_argument("--only", choices=["loso", "ship"], default=None)
+    ap.add_argument("--init", default=None,
+                    help="matcher every stage starts from (its shape encoder is replaced by the stage's), e.g. "
+                         "the fruitlet matcher's training checkpoint (fruitlets.py WORK/matcher.pt): its association "
+                         "fine-tuned on scans")
+    ap.add_argument("--lr", type=float, default=1e-4)
     a = ap.parse_args()
     t0 = time.time()
     os.makedirs(a.work, exist_ok=True)
@@ -112,7 +117,8 @@ def main():
     def matcher(species, out, minutes):
         return T.train(a.data, out, pretrained=encoder_for(species), minutes=minutes, epochs=a.epochs, threads=a.threads,
                        batch=a.batch, seed=a.seed, dataset=(caps, matcher_pairs(pairs, species)),
-                       cfg_overrides=CFG, aug=AUG, command="/usr/bin/python3 " + " ".join(sys.argv))
+                       cfg_overrides=CFG, aug=AUG, command="/usr/bin/python3 " + " ".join(sys.argv),
+                       init=os.path.abspath(a.init) if a.init else None, lr=a.lr)
 
     loso = {}
     if a.only != "ship":

@@ -138,8 +138,13 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         missing = [k for k in net.state_dict() if not k.startswith("shape_encoder.") and k not in own]
         if missing:
             raise SystemExit("%s: not a matcher of this config (no %s)" % (init, missing[0]))
-        net.load_state_dict({k: v.float() for k, v in own.items()}, strict=False)
-        log("train: matcher weights from %s" % init)
+        # A matcher of another positional input (the fruitlets' image boxes for 3-D scan boxes)
+        # keeps every weight but those of another shape, which start fresh.
+        mine = net.state_dict()
+        fresh = sorted(k for k, v in own.items() if k in mine and v.shape != mine[k].shape)
+        net.load_state_dict({k: v.float() for k, v in own.items() if k not in fresh}, strict=False)
+        init_info["fresh"] = fresh
+        log("train: matcher weights from %s%s" % (init, " (fresh: %s)" % ", ".join(fresh) if fresh else ""))
     caps, pairs = dataset if dataset is not None else data.load_dataset(data_root)
     tr = [p for p in pairs if p["split"] == "train"]
     va = [p for p in pairs if p["split"] == "val"] or tr[: max(1, len(tr) // 5)]
