@@ -44,7 +44,9 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   const bool vec4 = K % 4 == 0;
   POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, KernelSpec::For<GemmPush>("gemm", 6,
                                                 {g.wg_, g.rm_, g.rn_, static_cast<uint32_t>(o.act), o.bias ? 1u : 0u,
-                                                 vec4 ? 1u : 0u, g.tiled_ ? 1u : 0u, g.bm_, g.bn_, bk})));
+                                                 vec4 ? 1u : 0u, g.tiled_ ? 1u : 0u, g.bm_, g.bn_, bk})
+                                                .WithTexel(1, VK_FORMAT_R32G32B32A32_SFLOAT)
+                                                .WithTexel(3, VK_FORMAT_R32G32B32A32_SFLOAT)));
   return g;
 }
 
@@ -53,7 +55,8 @@ Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bia
   if (s.native()) { RecordNative(s, x, w, bias, y, M); return {}; }
   // Rows per dispatch: both X and Y chunks must fit one binding and start aligned, and the
   // workgroup count must stay within the device limit.
-  const uint64_t align = std::max<uint64_t>(ctx_->caps().min_storage_buffer_offset_alignment, 4);
+  const uint64_t align = std::max<uint64_t>({ctx_->caps().min_storage_buffer_offset_alignment,
+                                             ctx_->caps().min_texel_buffer_offset_alignment, 4});
   const uint64_t range = ctx_->storage_range();
   uint64_t rows = std::min(range / (uint64_t{k_} * 4), range / (uint64_t{n_} * 4));
   rows = std::min<uint64_t>(rows, uint64_t{ctx_->caps().max_workgroup_count[0]} * bm_);

@@ -33,7 +33,9 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   c.gpt_ = tile.groups ? tile.groups : (cg % most == 0 ? most : cg % 2 == 0 ? 2 : 1);
   const uint32_t x4 = cin % 4 == 0;  // the shader reads 4 input channels at once
   if (cg % c.gpt_) return Fail("sparse_conv: " + std::to_string(c.gpt_) + " channel groups do not divide Cout/4");
-  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, KernelSpec::For<SparseConvPush>("sparse_conv", 7, {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4})));
+  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, KernelSpec::For<SparseConvPush>("sparse_conv", 6, {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4})
+                                                .WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT)
+                                                .WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT)));
   return c;
 }
 
@@ -51,7 +53,7 @@ Status SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const B
                         uint64_t max_out, Buffer& out) const {
   if (s.native()) { RecordNative(s, x, nbr, counts, out_slot, max_out, out); return {}; }
   const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cout_ / 4 / gpt_);
-  s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts, x}, SparseConvPush{out_slot}, GridFor(threads, wg_), "sparse_conv");
+  s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts}, SparseConvPush{out_slot}, GridFor(threads, wg_), "sparse_conv");
   return {};
 }
 

@@ -101,6 +101,8 @@ Capabilities NativeCapabilities(uint32_t index, unsigned threads) {
   for (int i = 0; i < 3; ++i) c.max_workgroup_size[i] = c.max_workgroup_count[i] = 0xFFFFFFFFu;
   c.max_storage_buffer_range = uint64_t{1} << 62;  // host memory: no binding limit
   c.min_storage_buffer_offset_alignment = 4;
+  c.max_texel_buffer_elements = uint64_t{1} << 62;
+  c.min_texel_buffer_offset_alignment = 4;
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
   c.device_local_bytes = pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : 0;
   c.timestamps = true;  // host clock per task
@@ -164,6 +166,8 @@ Capabilities ReadCapabilities(VkPhysicalDevice pd, uint32_t index) {
   }
   c.max_storage_buffer_range = L.maxStorageBufferRange;
   c.min_storage_buffer_offset_alignment = L.minStorageBufferOffsetAlignment;
+  c.max_texel_buffer_elements = L.maxTexelBufferElements;
+  c.min_texel_buffer_offset_alignment = L.minTexelBufferOffsetAlignment;
   c.timestamp_period_ns = L.timestampPeriod;
   int fam = ComputeQueueFamily(pd);
   if (fam >= 0) {

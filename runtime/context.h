@@ -36,6 +36,8 @@ struct Capabilities {
   uint32_t max_workgroup_count[3] = {0, 0, 0};
   uint64_t max_storage_buffer_range = 0;
   uint64_t min_storage_buffer_offset_alignment = 0;
+  uint64_t max_texel_buffer_elements = 0;        // uniform texel buffers (KernelSpec::texel_formats)
+  uint64_t min_texel_buffer_offset_alignment = 0;
   uint64_t device_local_bytes = 0;
   bool timestamps = false;
   double timestamp_period_ns = 0.0;

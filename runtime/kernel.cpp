@@ -24,6 +24,14 @@ std::vector<std::string> EmbeddedShaderNames() {
   return names;
 }
 
+uint32_t TexelBytes(VkFormat f) {
+  switch (f) {
+    case VK_FORMAT_R32_SFLOAT: case VK_FORMAT_R32_UINT: return 4;
+    case VK_FORMAT_R32G32B32A32_SFLOAT: case VK_FORMAT_R32G32B32A32_UINT: return 16;
+    default: return 0;
+  }
+}
+
 uint32_t FloatBits(float f) {
   uint32_t u;
   std::memcpy(&u, &f, 4);
@@ -66,6 +74,9 @@ Status CheckInterface(const KernelSpec& spec, std::span<const uint32_t> words) {
 
 Result<std::shared_ptr<Kernel>> Kernel::Create(std::shared_ptr<Context> ctx, const KernelSpec& spec) {
   if (spec.push_constant_bytes > 128) return Fail(spec.shader + ": push constants over 128 bytes");
+  for (uint32_t i = 0; i < spec.bindings; ++i)
+    if (spec.texel_format(i) != VK_FORMAT_UNDEFINED && !TexelBytes(spec.texel_format(i)))
+      return Fail(spec.shader + ": binding " + std::to_string(i) + " has a texel format the runtime does not know");
   POMONA_ASSIGN(auto words, EmbeddedShader(spec.shader));
   POMONA_TRY(CheckInterface(spec, words));
   std::shared_ptr<Kernel> k(new Kernel());
@@ -82,7 +93,8 @@ Result<std::shared_ptr<Kernel>> Kernel::Create(std::shared_ptr<Context> ctx, con
   std::vector<VkDescriptorSetLayoutBinding> binds(spec.bindings);
   for (uint32_t i = 0; i < spec.bindings; ++i) {
     binds[i].binding = i;
-    binds[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    binds[i].descriptorType = spec.texel_format(i) != VK_FORMAT_UNDEFINED ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
+                                                                          : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     binds[i].descriptorCount = 1;
     binds[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
   }

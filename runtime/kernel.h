@@ -34,6 +34,9 @@ struct KernelSpec {
   uint32_t push_constant_bytes = 0; // at most 128
   std::vector<uint32_t> constants;  // specialization constants, constant_id 0..n-1 (32-bit each)
   std::vector<std::string> push_fields;  // the C++ struct's field names, in order
+  // Per binding: VK_FORMAT_UNDEFINED (or past the end) a storage buffer, else a read-only uniform
+  // texel buffer of that format (`samplerBuffer` in the shader).
+  std::vector<VkFormat> texel_formats;
 
   // The spec of an op whose push constants are P: size and field names come from the type, and
   // Kernel::Create rejects a shader whose push block or bindings differ.
@@ -42,7 +45,18 @@ struct KernelSpec {
     return {std::move(shader), bindings, uint32_t(sizeof(P)), std::move(constants), SplitFields(P::kFields)};
   }
   static std::vector<std::string> SplitFields(const char* names);
+  KernelSpec&& WithTexel(uint32_t binding, VkFormat format) && {
+    if (texel_formats.size() <= binding) texel_formats.resize(binding + 1, VK_FORMAT_UNDEFINED);
+    texel_formats[binding] = format;
+    return std::move(*this);
+  }
+  VkFormat texel_format(uint32_t binding) const {
+    return binding < texel_formats.size() ? texel_formats[binding] : VK_FORMAT_UNDEFINED;
+  }
 };
+
+// Bytes per texel of the formats texel bindings use (0 for any other).
+uint32_t TexelBytes(VkFormat f);
 
 class Kernel {
  public:

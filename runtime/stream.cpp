@@ -46,6 +46,7 @@ Stream::~Stream() {
   if (!ctx_ || ctx_->native()) return;
   VkDevice dev = ctx_->device();
   if (submitted_) vkWaitForFences(dev, 1, &fence_, VK_TRUE, UINT64_MAX);
+  DestroyViews();
   for (auto p : set_pools_) vkDestroyDescriptorPool(dev, p, nullptr);
   if (queries_) vkDestroyQueryPool(dev, queries_, nullptr);
   if (fence_) vkDestroyFence(dev, fence_, nullptr);
@@ -85,18 +86,25 @@ Status Stream::Reset() {
   POMONA_VK(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer");
   for (auto p : set_pools_) vkResetDescriptorPool(ctx_->device(), p, 0);
   set_pool_in_use_ = 0;
+  DestroyViews();
   return Begin();
+}
+
+void Stream::DestroyViews() {
+  for (auto v : views_) vkDestroyBufferView(ctx_->device(), v, nullptr);
+  views_.clear();
 }
 
 VkDescriptorSet Stream::AllocateSet(VkDescriptorSetLayout layout) {
   VkDevice dev = ctx_->device();
   for (;;) {
     if (set_pool_in_use_ == set_pools_.size()) {
-      VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kDescriptorsPerPool};
+      const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kDescriptorsPerPool},
+                                            {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kDescriptorsPerPool}};
       VkDescriptorPoolCreateInfo dpci{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
       dpci.maxSets = kSetsPerPool;
-      dpci.poolSizeCount = 1;
-      dpci.pPoolSizes = &size;
+      dpci.poolSizeCount = 2;
+      dpci.pPoolSizes = sizes;
       VkDescriptorPool p = VK_NULL_HANDLE;
       if (vkCreateDescriptorPool(dev, &dpci, nullptr, &p) != VK_SUCCESS) return VK_NULL_HANDLE;
       set_pools_.push_back(p);
@@ -150,11 +158,35 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
   VkDescriptorSet set = AllocateSet(k.set_layout());
   if (!set) return Note(spec.shader + ": descriptor set allocation failed");
   std::vector<VkDescriptorBufferInfo> infos;
+  std::vector<VkBufferView> views(bindings.size(), VK_NULL_HANDLE);
   infos.reserve(bindings.size());
-  const uint64_t align = std::max<uint64_t>(caps.min_storage_buffer_offset_alignment, 1);
   for (const auto& b : bindings) {
     if (!b.buffer) return Note(spec.shader + ": null buffer binding");
     uint64_t range = b.range == VK_WHOLE_SIZE ? b.buffer->bytes() - b.offset : b.range;
+    const uint32_t i = static_cast<uint32_t>(infos.size());
+    if (const VkFormat f = spec.texel_format(i); f != VK_FORMAT_UNDEFINED) {
+      const uint64_t texel = TexelBytes(f), elements = std::max<uint64_t>(range / texel, 1);
+      if (b.offset % std::max<uint64_t>(caps.min_texel_buffer_offset_alignment, 1))
+        return Note(spec.shader + ": texel binding offset " + std::to_string(b.offset) + " is not aligned");
+      if (elements > caps.max_texel_buffer_elements)
+        return Note(spec.shader + ": texel binding of " + std::to_string(elements) +
+                    " texels exceeds maxTexelBufferElements (" + std::to_string(caps.max_texel_buffer_elements) +
+                    "); the kernel must split it");
+      // (a view of one texel may reach into the 16 bytes every buffer has at least)
+      if (b.offset + elements * texel > std::max<uint64_t>(b.buffer->bytes(), 16))
+        return Note(spec.shader + ": binding overruns its buffer");
+      VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+      vci.buffer = b.buffer->handle();
+      vci.format = f;
+      vci.offset = b.offset;
+      vci.range = elements * texel;
+      if (vkCreateBufferView(ctx_->device(), &vci, nullptr, &views[i]) != VK_SUCCESS)
+        return Note(spec.shader + ": vkCreateBufferView failed");
+      views_.push_back(views[i]);
+      infos.push_back({});
+      continue;
+    }
+    const uint64_t align = std::max<uint64_t>(caps.min_storage_buffer_offset_alignment, 1);
     if (b.offset % align)
       return Note(spec.shader + ": binding offset " + std::to_string(b.offset) + " is not a multiple of " +
                   std::to_string(align));
@@ -170,8 +202,13 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
     writes[i].dstSet = set;
     writes[i].dstBinding = i;
     writes[i].descriptorCount = 1;
-    writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    writes[i].pBufferInfo = &infos[i];
+    if (views[i]) {
+      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+      writes[i].pTexelBufferView = &views[i];
+    } else {
+      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+      writes[i].pBufferInfo = &infos[i];
+    }
   }
   vkUpdateDescriptorSets(ctx_->device(), static_cast<uint32_t>(writes.size()), writes.data(), 0, nullptr);
 

@@ -94,6 +94,7 @@ class Stream {
   VkDescriptorSet AllocateSet(VkDescriptorSetLayout layout);
   void Barrier();
   void Stamp(const char* label);
+  void DestroyViews();
   void Note(std::string problem) {
     if (problem_.empty()) problem_ = std::move(problem);
   }
@@ -105,6 +106,7 @@ class Stream {
   VkFence fence_ = VK_NULL_HANDLE;
   VkQueryPool queries_ = VK_NULL_HANDLE;
   std::vector<VkDescriptorPool> set_pools_;
+  std::vector<VkBufferView> views_;  // texel bindings' views, kept until the stream is reset
   size_t set_pool_in_use_ = 0;
   bool recording_ = false, submitted_ = false, pending_barrier_ = false;
   uint32_t dispatches_ = 0;

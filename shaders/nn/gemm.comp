@@ -5,7 +5,10 @@
 //  - direct (TILED = false, for CPU drivers such as lavapipe): every invocation of a workgroup
 //    shares the same RM rows, so X loads are uniform (one scalar load broadcast to all SIMD
 //    lanes); each invocation owns RN columns strided by the workgroup size; K is walked in
-//    vec4 steps when K % 4 == 0. Caches stand in for shared memory on a CPU.
+//    vec4 steps when K % 4 == 0, through uniform texel buffers (x4, w4): lavapipe (Mesa 22)
+//    loads a storage buffer with a branch and a scalar load per lane and component, a texel
+//    in one fetch per lane (the transformer of `pomona batch` 2x faster). Caches stand in for
+//    shared memory on a CPU.
 //  - tiled (TILED = true, for GPUs): a BM x BN output tile per workgroup, BK-deep slabs of X
 //    and W staged through shared memory, RM x RN register tile per invocation.
 #include "common.glsl"
@@ -21,9 +24,9 @@ layout(constant_id = 8) const uint BN = 64;      // tiled: tile columns (= RN * 
 layout(constant_id = 9) const uint BK = 16;      // tiled: slab depth
 
 layout(std430, binding = 0) readonly buffer X { float x[]; };
-layout(std430, binding = 1) readonly buffer X4 { vec4 x4[]; };
+layout(binding = 1) uniform samplerBuffer x4;  // RGBA32F (direct schedule)
 layout(std430, binding = 2) readonly buffer W { float w[]; };
-layout(std430, binding = 3) readonly buffer W4 { vec4 w4[]; };
+layout(binding = 3) uniform samplerBuffer w4;  // RGBA32F (direct schedule)
 layout(std430, binding = 4) readonly buffer Bias { float bias[]; };
 layout(std430, binding = 5) writeonly buffer Y { float y[]; };
 layout(push_constant) uniform P { uint M; uint N; uint K; } p;
@@ -56,9 +59,9 @@ void direct() {
     const uint K4 = p.K / 4;
     for (uint k = 0; k < K4; ++k) {
       vec4 b[RN];
-      [[unroll]] for (uint j = 0; j < RN; ++j) b[j] = w4[col[j] * K4 + k];
+      [[unroll]] for (uint j = 0; j < RN; ++j) b[j] = texelFetch(w4, int(col[j] * K4 + k));
       [[unroll]] for (uint i = 0; i < RM; ++i) {
-        vec4 a = x4[row[i] * K4 + k];
+        vec4 a = texelFetch(x4, int(row[i] * K4 + k));
         [[unroll]] for (uint j = 0; j < RN; ++j) acc[i][j] += dot(a, b[j]);
       }
     }

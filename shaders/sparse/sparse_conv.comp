@@ -4,10 +4,10 @@
 // o < counts[out_slot]; W is [KV, CIN, COUT] (COUT a multiple of 4), missing neighbours
 // (EMPTY) contribute nothing. Each invocation computes RPT consecutive rows x GPT groups of 4
 // channels: every gathered x value feeds GPT vec4 FMAs and every weight vec4 RPT of them
-// (gathers are the cost on CPU drivers, which scalarise per-lane loads). Where CIN % 4 == 0
-// the rows' inputs are read as vec4s (binding 6 views x so), and a missing neighbour is row 0
-// weighted 0 rather than a branch per row: on lavapipe this halves the time of the
-// 128- and 256-channel layers.
+// (gathers are the cost on CPU drivers). x and W are read through uniform texel buffers:
+// lavapipe (Mesa 22) loads a storage buffer from a varying address with a branch and a scalar
+// load per lane and component, a texel in one fetch per lane. Where CIN % 4 == 0 a texel of x
+// is 4 input channels; a missing neighbour is row 0 weighted 0 rather than a branch per row.
 #include "common.glsl"
 #include "sparse.glsl"
 
@@ -20,13 +20,12 @@ layout(constant_id = 6) const uint GPT = 1;  // divides COUT / 4
 layout(constant_id = 7) const uint X4 = 0;  // CIN % 4 == 0: x read 4 channels at a time
 const uint CG = COUT / 4u, CGT = CG / GPT, XS = X4 != 0u ? 4u : 1u;
 
-layout(std430, binding = 0) readonly buffer X { float x[]; };
+layout(binding = 0) uniform samplerBuffer x;  // RGBA32F texels where X4, else R32F
 layout(std430, binding = 1) readonly buffer Nbr { uint nbr[]; };
-layout(std430, binding = 2) readonly buffer W { vec4 w[]; };
+layout(binding = 2) uniform samplerBuffer w;  // RGBA32F
 layout(std430, binding = 3) readonly buffer B { vec4 bias[]; };
 layout(std430, binding = 4) writeonly buffer Out { vec4 o[]; };
 layout(std430, binding = 5) readonly buffer Counts { uint counts[]; };
-layout(std430, binding = 6) readonly buffer XQuads { vec4 x4[]; };  // x again, read where X4
 layout(push_constant) uniform P { uint out_slot; } p;
 
 void main() {
@@ -49,12 +48,12 @@ void main() {
       vec4 xq[RPT];
       [[unroll]] for (uint r = 0; r < RPT; ++r) {
         const uint j = nb[r] != EMPTY ? nb[r] : 0u;
-        xq[r] = X4 != 0u ? x4[j * (CIN / 4u) + c0 / 4u] : vec4(x[j * CIN + c0]);
+        xq[r] = texelFetch(x, int(X4 != 0u ? j * (CIN / 4u) + c0 / 4u : j * CIN + c0));
         xq[r] *= nb[r] != EMPTY ? 1.0 : 0.0;
       }
       [[unroll]] for (uint c = 0; c < XS; ++c) {
         vec4 wv[GPT];
-        [[unroll]] for (uint g = 0; g < GPT; ++g) wv[g] = w[(k * CIN + c0 + c) * CG + g0 + g];
+        [[unroll]] for (uint g = 0; g < GPT; ++g) wv[g] = texelFetch(w, int((k * CIN + c0 + c) * CG + g0 + g));
         [[unroll]] for (uint r = 0; r < RPT; ++r)
           [[unroll]] for (uint g = 0; g < GPT; ++g) acc[r * GPT + g] += xq[r][c] * wv[g];
       }

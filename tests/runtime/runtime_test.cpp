@@ -159,6 +159,30 @@ TEST_F(DeviceTest, BindingOverTheStorageRangeIsRefused) {
   EXPECT_NE(st.error().find("maxStorageBufferRange"), std::string::npos) << st.error();
 }
 
+// Texel bindings (KernelSpec::WithTexel): a format the runtime has no size for is refused at
+// creation, a view off the texel alignment at submit; views live until the stream is reset.
+TEST_F(DeviceTest, TexelBindingsAreChecked) {
+  const std::vector<uint32_t> gemm_constants = {8, 8, 4, 0, 1, 1, 0, 64, 64, 16};
+  auto odd = Kernel::Create(ctx, KernelSpec{"gemm", 6, 12, gemm_constants}.WithTexel(3, VK_FORMAT_R8_UNORM));
+  ASSERT_FALSE(odd.ok());
+  EXPECT_NE(odd.error().find("texel format"), std::string::npos) << odd.error();
+  auto k = Kernel::Create(ctx, KernelSpec{"gemm", 6, 12, gemm_constants}
+                                   .WithTexel(1, VK_FORMAT_R32G32B32A32_SFLOAT)
+                                   .WithTexel(3, VK_FORMAT_R32G32B32A32_SFLOAT)).value();
+  auto a = PoisonedBuffer(ctx, 1024);
+  const uint32_t mnk[3] = {4, 4, 4};
+  auto s = Stream::Create(ctx).value();
+  s->Dispatch(*k, {*a, BufferView(*a, 2, 64), *a, *a, *a, *a}, static_cast<const void*>(mnk), 12u, 1u);
+  auto st = s->Submit();
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().find("texel binding offset 2 is not aligned"), std::string::npos) << st.error();
+  for (int i = 0; i < 3; ++i) {  // re-recorded streams free their views (the validation layer counts leaks)
+    ASSERT_TRUE(s->Reset().ok());
+    s->Dispatch(*k, {*a, *a, *a, *a, *a, *a}, static_cast<const void*>(mnk), 12u, 1u);
+    ASSERT_TRUE(s->Run().ok());
+  }
+}
+
 TEST_F(DeviceTest, TimestampsGiveEachLabelledDispatch) {
   if (!ctx->caps().timestamps) GTEST_SKIP() << "device has no timestamps";
   auto op = Add::Create(ctx).value();

@@ -331,6 +331,24 @@ class TrainingTest(unittest.TestCase):
             TR.train(self.root, out, **kw)
         os.remove(TR.resume.state_path(out))
 
+    def test_init_keeps_the_weights_of_the_same_shape(self):
+        """--init from a matcher of another positional input (image boxes -> 3-D boxes, as
+        plants.py starts from the fruitlet matcher): every weight but the positional encoder's
+        first layer comes from the init, and the card says which started fresh."""
+        kw = dict(ablation="no-pretrain", epochs=1, minutes=1e4, batch=4, variants=2, seed=5,
+                  log=lambda *a: None, threads=1)
+        small = dict(dropout=0.0, d_model=64, n_heads=4, n_layers=2)
+        src = os.path.join(self.dir, "init_src.pt")
+        ref = TR.train(self.root, src, cfg_overrides=small, **kw)
+        got = TR.train(self.root, os.path.join(self.dir, "init_box.pt"), init=src, lr=0.0,
+                       cfg_overrides=dict(small, pos_mode="box"), **kw)
+        self.assertEqual(got["init"]["fresh"], ["positional_encoder.fc1.weight"])
+        self.assertEqual(tuple(got["state_dict"]["positional_encoder.fc1.weight"].shape[1:]), (24,))
+        for k in ("layers.0.self_block.attn.q.weight", "match_assignment.1.final_proj.weight"):  # lr 0: as they were
+            torch.testing.assert_close(got["state_dict"][k], ref["state_dict"][k], msg=k)
+        same = TR.train(self.root, os.path.join(self.dir, "init_same.pt"), init=src, cfg_overrides=small, **kw)
+        self.assertEqual(same["init"]["fresh"], [])
+
     def test_matcher_train_export_reload(self):
         torch.manual_seed(0)
         caps, pairs = data.load_dataset(self.root)
