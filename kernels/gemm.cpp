@@ -78,7 +78,11 @@ Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bia
     const GemmPush p{static_cast<uint32_t>(m), n_, k_};
     const auto gx = static_cast<uint32_t>((m + bm_ - 1) / bm_);
     const auto gy = (n_ + bn_ - 1) / bn_;
-    s.Dispatch(*kernel_, {xc, xc, w, w, b, yc}, p, gx, gy, 1, "gemm");
+    // Bindings 1 and 3 are the vec4 (texel) views, read only when K % 4 == 0; otherwise any
+    // whole buffer stands in (a texel view of fewer than 16 bytes may not fit its buffer).
+    const bool vec4 = k_ % 4 == 0;
+    const BufferView whole(*w.buffer);
+    s.Dispatch(*kernel_, {xc, vec4 ? xc : whole, w, vec4 ? w : whole, b, yc}, p, gx, gy, 1, "gemm");
   }
   return {};
 }

@@ -73,6 +73,9 @@ TEST_F(DeviceTest, GemmSplitsRowsAcrossBindings) {
     uint32_t dispatches = 0;
     EXPECT_TRUE(ErrorWithin(RunGemm(small, {300, 24, 100, Activation::kRelu, true, tiled}, FreshSeed(), &dispatches), 1e-5));
     EXPECT_GE(dispatches, 8u);
+    // K = 3: 512-row chunks (Y bounds them), the last one row of 12 bytes, under one texel.
+    EXPECT_TRUE(ErrorWithin(RunGemm(small, {4097, 8, 3, Activation::kNone, true, tiled}, FreshSeed(), &dispatches), 1e-5));
+    EXPECT_GE(dispatches, 9u);
   }
   EXPECT_TRUE(small->validation_messages().empty());
 }
