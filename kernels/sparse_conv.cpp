@@ -33,9 +33,12 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   c.gpt_ = tile.groups ? tile.groups : (cg % most == 0 ? most : cg % 2 == 0 ? 2 : 1);
   const uint32_t x4 = cin % 4 == 0;  // the shader reads 4 input channels at once
   if (cg % c.gpt_) return Fail("sparse_conv: " + std::to_string(c.gpt_) + " channel groups do not divide Cout/4");
-  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, KernelSpec::For<SparseConvPush>("sparse_conv", 6, {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4})
-                                                .WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT)
-                                                .WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT)));
+  const bool texel = ctx->texel_reads(x4 ? 16 : 4);
+  auto spec = KernelSpec::For<SparseConvPush>(texel ? "sparse_conv" : "sparse_conv_storage", 6,
+                                              {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4});
+  if (texel)
+    spec.WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
+  POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, spec));
   return c;
 }
 

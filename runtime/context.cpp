@@ -369,6 +369,8 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
   if (chosen >= b.devices.size()) return Fail("the Vulkan devices changed while Pomona started");
   ctx->physical_ = b.devices[chosen];
   ctx->caps_ = ReadCapabilities(b.devices[chosen], chosen);
+  if (options.texel_element_limit)
+    ctx->caps_.max_texel_buffer_elements = std::min(ctx->caps_.max_texel_buffer_elements, options.texel_element_limit);
   ctx->range_limit_ = options.storage_range_limit;
   ctx->staged_ = ctx->caps_.type == DeviceType::kDiscrete ||
                  (options.staged < 0 ? EnvFlag("POMONA_STAGED") : options.staged > 0);

@@ -51,6 +51,9 @@ struct ContextOptions {
   // Test hook: pretend maxStorageBufferRange is this small (0 = the device's own), so that
   // buffer splitting is exercised without allocating hundreds of MiB.
   uint64_t storage_range_limit = 0;
+  // Test hook: pretend maxTexelBufferElements is this small (0 = the device's own); below one
+  // storage binding's worth of texels, ops read through storage buffers instead (texel_reads).
+  uint64_t texel_element_limit = 0;
   // The discrete-GPU memory path on any device: storage buffers are never mapped and every
   // Upload/Download goes through staging buffers. -1 reads $POMONA_STAGED; discrete GPUs are
   // always staged.
@@ -99,6 +102,12 @@ class Context {
   const Capabilities& caps() const { return caps_; }
   // The largest range one storage-buffer binding may cover (after the test hook).
   uint64_t storage_range() const;
+  // Ops may read a binding of texels this size through a uniform texel buffer: the device's
+  // texel limit covers a whole storage binding (lavapipe, desktop GPUs; not devices with the
+  // spec's minimum of 65536 texels, which take the ops' storage-buffer shaders).
+  bool texel_reads(uint32_t texel_bytes) const {
+    return !native() && caps_.max_texel_buffer_elements * texel_bytes >= storage_range();
+  }
   bool validation() const { return messenger_ != VK_NULL_HANDLE; }
   // Storage buffers live in device-local memory the host never maps (see ContextOptions::staged).
   bool staged() const { return staged_; }

@@ -45,11 +45,12 @@ struct KernelSpec {
     return {std::move(shader), bindings, uint32_t(sizeof(P)), std::move(constants), SplitFields(P::kFields)};
   }
   static std::vector<std::string> SplitFields(const char* names);
-  KernelSpec&& WithTexel(uint32_t binding, VkFormat format) && {
+  KernelSpec& WithTexel(uint32_t binding, VkFormat format) & {
     if (texel_formats.size() <= binding) texel_formats.resize(binding + 1, VK_FORMAT_UNDEFINED);
     texel_formats[binding] = format;
-    return std::move(*this);
+    return *this;
   }
+  KernelSpec&& WithTexel(uint32_t binding, VkFormat format) && { return std::move(WithTexel(binding, format)); }
   VkFormat texel_format(uint32_t binding) const {
     return binding < texel_formats.size() ? texel_formats[binding] : VK_FORMAT_UNDEFINED;
   }

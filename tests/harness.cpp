@@ -31,15 +31,27 @@ std::shared_ptr<Context> SharedContext() {
   return ctx;
 }
 
-std::shared_ptr<Context> SmallRangeContext(uint64_t range_bytes) {
-  ContextOptions o = VulkanOptions();
-  o.storage_range_limit = range_bytes;
+namespace {
+std::shared_ptr<Context> VulkanContextWith(ContextOptions o) {
   auto r = Context::Create(o);
   if (!r.ok()) {
     std::fprintf(stderr, "cannot create a Vulkan context: %s\n", r.error().c_str());
     std::exit(2);
   }
   return r.value();
+}
+}  // namespace
+
+std::shared_ptr<Context> SmallRangeContext(uint64_t range_bytes) {
+  ContextOptions o = VulkanOptions();
+  o.storage_range_limit = range_bytes;
+  return VulkanContextWith(o);
+}
+
+std::shared_ptr<Context> StorageReadsContext() {
+  ContextOptions o = VulkanOptions();
+  o.texel_element_limit = 65536;
+  return VulkanContextWith(o);
 }
 
 namespace {

@@ -37,6 +37,9 @@ std::vector<float> RoundToBf16(std::vector<float> x);
 
 // A second context whose storage range is capped, so buffer splitting runs on small data.
 std::shared_ptr<Context> SmallRangeContext(uint64_t range_bytes);
+// A Vulkan context whose texel buffers are too small for ops' texel reads (a 65536-texel
+// device's path): gemm and sparse_conv take their storage-buffer shaders.
+std::shared_ptr<Context> StorageReadsContext();
 
 // Fixture for tests that touch the device: fails the test on any validation message.
 class DeviceTest : public ::testing::Test {

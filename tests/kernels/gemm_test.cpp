@@ -80,6 +80,17 @@ TEST_F(DeviceTest, GemmSplitsRowsAcrossBindings) {
   EXPECT_TRUE(small->validation_messages().empty());
 }
 
+// Devices with small texel buffers run gemm_storage: the same results.
+TEST_F(DeviceTest, GemmStorageReads) {
+  auto storage = StorageReadsContext();
+  ASSERT_FALSE(storage->texel_reads(16));
+  for (int tiled : {0, 1})
+    for (uint32_t K : {256u, 17u})
+      EXPECT_TRUE(ErrorWithin(RunGemm(storage, {70, 40, K, Activation::kRelu, true, tiled}, FreshSeed()), 1e-5))
+          << "K " << K << " tiled " << tiled;
+  EXPECT_TRUE(storage->validation_messages().empty());
+}
+
 TEST_F(DeviceTest, GemmBeyondMaxStorageBufferRange) {
   // X of 140000 x 256 floats is 143 MB, over lavapipe's 128 MiB binding limit.
   const uint64_t M = 140000;

@@ -115,6 +115,18 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
   });
 }
 
+// Devices with small texel buffers run sparse_conv_storage: the same results.
+TEST_P(SparseConvTest, StorageReadsMatchReference) {
+  auto storage = StorageReadsContext();
+  ASSERT_FALSE(storage->texel_reads(4));
+  const ConvCase c = GetParam();
+  ConvRun r;
+  RunCase(storage, c, r);
+  if (HasFatalFailure()) return;
+  EXPECT_TRUE(WithinRel(r.of, r.Reference(c, r.x, r.W), 1e-5)) << "seed " << r.seed;
+  EXPECT_TRUE(storage->validation_messages().empty());
+}
+
 // bf16 tiles (native backend, AMX CPUs, layers of 32 input channels or more): exact against the
 // reference on bf16-rounded inputs up to fp32 summation order (1e-6), and within bf16's stated
 // 5e-3 of the fp32 reference (~2e-3 seen).
