@@ -42,11 +42,11 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   }
   if (g.wg_ > ctx->caps().max_workgroup_invocations) return Fail("gemm: workgroup too large for this device");
   const bool vec4 = K % 4 == 0;
-  g.texel_ = ctx->texel_reads(16);
-  auto spec = KernelSpec::For<GemmPush>(g.texel_ ? "gemm" : "gemm_storage", 6,
+  const bool texel = ctx->texel_reads(16);  // gemm.comp, or gemm_storage.comp where texel buffers are small
+  auto spec = KernelSpec::For<GemmPush>(texel ? "gemm" : "gemm_storage", 6,
                                         {g.wg_, g.rm_, g.rn_, static_cast<uint32_t>(o.act), o.bias ? 1u : 0u,
                                          vec4 ? 1u : 0u, g.tiled_ ? 1u : 0u, g.bm_, g.bn_, bk});
-  if (g.texel_) spec.WithTexel(1, VK_FORMAT_R32G32B32A32_SFLOAT).WithTexel(3, VK_FORMAT_R32G32B32A32_SFLOAT);
+  if (texel) spec.WithTexel(1, VK_FORMAT_R32G32B32A32_SFLOAT).WithTexel(3, VK_FORMAT_R32G32B32A32_SFLOAT);
   POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, spec));
   return g;
 }

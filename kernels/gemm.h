@@ -39,7 +39,6 @@ class Gemm {
   std::shared_ptr<Kernel> kernel_;
   uint32_t n_ = 0, k_ = 0, wg_ = 0, rm_ = 0, rn_ = 0, bm_ = 0, bn_ = 0;
   bool tiled_ = false, bias_ = true;
-  bool texel_ = true;  // gemm.comp (texel reads) or gemm_storage.comp (Context::texel_reads)
 };
 
 }  // namespace pomona
