@@ -7,8 +7,8 @@ namespace pomona {
 
 namespace {
 struct AttentionPush {
-  uint32_t pairs;
-  static constexpr const char* kFields = "pairs";
+  uint32_t pairs, tokens;
+  static constexpr const char* kFields = "pairs tokens";
 };
 }  // namespace
 
@@ -25,10 +25,13 @@ Result<Attention> Attention::Create(std::shared_ptr<Context> ctx, uint32_t D, ui
   return a;
 }
 
-Status Attention::Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const {
-  if (s.native()) { RecordNative(s, qkv, counts, out, pairs); return {}; }
-  const uint64_t threads = uint64_t{pairs} * 2 * H_ * T_;
-  s.Dispatch(*kernel_, {qkv, counts, out}, AttentionPush{pairs}, GridFor(threads, wg_), "attention");
+Status Attention::Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs,
+                         uint32_t tokens) const {
+  if (tokens == 0) tokens = T_;
+  if (tokens > T_) return Fail("attention: " + std::to_string(tokens) + " tokens per image, more than T = " + std::to_string(T_));
+  if (s.native()) { RecordNative(s, qkv, counts, out, pairs, tokens); return {}; }
+  const uint64_t threads = uint64_t{pairs} * 2 * H_ * tokens;
+  s.Dispatch(*kernel_, {qkv, counts, out}, AttentionPush{pairs, tokens}, GridFor(threads, wg_), "attention");
   return {};
 }
 

@@ -18,12 +18,14 @@ namespace pomona {
 class Attention {
  public:
   static Result<Attention> Create(std::shared_ptr<Context> ctx, uint32_t D, uint32_t heads, uint32_t T, bool cross);
-  Status Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const;
+  // tokens: the rows per image in qkv and out (at most T; 0 = T): a batch of small clusters is
+  // laid out (p*2 + g)*tokens + t, not padded to the model's T.
+  Status Record(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs, uint32_t tokens = 0) const;
   static void Reference(const std::vector<float>& qkv, const std::vector<uint32_t>& counts, uint32_t pairs, uint32_t D,
                         uint32_t heads, uint32_t T, bool cross, std::vector<float>& out);
 
  private:
-  void RecordNative(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const;
+  void RecordNative(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs, uint32_t tokens) const;
   bool cross_ = false;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;

@@ -9,7 +9,8 @@ namespace {
 struct DsPush {
   uint32_t pairs;
   float log_threshold;
-  static constexpr const char* kFields = "pairs log_threshold";
+  uint32_t tokens;
+  static constexpr const char* kFields = "pairs log_threshold tokens";
 };
 double LogSigmoid(double x) { return std::min(x, 0.0) - std::log1p(std::exp(-std::fabs(x))); }
 }  // namespace
@@ -24,9 +25,11 @@ Result<DualSoftmax> DualSoftmax::Create(std::shared_ptr<Context> ctx, uint32_t D
 }
 
 Status DualSoftmax::Record(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
-                         BufferView scores, uint32_t pairs, float threshold) const {
-  if (s.native()) { RecordNative(s, f, counts, log_assign, matches, scores, pairs, threshold); return {}; }
-  const DsPush push{pairs, static_cast<float>(std::log(double(threshold)))};
+                         BufferView scores, uint32_t pairs, float threshold, uint32_t tokens) const {
+  if (tokens == 0) tokens = T_;
+  if (tokens > T_) return Fail("dual_softmax: " + std::to_string(tokens) + " tokens per image, more than T = " + std::to_string(T_));
+  if (s.native()) { RecordNative(s, f, counts, log_assign, matches, scores, pairs, threshold, tokens); return {}; }
+  const DsPush push{pairs, static_cast<float>(std::log(double(threshold))), tokens};
   s.Dispatch(*kernel_, {f, counts, log_assign, matches, scores}, push, SplitGroups(pairs), "dual_softmax");
   return {};
 }

@@ -17,10 +17,11 @@ namespace pomona {
 class DualSoftmax {
  public:
   static Result<DualSoftmax> Create(std::shared_ptr<Context> ctx, uint32_t D, uint32_t T);
-  // log_assign: pairs*(T+1)^2 floats; matches: pairs*2*T int32 (A's partner in B, then B's in A,
-  // -1 = none); scores: pairs*T floats (exp(P) of A's match, 0 if none).
+  // With N = tokens (the rows per image in f, at most T; 0 = T): log_assign: pairs*(N+1)^2
+  // floats; matches: pairs*2*N int32 (A's partner in B, then B's in A, -1 = none); scores:
+  // pairs*N floats (exp(P) of A's match, 0 if none).
   Status Record(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
-              BufferView scores, uint32_t pairs, float threshold) const;
+              BufferView scores, uint32_t pairs, float threshold, uint32_t tokens = 0) const;
   static void Reference(const std::vector<float>& f, const std::vector<uint32_t>& counts, uint32_t pairs, uint32_t D,
                         uint32_t T, float threshold, std::vector<float>& log_assign, std::vector<int32_t>& matches,
                         std::vector<float>& scores);
@@ -29,7 +30,8 @@ class DualSoftmax {
                             float* log_assign, int32_t* matches, float* scores);
 
  private:
-  void RecordNative(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches, BufferView scores, uint32_t pairs, float threshold) const;
+  void RecordNative(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
+                    BufferView scores, uint32_t pairs, float threshold, uint32_t tokens) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t D_ = 0, T_ = 0, wg_ = 64;

@@ -8,11 +8,12 @@
 
 namespace pomona {
 
-void Attention::RecordNative(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs) const {
+void Attention::RecordNative(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs,
+                             uint32_t tokens) const {
   const float* Q = HostPtr<const float>(qkv);
   const uint32_t* Cn = HostPtr<const uint32_t>(counts);
   float* O = HostPtr<float>(out);
-  const uint32_t D = D_, H = H_, T = T_, dh = D_ / H_;
+  const uint32_t D = D_, H = H_, T = tokens, dh = D_ / H_;
   const bool cross = cross_;
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {

@@ -6,13 +6,13 @@
 namespace pomona {
 
 void DualSoftmax::RecordNative(Stream& s, BufferView f, BufferView counts, BufferView log_assign, BufferView matches,
-                               BufferView scores, uint32_t pairs, float threshold) const {
+                               BufferView scores, uint32_t pairs, float threshold, uint32_t tokens) const {
   const float* F = HostPtr<const float>(f);
   const uint32_t* Cn = HostPtr<const uint32_t>(counts);
   float* LA = HostPtr<float>(log_assign);
   int32_t* M = HostPtr<int32_t>(matches);
   float* S = HostPtr<float>(scores);
-  const uint32_t D = D_, T = T_;
+  const uint32_t D = D_, T = tokens;
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
     pool.ParallelFor(pairs, 4, [&](uint64_t p0, uint64_t p1) {

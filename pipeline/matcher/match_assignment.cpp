@@ -14,9 +14,9 @@ Result<MatchAssignment> MatchAssignment::Load(std::shared_ptr<Context> ctx, cons
 
 Status MatchAssignment::Record(Stream& s, BufferView x, BufferView projected, BufferView counts,
                                BufferView log_assign, BufferView matches, BufferView scores, uint32_t pairs,
-                               uint64_t M) const {
+                               uint32_t tokens, uint64_t M) const {
   POMONA_TRY(proj_.Record(s, x, projected, M));
-  POMONA_TRY(dual_softmax_.Record(s, projected, counts, log_assign, matches, scores, pairs, threshold_));
+  POMONA_TRY(dual_softmax_.Record(s, projected, counts, log_assign, matches, scores, pairs, threshold_, tokens));
   return {};
 }
 

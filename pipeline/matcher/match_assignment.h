@@ -15,10 +15,10 @@ class MatchAssignment {
   // `prefix`: match_assignment.<l>.
   static Result<MatchAssignment> Load(std::shared_ptr<Context> ctx, const Weights& w, const std::string& prefix,
                                       const MatcherConfig& cfg);
-  // x [M, d] (M = pairs * 2 * T) -> projected [M, d + 1] (scratch) -> log_assign [pairs, (T+1)^2],
-  // matches [pairs, 2T], scores [pairs, T]; counts [pairs, 2].
+  // x [M, d] (M = pairs * 2 * N, N = tokens per image, at most T) -> projected [M, d + 1]
+  // (scratch) -> log_assign [pairs, (N+1)^2], matches [pairs, 2N], scores [pairs, N]; counts [pairs, 2].
   Status Record(Stream& s, BufferView x, BufferView projected, BufferView counts, BufferView log_assign,
-                BufferView matches, BufferView scores, uint32_t pairs, uint64_t M) const;
+                BufferView matches, BufferView scores, uint32_t pairs, uint32_t tokens, uint64_t M) const;
 
  private:
   Linear proj_;

@@ -20,9 +20,54 @@ namespace pomona {
 
 namespace {
 
-// The host side of a batch: token counts [P, 2], each fruitlet's cloud, token row
-// ((p * 2 + image) * T + t) and cache entry, and the box corners [P * 2 * T, corner_values]
-// (zero padding; each cloud's computed once, in the cache).
+// The pairs of a batch in chunks, each laid out with N rows per image, N the largest side's
+// fruitlet count among the chunk's pairs: clusters have ~5 fruitlets and the model's T is 12,
+// so the transformer's rows (and every gemm over them) follow the clusters, not T. Padded rows
+// are masked as the model masks them, so the matches and the log assignment do not depend on
+// the layout. Each chunk's slices start on 64-element boundaries (any device's view alignment).
+struct Chunk {
+  uint32_t tokens = 0;         // N
+  std::vector<uint32_t> pairs;  // indices into the batch
+  uint64_t row0 = 0;            // first token row (desc, corners)
+  uint64_t count0 = 0, assign0 = 0, match0 = 0, score0 = 0;  // element offsets
+  uint64_t rows() const { return uint64_t(pairs.size()) * 2 * tokens; }
+};
+
+struct Layout {
+  std::vector<Chunk> chunks;
+  uint64_t rows = 0, counts = 0, assign = 0, matches = 0, scores = 0;  // elements of each buffer
+};
+
+uint64_t Up64(uint64_t n) { return (n + 63) / 64 * 64; }
+
+// Pairs grouped by N (1..T), groups split into chunks of at most `chunk_pairs`.
+Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t chunk_pairs) {
+  std::vector<std::vector<uint32_t>> by_n(T + 1);
+  for (uint32_t p = 0; p < pairs.size(); ++p) {
+    const size_t n = std::max<size_t>({1, pairs[p].a.size(), pairs[p].b.size()});
+    by_n[std::min<size_t>(n, T)].push_back(p);  // over T: refused by GatherInputs
+  }
+  Layout L;
+  for (uint32_t n = 1; n <= T; ++n)
+    for (size_t i = 0; i < by_n[n].size(); i += chunk_pairs) {
+      Chunk c;
+      c.tokens = n;
+      c.pairs.assign(by_n[n].begin() + i, by_n[n].begin() + std::min(by_n[n].size(), i + chunk_pairs));
+      const uint64_t np = c.pairs.size(), n1 = n + 1;
+      c.row0 = L.rows, c.count0 = L.counts, c.assign0 = L.assign, c.match0 = L.matches, c.score0 = L.scores;
+      L.rows += Up64(c.rows());
+      L.counts += Up64(np * 2);
+      L.assign += Up64(np * n1 * n1);
+      L.matches += Up64(np * 2 * n);
+      L.scores += Up64(np * n);
+      L.chunks.push_back(std::move(c));
+    }
+  return L;
+}
+
+// The host side of a batch in the chunks' layout: token counts, each fruitlet's cloud, token
+// row and cache entry, and the box corners [rows, corner_values] (zero padding; each cloud's
+// computed once, in the cache).
 struct Inputs {
   std::vector<uint32_t> counts;
   std::vector<const Cloud*> clouds;
@@ -41,38 +86,42 @@ double ImageScale(const std::vector<Cloud>& side) {
   return s > 0 ? s : 1.0;
 }
 
-Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const MatcherConfig& cfg, FruitletCache& cache) {
+Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout& L, const MatcherConfig& cfg,
+                            FruitletCache& cache) {
   const uint32_t T = cfg.max_tokens, nc = cfg.corner_values();
   Inputs in;
-  in.counts.resize(pairs.size() * 2);
-  in.corners.assign(pairs.size() * 2 * T * nc, 0.f);
-  for (uint32_t p = 0; p < pairs.size(); ++p)
-    for (int g = 0; g < 2; ++g) {
-      const auto& side = g ? pairs[p].b : pairs[p].a;
-      if (side.size() > T) return Fail("pair " + std::to_string(p) + " has more than " + std::to_string(T) + " fruitlets");
-      in.counts[p * 2 + g] = uint32_t(side.size());
-      const double inv_scale = cfg.pos_norm_rms ? 1.0 / ImageScale(side) : 1.0;
-      for (uint32_t t = 0; t < side.size(); ++t) {
-        if (side[t].empty()) return Fail("pair " + std::to_string(p) + ": fruitlet without points");
-        const uint32_t row = (p * 2 + g) * T + t;
-        FruitletCache::Entry& e = cache.Get(side[t]);
-        in.clouds.push_back(&side[t]);
-        in.rows.push_back(row);
-        in.entries.push_back(&e);
-        if (cfg.use_pos) {
-          if (e.corners.empty())
-            for (double v : Matcher::PositionCorners(side[t], cfg.pos_box)) e.corners.push_back(float(v));
-          for (uint32_t k = 0; k < nc; ++k) in.corners[uint64_t(row) * nc + k] = float(e.corners[k] * inv_scale);
+  in.counts.assign(L.counts, 0);
+  in.corners.assign(L.rows * nc, 0.f);
+  for (const Chunk& ch : L.chunks)
+    for (uint32_t q = 0; q < ch.pairs.size(); ++q)
+      for (int g = 0; g < 2; ++g) {
+        const uint32_t p = ch.pairs[q];
+        const auto& side = g ? pairs[p].b : pairs[p].a;
+        if (side.size() > T) return Fail("pair " + std::to_string(p) + " has more than " + std::to_string(T) + " fruitlets");
+        in.counts[ch.count0 + q * 2 + g] = uint32_t(side.size());
+        const double inv_scale = cfg.pos_norm_rms ? 1.0 / ImageScale(side) : 1.0;
+        for (uint32_t t = 0; t < side.size(); ++t) {
+          if (side[t].empty()) return Fail("pair " + std::to_string(p) + ": fruitlet without points");
+          const uint64_t row = ch.row0 + (q * 2 + g) * ch.tokens + t;
+          FruitletCache::Entry& e = cache.Get(side[t]);
+          in.clouds.push_back(&side[t]);
+          in.rows.push_back(uint32_t(row));
+          in.entries.push_back(&e);
+          if (cfg.use_pos) {
+            if (e.corners.empty())
+              for (double v : Matcher::PositionCorners(side[t], cfg.pos_box)) e.corners.push_back(float(v));
+            for (uint32_t k = 0; k < nc; ++k) in.corners[row * nc + k] = float(e.corners[k] * inv_scale);
+          }
         }
       }
-    }
   return in;
 }
 
 // The one readback: per pair, the valid tokens' matches and scores, and the log assignment
-// when asked for.
-Result<std::vector<PairMatches>> ReadMatches(const std::vector<uint32_t>& counts, const Tensor& matches,
-                                             const Tensor& scores, const Tensor* log_assign, uint64_t T) {
+// (widened to the model's (T+1)^2 layout, invalid entries 0) when asked for.
+Result<std::vector<PairMatches>> ReadMatches(const std::vector<ClusterPair>& pairs, const Layout& L,
+                                             const Tensor& matches, const Tensor& scores, const Tensor* log_assign,
+                                             uint64_t T) {
   POMONA_ASSIGN(auto m, matches.Read<int32_t>());
   POMONA_ASSIGN(auto sc, scores.Read<float>());
   std::vector<float> la;
@@ -80,15 +129,23 @@ Result<std::vector<PairMatches>> ReadMatches(const std::vector<uint32_t>& counts
     POMONA_ASSIGN(la, log_assign->Read<float>());
   }
   const uint64_t T1 = T + 1;
-  std::vector<PairMatches> out(counts.size() / 2);
-  for (uint64_t p = 0; p < out.size(); ++p) {
-    const auto m0 = m.begin() + p * 2 * T, m1 = m0 + T;
-    const auto s0 = sc.begin() + p * T;
-    out[p].m0.assign(m0, m0 + counts[p * 2]);
-    out[p].m1.assign(m1, m1 + counts[p * 2 + 1]);
-    out[p].scores0.assign(s0, s0 + counts[p * 2]);
-    if (log_assign) out[p].log_assign.assign(la.begin() + p * T1 * T1, la.begin() + (p + 1) * T1 * T1);
-  }
+  std::vector<PairMatches> out(pairs.size());
+  for (const Chunk& ch : L.chunks)
+    for (uint64_t q = 0; q < ch.pairs.size(); ++q) {
+      const uint64_t N = ch.tokens, N1 = N + 1;
+      PairMatches& r = out[ch.pairs[q]];
+      const uint64_t na = pairs[ch.pairs[q]].a.size(), nb = pairs[ch.pairs[q]].b.size();
+      const auto m0 = m.begin() + ch.match0 + q * 2 * N, m1 = m0 + N;
+      const auto s0 = sc.begin() + ch.score0 + q * N;
+      r.m0.assign(m0, m0 + na);
+      r.m1.assign(m1, m1 + nb);
+      r.scores0.assign(s0, s0 + na);
+      if (!log_assign) continue;
+      r.log_assign.assign(T1 * T1, 0.f);
+      const float* P = la.data() + ch.assign0 + q * N1 * N1;
+      for (uint64_t i = 0; i <= N; ++i)
+        for (uint64_t j = 0; j <= N; ++j) r.log_assign[(i < N ? i : T) * T1 + (j < N ? j : T)] = P[i * N1 + j];
+    }
   return out;
 }
 
@@ -264,17 +321,19 @@ Result<std::vector<float>> Matcher::ShapeDescriptors(const std::vector<Cloud>& c
 // of pairs in one stream and one readback.
 Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pairs, const MatcherRunOptions& o) {
   FruitletMatcher& fm = *model_;
-  const uint64_t P = pairs.size(), T = cfg_.max_tokens, T1 = T + 1;
+  const uint64_t P = pairs.size(), T = cfg_.max_tokens;
   if (!P) return std::vector<PairMatches>{};
   using Clock = std::chrono::steady_clock;
   auto ms_since = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
   const auto t_host = Clock::now();
   fm.cache.MakeRoom(P * 2 * T);
-  POMONA_ASSIGN(auto in, GatherInputs(pairs, cfg_, fm.cache));
+  const uint32_t cp = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(o.chunk_pairs, P)));
+  const Layout L = PlanChunks(pairs, uint32_t(T), cp);
+  POMONA_ASSIGN(auto in, GatherInputs(pairs, L, cfg_, fm.cache));
   fm.stats.host_ms += ms_since(t_host);
   timings_.clear();
   const auto t_enc = Clock::now();
-  std::vector<float> shape(fm.shape_encoder ? P * 2 * T * cfg_.shape_dim : 0, 0.f);
+  std::vector<float> shape(fm.shape_encoder ? L.rows * cfg_.shape_dim : 0, 0.f);
   if (fm.shape_encoder) {
     POMONA_TRY(fm.EncodeMissing(in, o, timings_));
     for (size_t i = 0; i < in.clouds.size(); ++i)
@@ -284,28 +343,28 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   fm.stats.encoder_ms += ms_since(t_enc);
   const auto t_tf = Clock::now();
   POMONA_ASSIGN(auto s, Stream::Create(fm.ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
-  POMONA_ASSIGN(auto desc, fm.shape_encoder ? Tensor::FromHost(fm.ctx, shape, {P * 2 * T, cfg_.shape_dim})
-                                            : Tensor::Create(fm.ctx, DType::kF32, {P * 2 * T, cfg_.shape_dim}));
-  POMONA_ASSIGN(auto corners, Tensor::FromHost(fm.ctx, in.corners, {P * 2 * T, cfg_.corner_values()}));
-  POMONA_ASSIGN(auto counts, Tensor::FromHost(fm.ctx, in.counts, {P, 2}));
-  POMONA_ASSIGN(auto log_assign, Tensor::Create(fm.ctx, DType::kF32, {P, T1 * T1}));
-  POMONA_ASSIGN(auto matches, Tensor::Create(fm.ctx, DType::kI32, {P, 2 * T}));
-  POMONA_ASSIGN(auto scores, Tensor::Create(fm.ctx, DType::kF32, {P, T}));
-  // Chunks of pairs (a multiple of 8 keeps every view offset aligned).
-  const uint32_t cp = std::max<uint32_t>(8, uint32_t((std::min<uint64_t>(o.chunk_pairs, P) + 7) / 8 * 8));
+  POMONA_ASSIGN(auto desc, fm.shape_encoder ? Tensor::FromHost(fm.ctx, shape, {L.rows, cfg_.shape_dim})
+                                            : Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.shape_dim}));
+  POMONA_ASSIGN(auto corners, Tensor::FromHost(fm.ctx, in.corners, {L.rows, cfg_.corner_values()}));
+  POMONA_ASSIGN(auto counts, Tensor::FromHost(fm.ctx, in.counts));
+  POMONA_ASSIGN(auto log_assign, Tensor::Create(fm.ctx, DType::kF32, {L.assign}));
+  POMONA_ASSIGN(auto matches, Tensor::Create(fm.ctx, DType::kI32, {L.matches}));
+  POMONA_ASSIGN(auto scores, Tensor::Create(fm.ctx, DType::kF32, {L.scores}));
   POMONA_TRY(fm.Reserve(cp));
-  for (uint64_t p0 = 0; p0 < P; p0 += cp) {
-    const uint32_t np = uint32_t(std::min<uint64_t>(cp, P - p0));
-    const uint64_t M = uint64_t{np} * 2 * T, r0 = p0 * 2 * T;
-    const Tensor cnt = counts.Rows(p0, np);
-    POMONA_TRY(fm.Tokens(*s, desc.Rows(r0, M), corners.Rows(r0, M), M));
-    for (const auto& layer : fm.layers) POMONA_TRY(layer.Record(*s, fm.tokens, fm.act, cnt, np, M));
-    POMONA_TRY(fm.match_assignment->Record(*s, fm.tokens, fm.projected, cnt, log_assign.Rows(p0, np),
-                                           matches.Rows(p0, np), scores.Rows(p0, np), np, M));
+  for (const Chunk& ch : L.chunks) {
+    const uint32_t np = uint32_t(ch.pairs.size()), N = ch.tokens;
+    const uint64_t M = ch.rows();
+    const Tensor cnt = counts.Rows(ch.count0, np * 2);
+    POMONA_TRY(fm.Tokens(*s, desc.Rows(ch.row0, M), corners.Rows(ch.row0, M), M));
+    for (const auto& layer : fm.layers) POMONA_TRY(layer.Record(*s, fm.tokens, fm.act, cnt, np, N, M));
+    const uint64_t N1 = N + 1;
+    POMONA_TRY(fm.match_assignment->Record(*s, fm.tokens, fm.projected, cnt, log_assign.Rows(ch.assign0, np * N1 * N1),
+                                           matches.Rows(ch.match0, np * 2 * N), scores.Rows(ch.score0, np * N), np,
+                                           N, M));
   }
   POMONA_TRY(s->Run());
   for (const auto& t : s->timings()) timings_.push_back(t);
-  auto out = ReadMatches(in.counts, matches, scores, o.log_assign ? &log_assign : nullptr, T);
+  auto out = ReadMatches(pairs, L, matches, scores, o.log_assign ? &log_assign : nullptr, T);
   fm.stats.transformer_ms += ms_since(t_tf);
   fm.stats.pairs += P;
   return out;

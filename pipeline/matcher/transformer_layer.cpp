@@ -50,11 +50,11 @@ Result<AttentionBlock> AttentionBlock::Load(std::shared_ptr<Context> ctx, const 
 }
 
 Status AttentionBlock::Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs,
-                              uint64_t M) const {
+                              uint32_t tokens, uint64_t M) const {
   const Attention& attention = cross_ ? k_->cross_attention : k_->self_attention;
   POMONA_TRY(k_->norm.Record(s, x, norm1_weight_, norm1_bias_, a.normed, M));
   POMONA_TRY(qkv_.Record(s, a.normed, a.qkv, M));
-  POMONA_TRY(attention.Record(s, a.qkv, counts, a.attended, pairs));
+  POMONA_TRY(attention.Record(s, a.qkv, counts, a.attended, pairs, tokens));
   POMONA_TRY(out_.Record(s, a.attended, a.update, M));
   POMONA_TRY(k_->add.Record(s, x, a.update, x, M * d_));
   POMONA_TRY(k_->norm.Record(s, x, norm2_weight_, norm2_bias_, a.normed, M));
@@ -74,9 +74,9 @@ Result<TransformerLayer> TransformerLayer::Load(std::shared_ptr<Context> ctx, co
 }
 
 Status TransformerLayer::Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs,
-                                uint64_t M) const {
-  POMONA_TRY(self_block_.Record(s, x, a, counts, pairs, M));
-  return cross_block_.Record(s, x, a, counts, pairs, M);
+                                uint32_t tokens, uint64_t M) const {
+  POMONA_TRY(self_block_.Record(s, x, a, counts, pairs, tokens, M));
+  return cross_block_.Record(s, x, a, counts, pairs, tokens, M);
 }
 
 }  // namespace pomona

@@ -37,8 +37,10 @@ class AttentionBlock {
   // `prefix`: layers.<l>.self_block or .cross_block (norm1, attn.q|k|v|out, norm2, ffn.fc1|fc2).
   static Result<AttentionBlock> Load(std::shared_ptr<Context> ctx, const Weights& w, const std::string& prefix,
                                      const MatcherConfig& cfg, bool cross, std::shared_ptr<const BlockKernels> k);
-  // x: [M, d] tokens of `pairs` pairs (M = pairs * 2 * T), updated in place; counts [pairs, 2].
-  Status Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs, uint64_t M) const;
+  // x: [M, d] tokens of `pairs` pairs (M = pairs * 2 * tokens, tokens <= T), updated in place;
+  // counts [pairs, 2].
+  Status Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs, uint32_t tokens,
+                uint64_t M) const;
 
  private:
   std::shared_ptr<const BlockKernels> k_;
@@ -53,7 +55,8 @@ class TransformerLayer {
   // `prefix`: layers.<l>.
   static Result<TransformerLayer> Load(std::shared_ptr<Context> ctx, const Weights& w, const std::string& prefix,
                                        const MatcherConfig& cfg, std::shared_ptr<const BlockKernels> k);
-  Status Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs, uint64_t M) const;
+  Status Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs, uint32_t tokens,
+                uint64_t M) const;
 
  private:
   AttentionBlock self_block_, cross_block_;

@@ -7,9 +7,11 @@
 
 namespace pomona::test {
 
+// The model's T = 12 and, laid out with fewer rows per image (a batch of small clusters), N = 5.
 TEST_F(DeviceTest, DualSoftmaxMatchesReference) {
   ForEachBackend([&] {
-    const uint32_t D = 256, T = 12, P = 101;
+   for (const uint32_t N : {12u, 5u}) {
+    const uint32_t D = 256, T = N, P = 101;
     const float threshold = 0.1f;
     const uint64_t seed = FreshSeed();
     std::mt19937_64 rng(seed);
@@ -28,14 +30,14 @@ TEST_F(DeviceTest, DualSoftmaxMatchesReference) {
     std::vector<float> rP, rs;
     std::vector<int32_t> rm;
     DualSoftmax::Reference(f, counts, P, D, T, threshold, rP, rm, rs);
-    auto op = DualSoftmax::Create(ctx, D, T).value();
+    auto op = DualSoftmax::Create(ctx, D, 12).value();
     auto df = Upload(ctx, f);
     auto dc = UploadVec(ctx, counts);
     auto dP = PoisonedBuffer(ctx, rP.size()), dm = PoisonedBuffer(ctx, rm.size()), ds = PoisonedBuffer(ctx, rs.size());
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *df, *dc, *dP, *dm, *ds, P, threshold).value();
+    op.Record(*s, *df, *dc, *dP, *dm, *ds, P, threshold, N).value();
     ASSERT_TRUE(s->Run().ok());
-    EXPECT_TRUE(WithinRel(Download(*dP, rP.size()), rP, 1e-5)) << "seed " << seed;
+    EXPECT_TRUE(WithinRel(Download(*dP, rP.size()), rP, 1e-5)) << "seed " << seed << ", N " << N;
     // Matches are argmaxes: a GPU may round a near-tie (or a score next to the threshold) the
     // other way. Pairs whose reference holds such a near-tie (log-space gap < 1e-4) are left out
     // of the exact comparison; random data has few of them.
@@ -73,7 +75,8 @@ TEST_F(DeviceTest, DualSoftmaxMatchesReference) {
     EXPECT_TRUE(WithinRel(got_s, ref_s, 1e-5)) << "seed " << seed;
     int matched = 0;
     for (auto m : rm) matched += m >= 0;
-    EXPECT_GT(matched, int(P));  // the data does have matches
+    EXPECT_GT(matched, int(P * N / 12));  // the data does have matches
+   }
   });
 }
 

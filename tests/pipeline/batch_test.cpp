@@ -222,6 +222,20 @@ TEST(Batch, ShardsAreDisjointAndCoverAllPairs) {
   fs::remove_all(ds);
 }
 
+// Batches on several workers (each its own device context and model) are written in order:
+// the file is the one a single worker writes, on whichever device the tests run.
+TEST(Batch, WorkersWriteTheFileOneWorkerWrites) {
+  const std::string ds = MakeScanDataset(FreshSeed() + 2);
+  const std::string cli = POMONA_CLI;
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --batch-size 5 --workers 1 --out " + ds + "/one.jsonl 2>/dev/null"), 0);
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --batch-size 5 --workers 3 --out " + ds + "/three.jsonl 2>/dev/null"), 0);
+  const std::string one = Slurp(ds + "/one.jsonl");
+  EXPECT_EQ(Lines(one), 24u);
+  EXPECT_EQ(Slurp(ds + "/three.jsonl"), one);
+  EXPECT_NE(Sh(cli + " batch " + ds + " --workers 0 --out " + ds + "/bad.jsonl 2>/dev/null"), 0);
+  fs::remove_all(ds);
+}
+
 TEST(Eval, ScoresIcpOnScanDataset) {
   const std::string ds = MakeScanDataset(FreshSeed() + 2);
   const std::string png = ds + "/pr.png";

@@ -1,6 +1,9 @@
 // pomona batch DATASET --out results.jsonl [--pairs F] [--shard i/N] [--resume]
-//              [--method transformer|icp|desc] [--batch-size N]
+//              [--method transformer|icp|desc] [--batch-size N] [--workers N]
 // Associates every pair, batching pairs per device submission, one JSON line per pair.
+// Batches run on --workers threads, each with its own device context and model (default: one
+// per core on a Vulkan CPU driver, whose queue runs on one thread; one elsewhere), and are
+// written in order, so the file is the same whatever the number of workers.
 // Each line is appended with one write() once its batch is done, so a killed run loses no
 // finished pair; --resume drops a torn last line, skips the pairs already written and appends
 // the rest in the same order, so the file ends identical to an uninterrupted run's. A second
@@ -10,6 +13,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -17,6 +21,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -27,6 +32,7 @@
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 #include "tools/pomona/extract_missing.h"
+#include "tools/pomona/ordered_workers.h"
 #include "tools/pomona/progress.h"
 
 namespace pomona::cli {
@@ -35,8 +41,10 @@ namespace {
 const char* kUsage =
     "usage: pomona batch DATASET --out results.jsonl [--pairs pairs.json] [--shard i/N] [--resume]\n"
     "                    [--method transformer|icp|desc] [--ablation A] [--model F] [--params F]\n"
-    "                    [--batch-size N] [--threads N]\n"
-    "  --shard i/N   run the i-th (0-based) of N disjoint contiguous slices of the pairs\n";
+    "                    [--batch-size N] [--threads N] [--workers N]\n"
+    "  --shard i/N   run the i-th (0-based) of N disjoint contiguous slices of the pairs\n"
+    "  --workers N   batches in flight at once, each on its own device context (default: the\n"
+    "                cores on a Vulkan CPU driver such as lavapipe, else 1)\n";
 
 std::string Key(const std::string& a, const std::string& b) { return a + "\n" + b; }
 
@@ -122,7 +130,8 @@ struct StopOnSignals {
 };
 
 int Batch(const std::vector<std::string>& argv) {
-  Args args(argv, {"--out", "--pairs", "--shard", "--method", "--ablation", "--model", "--params", "--batch-size", "--threads"},
+  Args args(argv, {"--out", "--pairs", "--shard", "--method", "--ablation", "--model", "--params", "--batch-size", "--threads",
+             "--workers"},
             {"--resume"});
   if (args.has("--help")) return std::printf("%s", kUsage), 0;
   if (!args.ok() || args.positional().size() != 1 || !args.has("--out")) {
@@ -161,8 +170,24 @@ int Batch(const std::vector<std::string>& argv) {
     if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
     ctx = *c;
   }
-  auto method = MakeAssociator(o, ctx);
-  if (!method.ok()) return std::fprintf(stderr, "pomona batch: %s\n", method.error().c_str()), ExitCodeFor(method.error());
+  // Workers: a Vulkan CPU driver runs each device's queue on one thread, so one context per
+  // core keeps every core busy; the native backend and GPUs already use theirs from one.
+  const bool cpu_driver = ctx && ctx->caps().type == DeviceType::kCpu;
+  const auto workers_opt =
+      args.integer("--workers", cpu_driver ? std::max(1u, std::min(8u, std::thread::hardware_concurrency())) : 1, 1);
+  if (!workers_opt.ok()) return std::fprintf(stderr, "pomona batch: %s\n", workers_opt.error().c_str()), kExitUsage;
+  std::vector<std::unique_ptr<Associator>> methods;
+  for (long long w = 0; w < *workers_opt; ++w) {
+    std::shared_ptr<Context> wctx = ctx;
+    if (w > 0 && ctx) {
+      auto c = Context::Create();
+      if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
+      wctx = *c;
+    }
+    auto method = MakeAssociator(o, wctx);
+    if (!method.ok()) return std::fprintf(stderr, "pomona batch: %s\n", method.error().c_str()), ExitCodeFor(method.error());
+    methods.push_back(std::move(method).value());
+  }
   // Captures of these pairs without extracted clouds are extracted first (DATASET/clouds/).
   if (const std::string err = ExtractMissingForPairs(*ds, pairs, ctx, "batch"); !err.empty())
     return std::fprintf(stderr, "\npomona batch: %s\n", err.c_str()), ExitCodeFor(err);
@@ -186,53 +211,69 @@ int Batch(const std::vector<std::string>& argv) {
     if (!done.count(Key(p.a, p.b))) todo.push_back(p);
   const long already = static_cast<long>(pairs.size() - todo.size());
   ProgressBar bar(static_cast<long>(pairs.size()), "pairs");
-  std::map<std::string, ClusterCloud> clouds;  // only the current batch's captures
   size_t written = 0;
   using Clock = std::chrono::steady_clock;
   const auto t_run = Clock::now();
   double load_ms = 0;
-  for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
-    const size_t b1 = std::min(todo.size(), b0 + batch);
-    clouds.clear();
+  struct Done {
+    std::string error, lines;  // error empty: lines holds the batch's JSON lines
+    double load_ms = 0;
+  };
+  // One batch on worker w: its captures' clouds loaded, its pairs associated, its lines made.
+  const std::function<Done(size_t, size_t)> run = [&](size_t w, size_t job) {
+    Done d;
+    const size_t b0 = job * batch, b1 = std::min(todo.size(), b0 + batch);
     const auto t_load = Clock::now();
+    std::map<std::string, ClusterCloud> clouds;
     std::vector<CloudPair> in;
     for (size_t i = b0; i < b1; ++i) {
       for (const auto& name : {todo[i].a, todo[i].b})
         if (!clouds.count(name)) {
           auto c = LoadCaptureClouds(*ds, name);
-          if (!c.ok()) return file.Abandon(), std::fprintf(stderr, "\npomona batch: %s\n", c.error().c_str()), kExitError;
+          if (!c.ok()) return d.error = c.error(), d;
           clouds[name] = std::move(c).value();
         }
       in.emplace_back(&clouds[todo[i].a], &clouds[todo[i].b]);
     }
-    load_ms += std::chrono::duration<double, std::milli>(Clock::now() - t_load).count();
-    auto res = (*method)->Run(in);
-    if (!res.ok()) return file.Abandon(), std::fprintf(stderr, "\npomona batch: %s\n", res.error().c_str()), kExitError;
-    std::string lines;
+    d.load_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_load).count();
+    auto res = methods[w]->Run(in);
+    if (!res.ok()) return d.error = res.error(), d;
     for (size_t i = b0; i < b1; ++i) {
       nlohmann::json j = ToJson((*res)[i - b0]);
       j["a"] = todo[i].a;
       j["b"] = todo[i].b;
       j["day_gap"] = todo[i].day_gap;
       j["split"] = todo[i].split;
-      j["method"] = (*method)->name();
-      lines += j.dump() + "\n";
+      j["method"] = methods[w]->name();
+      d.lines += j.dump() + "\n";
     }
+    return d;
+  };
+  int exit_code = kExitOk;
+  const std::function<bool(size_t, Done&)> consume = [&](size_t job, Done& d) {
+    if (!d.error.empty()) {
+      std::fprintf(stderr, "\npomona batch: %s\n", d.error.c_str());
+      return exit_code = kExitError, false;
+    }
+    load_ms += d.load_ms;
     // Whole lines only, in one append: a kill or a full disk leaves at most a torn tail that
     // --resume drops.
-    if (auto st = file.Append(lines); !st.ok()) {
+    if (auto st = file.Append(d.lines); !st.ok()) {
       std::fprintf(stderr, "\npomona batch: %s; the %zu pairs finished before it are kept: --resume continues once "
                    "there is room\n", st.error().c_str(), already + written);
-      return file.Abandon(), kExitError;
+      return exit_code = kExitError, false;
     }
-    written += b1 - b0;
-    bar.Update(already + static_cast<long>(b1), already);
+    written = std::min(todo.size(), (job + 1) * batch);
+    bar.Update(already + static_cast<long>(written), already);
     if (stop.signal()) {
       std::fprintf(stderr, "\npomona batch: stopped by signal %d after %zu pairs in %s; --resume continues\n",
                    stop.signal(), already + written, out.c_str());
-      return file.Abandon(), 128 + stop.signal();
+      return exit_code = 128 + stop.signal(), false;
     }
-  }
+    return true;
+  };
+  RunInOrder<Done>((todo.size() + batch - 1) / batch, methods.size(), run, consume);
+  if (exit_code != kExitOk) return file.Abandon(), exit_code;
   file.Close();
   bar.Finish();
   std::fprintf(stderr, "pomona batch: %zu pairs written to %s (%ld already there)\n", todo.size(), out.c_str(), already);
@@ -240,9 +281,22 @@ int Batch(const std::vector<std::string>& argv) {
   const double total_s = std::chrono::duration<double>(Clock::now() - t_run).count();
   std::fprintf(stderr, "pomona batch: %.2f s, %.1f pairs/s; stages: clouds %.2f s", total_s,
                total_s > 0 ? double(todo.size()) / total_s : 0.0, load_ms / 1e3);
-  for (const auto& st : (*method)->StageTimes())
+  // Several workers: each stage's time summed over them (so stages may add up to more than the
+  // wall time), and each worker's note.
+  std::vector<StageTime> stages;
+  for (const auto& m : methods)
+    for (const auto& st : m->StageTimes()) {
+      auto it = std::find_if(stages.begin(), stages.end(), [&](const StageTime& t) { return t.stage == st.stage; });
+      if (it == stages.end()) {
+        stages.push_back(st);
+      } else {
+        it->ms += st.ms;
+        if (!st.note.empty() && st.note != it->note) it->note += "; " + st.note;
+      }
+    }
+  for (const auto& st : stages)
     std::fprintf(stderr, ", %s %.2f s%s", st.stage.c_str(), st.ms / 1e3, st.note.empty() ? "" : (" (" + st.note + ")").c_str());
-  std::fprintf(stderr, "\n");
+  std::fprintf(stderr, methods.size() > 1 ? " (summed over %zu workers)\n" : "\n", methods.size());
   return kExitOk;
 }
 
