@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <thread>
 #include <unistd.h>
 
@@ -57,6 +58,15 @@ void BM_encoder(benchmark::State& state, ContextFn make_ctx) {
   (*m)->ShapeDescriptors(clouds).value();  // warm-up: buffers sized once
   for (auto _ : state) benchmark::DoNotOptimize((*m)->ShapeDescriptors(clouds).value().data());
   state.counters["descriptors/s"] = benchmark::Counter(double(clouds.size()), benchmark::Counter::kIsIterationInvariantRate);
+  // One more run with each kernel's time (us_<label>, summed over its dispatches): where the
+  // encoder's time goes (each sparse conv layer is labelled sparse_conv_<cin>x<cout>k<kv>).
+  MatcherRunOptions timed;
+  timed.timestamps = true;
+  if ((*m)->ShapeDescriptors(clouds, timed).ok()) {
+    std::map<std::string, double> per;
+    for (const auto& t : (*m)->timings()) per[t.label] += t.ms;
+    for (const auto& [k, ms] : per) state.counters["us_" + k] = ms * 1e3;
+  }
   LabelBackend(state, *ctx);
 }
 BENCHMARK_CAPTURE(BM_encoder, vulkan, &BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);

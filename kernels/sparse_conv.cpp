@@ -9,6 +9,14 @@ struct SparseConvPush {
   uint32_t out_slot;
   static constexpr const char* kFields = "out_slot";
 };
+struct PairsPush {
+  uint32_t out_slot, max_out, skip;
+  static constexpr const char* kFields = "out_slot max_out skip";
+};
+struct OffsetPush {
+  uint32_t k, max_out, out_slot, final;
+  static constexpr const char* kFields = "k max_out out_slot final";
+};
 }  // namespace
 
 Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin, uint32_t cout, uint32_t kv,
@@ -34,11 +42,26 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   const uint32_t x4 = cin % 4 == 0;  // the shader reads 4 input channels at once
   if (cg % c.gpt_) return Fail("sparse_conv: " + std::to_string(c.gpt_) + " channel groups do not divide Cout/4");
   const bool texel = ctx->texel_reads(x4 ? 16 : 4);
-  auto spec = KernelSpec::For<SparseConvPush>(texel ? "sparse_conv" : "sparse_conv_storage", 6,
-                                              {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4});
-  if (texel)
-    spec.WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
+  // On CPU drivers the offsets win from 64 input channels (BM_encoder/vulkan per layer on real
+  // fruitlet clouds: 1.5-2.3x); below, the lists and the read-modify-writes cost more than the
+  // skipped products.
+  c.offsets_ = tile.offsets >= 0 ? tile.offsets == 1 : !gpu && cin >= 64;
+  auto texels = [&](KernelSpec& spec) {
+    if (texel)
+      spec.WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
+  };
+  if (!c.offsets_) {
+    auto spec = KernelSpec::For<SparseConvPush>(texel ? "sparse_conv" : "sparse_conv_storage", 6,
+                                                {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4});
+    texels(spec);
+    POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, spec));
+    return c;
+  }
+  auto spec = KernelSpec::For<OffsetPush>(texel ? "sparse_conv_offset" : "sparse_conv_offset_storage", 8,
+                                          {c.wg_, c.rpt_, cin, cout, kv, c.gpt_, x4, relu ? 1u : 0u});
+  texels(spec);
   POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, spec));
+  POMONA_ASSIGN(c.pairs_kernel_, Kernel::Create(ctx, KernelSpec::For<PairsPush>("sparse_conv_pairs", 4, {c.wg_, kv})));
   return c;
 }
 
@@ -46,17 +69,47 @@ Status SparseConv::SetWeights(const std::vector<float>& W, const std::vector<flo
   if (W.size() != uint64_t{kv_} * cin_ * cout_ || b.size() != cout_)
     return Fail("sparse_conv: weights of " + std::to_string(W.size()) + "/" + std::to_string(b.size()) +
                 " floats for [" + std::to_string(kv_) + ", " + std::to_string(cin_) + ", " + std::to_string(cout_) + "]");
-  POMONA_ASSIGN(w_, DeviceVector(ctx_, W));
   POMONA_ASSIGN(b_, DeviceVector(ctx_, b));
   if (ctx_->native() && ctx_->bf16()) PackBf16(W);
+  POMONA_ASSIGN(w_, DeviceVector(ctx_, W));
   return {};
 }
 
 Status SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
                         uint64_t max_out, Buffer& out) const {
   if (s.native()) { RecordNative(s, x, nbr, counts, out_slot, max_out, out); return {}; }
+  if (offsets_) return RecordOffsets(s, x, nbr, counts, out_slot, max_out, out);
   const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cout_ / 4 / gpt_);
-  s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts}, SparseConvPush{out_slot}, GridFor(threads, wg_), "sparse_conv");
+  s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts}, SparseConvPush{out_slot}, GridFor(threads, wg_), label_.c_str());
+  return {};
+}
+
+Status SparseConv::RecordOffsets(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts,
+                                 uint32_t out_slot, uint64_t max_out, Buffer& out) const {
+  if (max_out == 0) return {};
+  if (max_out > UINT32_MAX / kv_) return Fail("sparse_conv: " + std::to_string(max_out) + " output rows overflow the pair lists");
+  const uint64_t list_bytes = max_out * kv_ * 4;
+  if (!lists_ || lists_->bytes() < list_bytes) {
+    if (lists_) s.Keep(lists_);  // commands recorded before still read the old lists
+    POMONA_ASSIGN(lists_, Buffer::Create(ctx_, list_bytes));
+  }
+  if (!list_counts_) {
+    POMONA_ASSIGN(list_counts_, Buffer::Create(ctx_, std::max<uint64_t>(kv_, 4) * 4));
+  }
+  // out = 0; every offset but the centre over its list; then the centre over every row, with
+  // the bias and the activation (sparse_conv_offset.glsl).
+  const uint32_t n = uint32_t(max_out), cg = cout_ / 4, centre = kv_ / 2;
+  s.Fill(out, 0, max_out * cout_ * 4);
+  s.Fill(*list_counts_, 0);
+  s.Dispatch(*pairs_kernel_, {nbr, counts, *lists_, *list_counts_}, PairsPush{out_slot, n, centre},
+             GridFor(max_out * kv_, wg_), "sparse_conv_pairs");
+  const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cg / gpt_);
+  for (uint32_t k = 0; k < kv_; ++k)
+    if (k != centre)
+      s.Dispatch(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{k, n, out_slot, 0},
+                 GridFor(threads, wg_), label_.c_str());
+  s.Dispatch(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{centre, n, out_slot, 1},
+             GridFor(threads, wg_), label_.c_str());
   return {};
 }
 

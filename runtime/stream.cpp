@@ -87,6 +87,7 @@ Status Stream::Reset() {
   for (auto p : set_pools_) vkResetDescriptorPool(ctx_->device(), p, 0);
   set_pool_in_use_ = 0;
   DestroyViews();
+  kept_.clear();
   return Begin();
 }
 
@@ -258,18 +259,20 @@ void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>&
   Stamp(nullptr);  // keep copy time out of the next dispatch's timing
 }
 
-void Stream::Fill(Buffer& dst, uint32_t word) {
+void Stream::Fill(Buffer& dst, uint32_t word, uint64_t bytes) {
   if (!recording_) return Note("Stream::Fill after Submit without Reset");
+  const bool whole = bytes >= dst.bytes();
+  if (!whole && bytes % 4) return Note("Stream::Fill: " + std::to_string(bytes) + " bytes is not whole words");
   if (ctx_->native()) {
-    tasks_.push_back({[&dst, word] {
+    tasks_.push_back({[&dst, word, whole, bytes] {
                         auto* p = static_cast<uint32_t*>(dst.host());
-                        std::fill(p, p + std::max<uint64_t>(dst.bytes(), 16) / 4, word);
+                        std::fill(p, p + (whole ? std::max<uint64_t>(dst.bytes(), 16) : bytes) / 4, word);
                       },
                       nullptr});
     return;
   }
   Barrier();
-  vkCmdFillBuffer(cmd_, dst.handle(), 0, VK_WHOLE_SIZE, word);
+  vkCmdFillBuffer(cmd_, dst.handle(), 0, whole ? VK_WHOLE_SIZE : bytes, word);
   pending_barrier_ = true;
   Stamp(nullptr);
 }

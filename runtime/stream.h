@@ -73,7 +73,12 @@ class Stream {
     uint64_t src_off, dst_off, bytes;
   };
   void Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>& regions);
-  void Fill(Buffer& dst, uint32_t word);
+  // The first `bytes` of dst (whole words; all of it by default) set to `word`.
+  void Fill(Buffer& dst, uint32_t word, uint64_t bytes = UINT64_MAX);
+
+  // Keeps `p` (a buffer an op replaced by a larger one while recording, say) alive until the
+  // stream is reset or destroyed, since recorded commands may still use it.
+  void Keep(std::shared_ptr<const void> p) { kept_.push_back(std::move(p)); }
 
   Status Submit();
   Status Wait();
@@ -119,6 +124,7 @@ class Stream {
     const char* label;
   };
   std::vector<HostTask> tasks_;  // native CPU backend
+  std::vector<std::shared_ptr<const void>> kept_;
 };
 
 }  // namespace pomona

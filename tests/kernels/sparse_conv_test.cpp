@@ -16,7 +16,7 @@ struct ConvCase {
 // strided) and returns output coordinates and features.
 void RunDevice(const std::shared_ptr<Context>& ctx, const ConvCase& c, const std::vector<Coord>& in,
                const std::vector<float>& x, const std::vector<float>& W, const std::vector<float>& b,
-               std::vector<Coord>& out_c, std::vector<float>& out_f) {
+               std::vector<Coord>& out_c, std::vector<float>& out_f, SparseConvTile tile, bool relu) {
   auto hash = CoordHash::Create(ctx).value();
   auto din = UploadVec(ctx, in), dx = UploadVec(ctx, x);
   auto counts = Counts(ctx, {uint32_t(in.size())});
@@ -26,7 +26,7 @@ void RunDevice(const std::shared_ptr<Context>& ctx, const ConvCase& c, const std
   auto status = CoordHash::CreateStatus(ctx).value();
   auto map = KernelMap::Create(ctx, c.K).value();
   auto nbr = Buffer::Create(ctx, in.size() * map.volume() * 4).value();
-  auto conv = SparseConv::Create(ctx, c.cin, c.cout, map.volume(), false).value();
+  auto conv = SparseConv::Create(ctx, c.cin, c.cout, map.volume(), relu, tile).value();
   ASSERT_TRUE(conv.SetWeights(W, b).ok());
   auto out = PoisonedBuffer(ctx, in.size() * c.cout);
   auto s = Stream::Create(ctx).value();
@@ -56,21 +56,24 @@ struct ConvRun {
   std::vector<Coord> in, oc;
   std::vector<float> x, W, b, of;
   std::vector<uint32_t> nbr;
+  bool relu = false;
   std::vector<float> Reference(const ConvCase& c, const std::vector<float>& xs, const std::vector<float>& Ws) const {
     std::vector<float> ref;
-    SparseConv::Reference(xs, nbr, oc.size(), Ws, b, c.cin, c.cout, kv, false, ref);
+    SparseConv::Reference(xs, nbr, oc.size(), Ws, b, c.cin, c.cout, kv, relu, ref);
     return ref;
   }
 };
 
-void RunCase(const std::shared_ptr<Context>& ctx, const ConvCase& c, ConvRun& r) {
+void RunCase(const std::shared_ptr<Context>& ctx, const ConvCase& c, ConvRun& r, SparseConvTile tile = {},
+             bool relu = false) {
   r.seed = FreshSeed();
+  r.relu = relu;
   r.in = RandomCoords(3000, 6, 10 * c.s_in, c.s_in, r.seed);
   r.kv = c.K * c.K * c.K;
   r.x = Random(r.in.size() * c.cin, r.seed + 1);
   r.W = Random(uint64_t{r.kv} * c.cin * c.cout, r.seed + 2, -0.2f, 0.2f);
   r.b = Random(c.cout, r.seed + 3);
-  RunDevice(ctx, c, r.in, r.x, r.W, r.b, r.oc, r.of);
+  RunDevice(ctx, c, r.in, r.x, r.W, r.b, r.oc, r.of, tile, relu);
   if (::testing::Test::HasFatalFailure()) return;
   r.nbr = KernelMap::Reference(r.oc, r.in, c.K, int32_t(c.s_in));
 }
@@ -115,15 +118,31 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
   });
 }
 
-// Devices with small texel buffers run sparse_conv_storage: the same results.
+// Both Vulkan schedules (fused, and a dispatch per kernel offset over its pair list, whose last
+// pass adds the bias and the ReLU) with the ReLU, where the device would pick either.
+TEST_P(SparseConvTest, BothSchedulesMatchReference) {
+  if (ctx->native()) GTEST_SKIP() << "the schedules are the Vulkan shaders'";
+  const ConvCase c = GetParam();
+  for (const int offsets : {0, 1}) {
+    ConvRun r;
+    RunCase(ctx, c, r, SparseConvTile{0, 0, 0, offsets}, true);
+    if (HasFatalFailure()) return;
+    EXPECT_TRUE(WithinRel(r.of, r.Reference(c, r.x, r.W), 1e-5)) << "offsets " << offsets << ", seed " << r.seed;
+  }
+}
+
+// Devices with small texel buffers run sparse_conv_storage and sparse_conv_offset_storage:
+// the same results.
 TEST_P(SparseConvTest, StorageReadsMatchReference) {
   auto storage = StorageReadsContext();
   ASSERT_FALSE(storage->texel_reads(4));
   const ConvCase c = GetParam();
-  ConvRun r;
-  RunCase(storage, c, r);
-  if (HasFatalFailure()) return;
-  EXPECT_TRUE(WithinRel(r.of, r.Reference(c, r.x, r.W), 1e-5)) << "seed " << r.seed;
+  for (const int offsets : {0, 1}) {
+    ConvRun r;
+    RunCase(storage, c, r, SparseConvTile{0, 0, 0, offsets}, offsets == 1);
+    if (HasFatalFailure()) return;
+    EXPECT_TRUE(WithinRel(r.of, r.Reference(c, r.x, r.W), 1e-5)) << "offsets " << offsets << ", seed " << r.seed;
+  }
   EXPECT_TRUE(storage->validation_messages().empty());
 }
 

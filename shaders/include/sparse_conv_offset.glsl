@@ -1,0 +1,77 @@
+// The body of sparse_conv_offset.comp (texel reads) and sparse_conv_offset_storage.comp
+// (STORAGE_READS): one kernel offset k of a sparse convolution over that offset's pair list
+// (SparseConv's offset schedule): out[o] += W_k^T x[nbr[o, k]] for the outputs o in list k.
+// Only present neighbours are computed (a fruitlet's voxel shell has 15-37 % of them; the fused
+// shader computes every row of a tile for an offset any of them has). An output appears once in
+// a list, so no two invocations write one row; the offsets' dispatches accumulate in order, so
+// the sums do not depend on the order a list was built in. The last dispatch (p.final != 0)
+// takes every output row instead of a list (its offset is the centre, which a submanifold map
+// has for every row; a missing neighbour reads row 0 weighted 0) and writes
+// act(out + b + W_k^T x). Each invocation: RPT entries x GPT groups of 4 output channels.
+#include "common.glsl"
+#include "sparse.glsl"
+
+layout(constant_id = 1) const uint RPT = 8;
+layout(constant_id = 2) const uint CIN = 16;
+layout(constant_id = 3) const uint COUT = 16;
+layout(constant_id = 4) const uint KV = 27;
+layout(constant_id = 5) const uint GPT = 1;  // divides COUT / 4
+layout(constant_id = 6) const uint X4 = 0;   // CIN % 4 == 0: x read 4 channels at a time
+layout(constant_id = 7) const uint RELU = 1;
+const uint CG = COUT / 4u, CGT = CG / GPT, XS = X4 != 0u ? 4u : 1u;
+
+#ifdef STORAGE_READS
+layout(std430, binding = 0) readonly buffer X { float x[]; };
+layout(std430, binding = 2) readonly buffer W { vec4 w[]; };
+vec4 read_x(uint i) { return X4 != 0u ? vec4(x[4u * i], x[4u * i + 1u], x[4u * i + 2u], x[4u * i + 3u]) : vec4(x[i]); }
+vec4 read_w(uint i) { return w[i]; }
+#else
+layout(binding = 0) uniform samplerBuffer x;  // RGBA32F texels where X4, else R32F
+layout(binding = 2) uniform samplerBuffer w;  // RGBA32F
+vec4 read_x(uint i) { return texelFetch(x, int(i)); }
+vec4 read_w(uint i) { return texelFetch(w, int(i)); }
+#endif
+layout(std430, binding = 1) readonly buffer Nbr { uint nbr[]; };
+layout(std430, binding = 3) readonly buffer Lists { uint list[]; };        // [KV, max_out]
+layout(std430, binding = 4) readonly buffer ListCounts { uint list_count[]; };  // [KV]
+layout(std430, binding = 5) buffer Out { vec4 o[]; };
+layout(std430, binding = 6) readonly buffer Counts { uint counts[]; };
+layout(std430, binding = 7) readonly buffer B { vec4 bias[]; };
+layout(push_constant) uniform P { uint k, max_out, out_slot, final; } p;
+
+void main() {
+  const bool last = p.final != 0u;
+  const uint n = min(last ? counts[p.out_slot] : list_count[p.k], p.max_out);
+  const uint tid = sp_tid(), g0 = (tid % CGT) * GPT, i0 = (tid / CGT) * RPT;
+  if (i0 >= n) return;
+  uint orow[RPT], j[RPT];
+  float keep[RPT];
+  [[unroll]] for (uint r = 0; r < RPT; ++r) {
+    // Past the end: entry i0's rows again (computed, not written).
+    const uint i = i0 + r < n ? i0 + r : i0;
+    orow[r] = last ? i : list[p.k * p.max_out + i];
+    j[r] = nbr[orow[r] * KV + p.k];
+    keep[r] = j[r] != EMPTY ? 1.0 : 0.0;
+    j[r] = j[r] != EMPTY ? j[r] : 0u;
+  }
+  vec4 acc[RPT * GPT];
+  [[unroll]] for (uint e = 0; e < RPT * GPT; ++e) acc[e] = vec4(0.0);
+  for (uint c0 = 0; c0 < CIN; c0 += XS) {
+    vec4 xq[RPT];
+    [[unroll]] for (uint r = 0; r < RPT; ++r)
+      xq[r] = keep[r] * read_x(X4 != 0u ? j[r] * (CIN / 4u) + c0 / 4u : j[r] * CIN + c0);
+    [[unroll]] for (uint c = 0; c < XS; ++c) {
+      vec4 wv[GPT];
+      [[unroll]] for (uint g = 0; g < GPT; ++g) wv[g] = read_w((p.k * CIN + c0 + c) * CG + g0 + g);
+      [[unroll]] for (uint r = 0; r < RPT; ++r)
+        [[unroll]] for (uint g = 0; g < GPT; ++g) acc[r * GPT + g] += xq[r][c] * wv[g];
+    }
+  }
+  [[unroll]] for (uint r = 0; r < RPT; ++r)
+    if (i0 + r < n)
+      [[unroll]] for (uint g = 0; g < GPT; ++g) {
+        const uint e = orow[r] * CG + g0 + g;
+        const vec4 v = o[e] + acc[r * GPT + g];
+        o[e] = !last ? v : RELU != 0u ? max(v + bias[g0 + g], vec4(0.0)) : v + bias[g0 + g];
+      }
+}
