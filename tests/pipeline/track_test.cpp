@@ -242,7 +242,7 @@ TEST(Tracker, FollowsSyntheticFruitletsAndContinuesFromTheStore) {
               m.idf1, m.id_switches);
   // Measured IDF1 0.92-1.00 over ten seeds, and 0.750 (3 switches) on seed 21332, whose 11
   // captures hold ~40 true detections: 0.7 leaves room for a fruitlet or two mis-tracked over
-  // the season (a tracker that associates at random scores ~0.3).
+  // the season.
   EXPECT_GT(m.idf1, 0.7) << "seed " << seed << " switches " << m.id_switches;
   EXPECT_GT(m.truth, 20);  // two clusters of >= 3 fruitlets on >= 2 captures each
   {
