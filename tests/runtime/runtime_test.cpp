@@ -203,6 +203,25 @@ TEST_F(DeviceTest, TimestampsGiveEachLabelledDispatch) {
   EXPECT_EQ(s->timings().size(), 1u);
 }
 
+// A ranged Fill touches only its words; a buffer handed to Keep outlives every other owner
+// until the stream has run (an op replacing scratch while recording relies on it; the
+// validation layer reports a destroyed buffer in a submitted command).
+TEST_F(DeviceTest, StreamFillsRangesAndKeepsBuffers) {
+  ForEachBackend([&] {
+    const std::vector<float> v = Random(16, FreshSeed());
+    auto kept = std::shared_ptr<Buffer>(Upload(ctx, v));
+    auto s = Stream::Create(ctx).value();
+    s->Fill(*kept, FloatBits(2.f), 8 * 4);
+    s->Keep(kept);
+    const Buffer* raw = kept.get();
+    kept.reset();
+    ASSERT_TRUE(s->Run().ok());
+    const auto got = raw->Read<float>(16).value();
+    for (int i = 0; i < 16; ++i) EXPECT_EQ(got[i], i < 8 ? 2.f : v[i]) << i;
+    ASSERT_TRUE(s->Reset().ok());  // drops the kept buffer
+  });
+}
+
 TEST_F(DeviceTest, BufferRoundTripAndBoundsChecks) {
   auto b = Buffer::Create(ctx, 64).value();
   std::vector<float> v = Random(16, FreshSeed());

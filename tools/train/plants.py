@@ -94,6 +94,8 @@ def main():
                          "the fruitlet matcher's training checkpoint (fruitlets.py WORK/matcher.pt): its association "
                          "fine-tuned on scans")
     ap.add_argument("--lr", type=float, default=1e-4)
+    ap.add_argument("--ablation", choices=["no-shape"], default=None,
+                    help="no-shape: the matcher on the positional descriptor alone (no encoder, no pre-training)")
     a = ap.parse_args()
     t0 = time.time()
     os.makedirs(a.work, exist_ok=True)
@@ -115,7 +117,9 @@ def main():
         return out
 
     def matcher(species, out, minutes):
-        return T.train(a.data, out, pretrained=encoder_for(species), minutes=minutes, epochs=a.epochs, threads=a.threads,
+        pretrained = None if a.ablation == "no-shape" else encoder_for(species)
+        return T.train(a.data, out, pretrained=pretrained, ablation=a.ablation, minutes=minutes, epochs=a.epochs,
+                       threads=a.threads,
                        batch=a.batch, seed=a.seed, dataset=(caps, matcher_pairs(pairs, species)),
                        cfg_overrides=CFG, aug=AUG, command="/usr/bin/python3 " + " ".join(sys.argv),
                        init=os.path.abspath(a.init) if a.init else None, lr=a.lr)
