@@ -3,7 +3,9 @@
 // tools/train/model.py (FruitletMatcher):
 //   ShapeEncoder       shape_encoder.h: voxelize (GPU hash) -> stem conv K=3 -> one block
 //                      [conv K=2 s2, conv K=3] per further encoder level -> mean pool per
-//                      fruitlet, written straight into the padded token layout [pairs, 2, T, 256]
+//                      fruitlet (once per distinct cloud, cached), placed in the token layout:
+//                      chunks of pairs with the same N (their larger side's fruitlet count),
+//                      [pairs, 2, N, 256] each, so the layers below run on the clusters' rows
 //   tokens             shape_proj(d) + PositionalEncoder (positional_encoder.h) of the corners
 //   TransformerLayer   transformer_layer.h: self block then cross block, each pre-norm
 //                      (layernorm, q|k|v gemm, attention, out gemm, residual add; layernorm,
