@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <thread>
+#include <utility>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -43,6 +44,7 @@ const char* kUsage =
     "                    [--method transformer|icp|desc] [--ablation A] [--model F] [--params F]\n"
     "                    [--batch-size N] [--threads N] [--workers N]\n"
     "  --shard i/N   run the i-th (0-based) of N disjoint contiguous slices of the pairs\n"
+    "  --batch-size N  pairs per device submission (256; a batch runs on to its cluster's end, up to 1.5 N)\n"
     "  --workers N   batches in flight at once, each on its own device context (default: the\n"
     "                cores on a Vulkan CPU driver such as lavapipe, else 1)\n";
 
@@ -109,6 +111,31 @@ class ResultsFile {
   int fd_ = -1;
   bool created_ = false, wrote_ = false;
 };
+
+// Batches [b0, b1) of about `batch` pairs, each ended where the next pair's cluster (the pairs'
+// connected component of captures) changes, up to 1.5 x batch: a capture's fruitlets are then
+// encoded in one batch only, whichever worker takes it (each worker caches its own).
+std::vector<std::pair<size_t, size_t>> Batches(const std::vector<Pair>& pairs, size_t batch) {
+  std::map<std::string, std::string> parent;
+  auto root = [&](const std::string& c) {
+    std::string r = c;
+    for (auto it = parent.find(r); it != parent.end() && it->second != r; it = parent.find(r)) r = it->second;
+    for (std::string x = c; x != r;) x = std::exchange(parent[x], r);  // path compression
+    return r;
+  };
+  for (const auto& p : pairs) {
+    const std::string ra = root(p.a), rb = root(p.b);
+    if (ra != rb) parent[ra] = rb;
+  }
+  std::vector<std::pair<size_t, size_t>> jobs;
+  for (size_t b0 = 0; b0 < pairs.size();) {
+    size_t b1 = std::min(pairs.size(), b0 + batch);
+    while (b1 < pairs.size() && b1 < b0 + batch + batch / 2 && root(pairs[b1].a) == root(pairs[b1 - 1].a)) ++b1;
+    jobs.emplace_back(b0, b1);
+    b0 = b1;
+  }
+  return jobs;
+}
 
 volatile std::sig_atomic_t g_stop_signal = 0;
 
@@ -215,6 +242,7 @@ int Batch(const std::vector<std::string>& argv) {
   using Clock = std::chrono::steady_clock;
   const auto t_run = Clock::now();
   double load_ms = 0;
+  const std::vector<std::pair<size_t, size_t>> jobs = Batches(todo, batch);
   struct Done {
     std::string error, lines;  // error empty: lines holds the batch's JSON lines
     double load_ms = 0;
@@ -222,7 +250,7 @@ int Batch(const std::vector<std::string>& argv) {
   // One batch on worker w: its captures' clouds loaded, its pairs associated, its lines made.
   const std::function<Done(size_t, size_t)> run = [&](size_t w, size_t job) {
     Done d;
-    const size_t b0 = job * batch, b1 = std::min(todo.size(), b0 + batch);
+    const size_t b0 = jobs[job].first, b1 = jobs[job].second;
     const auto t_load = Clock::now();
     std::map<std::string, ClusterCloud> clouds;
     std::vector<CloudPair> in;
@@ -263,7 +291,7 @@ int Batch(const std::vector<std::string>& argv) {
                    "there is room\n", st.error().c_str(), already + written);
       return exit_code = kExitError, false;
     }
-    written = std::min(todo.size(), (job + 1) * batch);
+    written = jobs[job].second;
     bar.Update(already + static_cast<long>(written), already);
     if (stop.signal()) {
       std::fprintf(stderr, "\npomona batch: stopped by signal %d after %zu pairs in %s; --resume continues\n",
@@ -272,7 +300,7 @@ int Batch(const std::vector<std::string>& argv) {
     }
     return true;
   };
-  RunInOrder<Done>((todo.size() + batch - 1) / batch, methods.size(), run, consume);
+  RunInOrder<Done>(jobs.size(), methods.size(), run, consume);
   if (exit_code != kExitOk) return file.Abandon(), exit_code;
   file.Close();
   bar.Finish();
