@@ -46,21 +46,14 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   // fruitlet clouds: 1.5-2.3x); below, the lists and the read-modify-writes cost more than the
   // skipped products.
   c.offsets_ = tile.offsets >= 0 ? tile.offsets == 1 : !gpu && cin >= 64;
-  auto texels = [&](KernelSpec& spec) {
-    if (texel)
-      spec.WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
-  };
-  if (!c.offsets_) {
-    auto spec = KernelSpec::For<SparseConvPush>(texel ? "sparse_conv" : "sparse_conv_storage", 6,
-                                                {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4});
-    texels(spec);
-    POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, spec));
-    return c;
-  }
-  auto spec = KernelSpec::For<OffsetPush>(texel ? "sparse_conv_offset" : "sparse_conv_offset_storage", 8,
-                                          {c.wg_, c.rpt_, cin, cout, kv, c.gpt_, x4, relu ? 1u : 0u});
-  texels(spec);
+  // Both schedules' shaders share their constants (shaders/include/sparse_conv_tile.glsl).
+  const std::vector<uint32_t> constants = {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4};
+  auto spec = c.offsets_ ? KernelSpec::For<OffsetPush>(texel ? "sparse_conv_offset" : "sparse_conv_offset_storage", 8, constants)
+                         : KernelSpec::For<SparseConvPush>(texel ? "sparse_conv" : "sparse_conv_storage", 6, constants);
+  if (texel)
+    spec.WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
   POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, spec));
+  if (!c.offsets_) return c;
   POMONA_ASSIGN(c.pairs_kernel_, Kernel::Create(ctx, KernelSpec::For<PairsPush>("sparse_conv_pairs", 4, {c.wg_, kv})));
   return c;
 }
@@ -69,9 +62,9 @@ Status SparseConv::SetWeights(const std::vector<float>& W, const std::vector<flo
   if (W.size() != uint64_t{kv_} * cin_ * cout_ || b.size() != cout_)
     return Fail("sparse_conv: weights of " + std::to_string(W.size()) + "/" + std::to_string(b.size()) +
                 " floats for [" + std::to_string(kv_) + ", " + std::to_string(cin_) + ", " + std::to_string(cout_) + "]");
+  POMONA_ASSIGN(w_, DeviceVector(ctx_, W));
   POMONA_ASSIGN(b_, DeviceVector(ctx_, b));
   if (ctx_->native() && ctx_->bf16()) PackBf16(W);
-  POMONA_ASSIGN(w_, DeviceVector(ctx_, W));
   return {};
 }
 

@@ -8,29 +8,8 @@
 // takes every output row instead of a list (its offset is the centre, which a submanifold map
 // has for every row; a missing neighbour reads row 0 weighted 0) and writes
 // act(out + b + W_k^T x). Each invocation: RPT entries x GPT groups of 4 output channels.
-#include "common.glsl"
-#include "sparse.glsl"
+#include "sparse_conv_tile.glsl"
 
-layout(constant_id = 1) const uint RPT = 8;
-layout(constant_id = 2) const uint CIN = 16;
-layout(constant_id = 3) const uint COUT = 16;
-layout(constant_id = 4) const uint KV = 27;
-layout(constant_id = 5) const uint GPT = 1;  // divides COUT / 4
-layout(constant_id = 6) const uint X4 = 0;   // CIN % 4 == 0: x read 4 channels at a time
-layout(constant_id = 7) const uint RELU = 1;
-const uint CG = COUT / 4u, CGT = CG / GPT, XS = X4 != 0u ? 4u : 1u;
-
-#ifdef STORAGE_READS
-layout(std430, binding = 0) readonly buffer X { float x[]; };
-layout(std430, binding = 2) readonly buffer W { vec4 w[]; };
-vec4 read_x(uint i) { return X4 != 0u ? vec4(x[4u * i], x[4u * i + 1u], x[4u * i + 2u], x[4u * i + 3u]) : vec4(x[i]); }
-vec4 read_w(uint i) { return w[i]; }
-#else
-layout(binding = 0) uniform samplerBuffer x;  // RGBA32F texels where X4, else R32F
-layout(binding = 2) uniform samplerBuffer w;  // RGBA32F
-vec4 read_x(uint i) { return texelFetch(x, int(i)); }
-vec4 read_w(uint i) { return texelFetch(w, int(i)); }
-#endif
 layout(std430, binding = 1) readonly buffer Nbr { uint nbr[]; };
 layout(std430, binding = 3) readonly buffer Lists { uint list[]; };        // [KV, max_out]
 layout(std430, binding = 4) readonly buffer ListCounts { uint list_count[]; };  // [KV]
@@ -44,8 +23,7 @@ void main() {
   const uint n = min(last ? counts[p.out_slot] : list_count[p.k], p.max_out);
   const uint tid = sp_tid(), g0 = (tid % CGT) * GPT, i0 = (tid / CGT) * RPT;
   if (i0 >= n) return;
-  uint orow[RPT], j[RPT];
-  float keep[RPT];
+  uint orow[RPT];
   [[unroll]] for (uint r = 0; r < RPT; ++r) {
     // Past the end: entry i0's rows again (computed, not written).
     const uint i = i0 + r < n ? i0 + r : i0;
@@ -54,19 +32,8 @@ void main() {
     keep[r] = j[r] != EMPTY ? 1.0 : 0.0;
     j[r] = j[r] != EMPTY ? j[r] : 0u;
   }
-  vec4 acc[RPT * GPT];
   [[unroll]] for (uint e = 0; e < RPT * GPT; ++e) acc[e] = vec4(0.0);
-  for (uint c0 = 0; c0 < CIN; c0 += XS) {
-    vec4 xq[RPT];
-    [[unroll]] for (uint r = 0; r < RPT; ++r)
-      xq[r] = keep[r] * read_x(X4 != 0u ? j[r] * (CIN / 4u) + c0 / 4u : j[r] * CIN + c0);
-    [[unroll]] for (uint c = 0; c < XS; ++c) {
-      vec4 wv[GPT];
-      [[unroll]] for (uint g = 0; g < GPT; ++g) wv[g] = read_w((p.k * CIN + c0 + c) * CG + g0 + g);
-      [[unroll]] for (uint r = 0; r < RPT; ++r)
-        [[unroll]] for (uint g = 0; g < GPT; ++g) acc[r * GPT + g] += xq[r][c] * wv[g];
-    }
-  }
+  add_products(p.k, g0);
   [[unroll]] for (uint r = 0; r < RPT; ++r)
     if (i0 + r < n)
       [[unroll]] for (uint g = 0; g < GPT; ++g) {
