@@ -16,16 +16,16 @@ namespace pomona::cli {
 
 // run(worker, job) computes a job's result on worker `worker`'s thread; consume(job, result)
 // takes them in job order on the calling thread and returns false to stop: no job starts after
-// that, the ones in flight finish and are dropped. Returns the number of jobs consumed.
+// that, the ones in flight finish and are dropped.
 template <class R>
-size_t RunInOrder(size_t jobs, size_t workers, const std::function<R(size_t worker, size_t job)>& run,
-                  const std::function<bool(size_t job, R& result)>& consume) {
+void RunInOrder(size_t jobs, size_t workers, const std::function<R(size_t worker, size_t job)>& run,
+                const std::function<bool(size_t job, R& result)>& consume) {
   if (workers <= 1) {
     for (size_t j = 0; j < jobs; ++j) {
       R r = run(0, j);
-      if (!consume(j, r)) return j + 1;
+      if (!consume(j, r)) return;
     }
-    return jobs;
+    return;
   }
   std::mutex mu;
   std::condition_variable cv;
@@ -48,22 +48,19 @@ size_t RunInOrder(size_t jobs, size_t workers, const std::function<R(size_t work
         cv.notify_all();
       }
     });
-  size_t consumed = 0;
-  for (; consumed < jobs; ++consumed) {
+  for (size_t consumed = 0; consumed < jobs; ++consumed) {
     std::unique_lock<std::mutex> lock(mu);
     cv.wait(lock, [&] { return done.count(consumed) > 0; });
     R r = std::move(done.at(consumed));
     done.erase(consumed);
     lock.unlock();
     if (!consume(consumed, r)) {
-      ++consumed;
       std::lock_guard<std::mutex> l(mu);
       stop = true;
       break;
     }
   }
   for (auto& t : pool) t.join();
-  return consumed;
 }
 
 }  // namespace pomona::cli
