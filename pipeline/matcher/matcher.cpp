@@ -10,6 +10,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "pipeline/assoc/hungarian.h"
 #include "pipeline/matcher/fruitlet_cache.h"
 #include "pipeline/matcher/match_assignment.h"
 #include "pipeline/matcher/positional_encoder.h"
@@ -149,6 +150,28 @@ Result<std::vector<PairMatches>> ReadMatches(const std::vector<ClusterPair>& pai
   return out;
 }
 
+// assignment "optimal" (model.py assign_matches): the matches of one pair re-chosen from its
+// log assignment as the one-to-one assignment of largest total over the valid block.
+void OptimalMatches(PairMatches& r, uint64_t T, float threshold) {
+  const size_t na = r.m0.size(), nb = r.m1.size();
+  std::fill(r.m0.begin(), r.m0.end(), -1);
+  std::fill(r.m1.begin(), r.m1.end(), -1);
+  std::fill(r.scores0.begin(), r.scores0.end(), 0.f);
+  if (!na || !nb) return;
+  std::vector<std::vector<double>> cost(na, std::vector<double>(nb));
+  for (size_t i = 0; i < na; ++i)
+    for (size_t j = 0; j < nb; ++j) cost[i][j] = -double(r.log_assign[i * (T + 1) + j]);
+  const std::vector<int> col = HungarianAssign(cost);
+  for (size_t i = 0; i < na; ++i) {
+    if (col[i] < 0) continue;
+    const float s = std::exp(-float(cost[i][size_t(col[i])]));
+    if (s <= threshold) continue;
+    r.m0[i] = col[i];
+    r.m1[size_t(col[i])] = int32_t(i);
+    r.scores0[i] = s;
+  }
+}
+
 }  // namespace
 
 // tools/train/model.py FruitletMatcher: the modules, and the activations of one chunk of pairs.
@@ -265,6 +288,11 @@ Result<MatcherConfig> ConfigFromModelCard(const std::string& text) {
     if (m != "none" && m != "image_rms") return Fail("model card: pos_norm " + m + " is not none or image_rms");
     c.pos_norm_rms = m == "image_rms";
   }
+  if (k.contains("assignment")) {
+    const std::string m = k["assignment"].get<std::string>();
+    if (m != "mutual" && m != "optimal") return Fail("model card: assignment " + m + " is not mutual or optimal");
+    c.optimal_assignment = m == "optimal";
+  }
   return c;
 }
 
@@ -364,7 +392,13 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   }
   POMONA_TRY(s->Run());
   for (const auto& t : s->timings()) timings_.push_back(t);
-  auto out = ReadMatches(pairs, L, matches, scores, o.log_assign ? &log_assign : nullptr, T);
+  const bool optimal = cfg_.optimal_assignment;
+  auto out = ReadMatches(pairs, L, matches, scores, o.log_assign || optimal ? &log_assign : nullptr, T);
+  if (out.ok() && optimal)
+    for (auto& r : *out) {
+      OptimalMatches(r, T, cfg_.threshold);
+      if (!o.log_assign) r.log_assign.clear();
+    }
   fm.stats.transformer_ms += ms_since(t_tf);
   fm.stats.pairs += P;
   return out;

@@ -41,6 +41,10 @@ struct MatcherConfig {
   // pos_norm "image_rms": each image's corners divided by the RMS distance of its points from
   // the image's origin (plants of any size give corners of one magnitude; model.py image_scale).
   bool pos_norm_rms = false;
+  // assignment "optimal": matches are the one-to-one assignment of largest total log
+  // assignment over the valid block (Hungarian, on the host) instead of the mutual argmax;
+  // either keeps a pair whose exp(P) exceeds the threshold (model.py assign_matches).
+  bool optimal_assignment = false;
   uint32_t corner_values() const { return pos_box ? 24 : 12; }
 };
 

@@ -5,10 +5,12 @@
 #include "pipeline/matcher/matcher.h"
 #include "pipeline/matcher/model_path.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <unistd.h>
 
+#include "pipeline/assoc/hungarian.h"
 #include "runtime/weights.h"
 #include "tests/cli_run.h"
 #include "tests/harness.h"
@@ -233,6 +235,51 @@ TEST(ModelPath, ScansDefaultToThePlantModel) {
   EXPECT_EQ(name(true, "no-pos"), "pomona_assoc_no-pos.safetensors");
   EXPECT_EQ(*ResolveModelPath("given.safetensors", "", true), "given.safetensors");
   if (!saved.empty()) ::setenv("POMONA_MODEL", saved.c_str(), 1);
+}
+
+
+// The model card's assignment rule: "optimal" matches are the Hungarian assignment of the
+// pair's own log assignment (valid block), kept above the threshold; "mutual" is the default.
+TEST(MatcherCard, ReadsTheAssignmentRule) {
+  auto mutual = ConfigFromModelCard(R"({"threshold": 0.2, "config": {}})");
+  ASSERT_TRUE(mutual.ok()) << mutual.error();
+  EXPECT_FALSE(mutual->optimal_assignment);
+  auto optimal = ConfigFromModelCard(R"({"config": {"assignment": "optimal"}})");
+  ASSERT_TRUE(optimal.ok()) << optimal.error();
+  EXPECT_TRUE(optimal->optimal_assignment);
+  auto bad = ConfigFromModelCard(R"({"config": {"assignment": "greedy"}})");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("assignment greedy"), std::string::npos) << bad.error();
+}
+
+TEST_F(DeviceTest, MatcherOptimalAssignmentIsHungarianOnItsLogAssignment) {
+  const std::string model = std::string(POMONA_SOURCE_DIR) + "/models/pomona_plants.safetensors";
+  const std::string golden = std::string(POMONA_SOURCE_DIR) + "/models/pomona_plants.golden.safetensors";
+  if (!std::filesystem::exists(model) || !std::filesystem::exists(golden)) GTEST_SKIP() << "no shipped plant model";
+  ForEachBackend([&] {
+    auto m = Matcher::Load(ctx, model);
+    ASSERT_TRUE(m.ok()) << m.error();
+    ASSERT_TRUE((*m)->config().optimal_assignment) << "the plant model's card names the optimal assignment";
+    Golden g = ReadGolden(golden);
+    MatcherRunOptions o;
+    o.log_assign = true;
+    auto r = (*m)->Run(g.pairs, o);
+    ASSERT_TRUE(r.ok()) << r.error();
+    const size_t T1 = g.T + 1;
+    for (size_t p = 0; p < g.pairs.size(); ++p) {
+      const auto& q = (*r)[p];
+      const size_t na = g.pairs[p].a.size(), nb = g.pairs[p].b.size();
+      std::vector<std::vector<double>> cost(na, std::vector<double>(nb));
+      for (size_t i = 0; i < na; ++i)
+        for (size_t j = 0; j < nb; ++j) cost[i][j] = -q.log_assign[i * T1 + j];
+      const auto col = HungarianAssign(cost);
+      for (size_t i = 0; i < na; ++i) {
+        const bool keep = col[i] >= 0 && std::exp(-cost[i][size_t(col[i])]) > (*m)->config().threshold;
+        EXPECT_EQ(q.m0[i], keep ? col[i] : -1) << "pair " << p << " A " << i;
+        if (keep) EXPECT_EQ(q.m1[size_t(col[i])], int(i));
+      }
+    }
+  });
 }
 
 }  // namespace pomona::test

@@ -81,12 +81,13 @@ def log_assign(net, batch, chunk=256):
     return torch.cat(outs, 0)
 
 
-def candidates(P, counts):
-    """Per pair the mutual-argmax candidates [(i, j, score)] (threshold applied later)."""
+def candidates(P, counts, rule="mutual"):
+    """Per pair the candidates [(i, j, score)] of the assignment rule (model.assign_matches;
+    threshold applied later)."""
     out = []
     for b in range(P.shape[0]):
         na, nb = int(counts[b, 0]), int(counts[b, 1])
-        m0, _, sc = M.filter_matches(P[b], na, nb, -1.0)
+        m0, _, sc = M.assign_matches(P[b], na, nb, -1.0, rule)
         out.append([(i, int(m0[i]), float(sc[i])) for i in range(na) if m0[i] >= 0])
     return out
 
@@ -183,7 +184,7 @@ def main():
     th = card["threshold"] if a.threshold is None else a.threshold
     caps, pairs = data.load_dataset(a.data, [a.split])
     batch = prepare(net, caps, pairs, cfg)
-    m = metrics(candidates(log_assign(net, batch), batch["counts"]), batch, th)
+    m = metrics(candidates(log_assign(net, batch), batch["counts"], cfg.get("assignment", "mutual")), batch, th)
     print("%s split, threshold %.2f: %s" % (a.split, th, fmt(m)))
     for g, mg in m["by_day_gap"].items():
         print("  day gap %s: %s" % (g, fmt(mg)))

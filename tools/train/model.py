@@ -482,6 +482,83 @@ def match_loss(log_assign_layers, m0, m1):
     return total / len(log_assign_layers)
 
 
+def optimal_assignment(cost):
+    """Minimum-cost one-to-one assignment of a rows x cols cost matrix (Hungarian, potentials;
+    as pipeline/assoc/hungarian.cpp): per row its column, or -1 where rows outnumber columns."""
+    cost = np.asarray(cost, dtype=np.float64)
+    rows, cols = cost.shape
+    if rows == 0 or cols == 0:
+        return np.full(rows, -1, dtype=np.int64)
+    t = rows > cols
+    c = cost.T if t else cost
+    n, m = c.shape
+    u, v = np.zeros(n + 1), np.zeros(m + 1)
+    p, way = np.zeros(m + 1, dtype=np.int64), np.zeros(m + 1, dtype=np.int64)
+    for i in range(1, n + 1):
+        p[0], j0 = i, 0
+        minv, used = np.full(m + 1, np.inf), np.zeros(m + 1, dtype=bool)
+        while True:
+            used[j0] = True
+            i0, delta, j1 = p[j0], np.inf, 0
+            for j in range(1, m + 1):
+                if used[j]:
+                    continue
+                cur = c[i0 - 1, j - 1] - u[i0] - v[j]
+                if cur < minv[j]:
+                    minv[j], way[j] = cur, j0
+                if minv[j] < delta:
+                    delta, j1 = minv[j], j
+            for j in range(m + 1):
+                if used[j]:
+                    u[p[j]] += delta
+                    v[j] -= delta
+                else:
+                    minv[j] -= delta
+            j0 = j1
+            if p[j0] == 0:
+                break
+        while j0:
+            j1 = way[j0]
+            p[j0] = p[j1]
+            j0 = j1
+    out = np.full(rows, -1, dtype=np.int64)
+    for j in range(1, m + 1):
+        if p[j]:
+            if t:
+                out[j - 1] = p[j] - 1
+            else:
+                out[p[j] - 1] = j - 1
+    return out
+
+
+ASSIGNMENTS = ("mutual", "optimal")
+
+
+def assign_matches(P, na, nb, threshold, rule="mutual"):
+    """The matches of one pair under the model card's assignment rule: "mutual" (the paper's:
+    mutual argmax, filter_matches) or "optimal" (the one-to-one assignment of largest total log
+    assignment over the valid block, optimal_assignment); either keeps a pair where exp(P_ij) >
+    threshold. Returns m0 [na], m1 [nb], scores0 [na]."""
+    if rule == "mutual":
+        return filter_matches(P, na, nb, threshold)
+    if rule != "optimal":
+        raise ValueError("assignment %r is not one of %s" % (rule, ASSIGNMENTS))
+    m0 = torch.full((na,), -1, dtype=torch.int64)
+    m1 = torch.full((nb,), -1, dtype=torch.int64)
+    sc = torch.zeros(na)
+    if na == 0 or nb == 0:
+        return m0, m1, sc
+    blk = P[:na, :nb].double()
+    col = optimal_assignment(-blk.numpy())
+    for i in range(na):
+        j = int(col[i])
+        if j >= 0:
+            s = math.exp(float(blk[i, j]))
+            if s > threshold:
+                m0[i], m1[j], sc[i] = j, i, s
+    return m0, m1, sc
+
+
 def filter_matches(P, na, nb, threshold):
     """Mutual argmax over the valid block P[:na,:nb] (first index on ties), kept where
     exp(P_ij) > threshold. Returns m0 [na] (index in B or -1), m1 [nb], scores0 [na]."""

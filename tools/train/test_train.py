@@ -225,6 +225,39 @@ class AssignmentTest(unittest.TestCase):
         m0, _, _ = M.filter_matches(P, 4, 3, 0.01)
         self.assertEqual(m0.tolist(), [0, -1, 1, 2])
 
+    def test_optimal_assignment_is_the_best_of_every_permutation(self):
+        import itertools
+        rng = np.random.default_rng(7)
+        for rows, cols in ((4, 4), (3, 5), (5, 3), (1, 4), (6, 6)):
+            C = rng.random((rows, cols))
+            col = M.optimal_assignment(C)
+            k = min(rows, cols)
+            self.assertEqual(sorted(j for j in col if j >= 0), sorted(set(j for j in col if j >= 0)))
+            self.assertEqual(sum(j >= 0 for j in col), k)
+            got = sum(C[i, j] for i, j in enumerate(col) if j >= 0)
+            if rows <= cols:
+                best = min(sum(C[i, p[i]] for i in range(rows)) for p in itertools.permutations(range(cols), rows))
+            else:
+                best = min(sum(C[p[j], j] for j in range(cols)) for p in itertools.permutations(range(rows), cols))
+            self.assertAlmostEqual(got, best, places=9)
+
+    def test_optimal_rule_keeps_what_the_mutual_argmax_loses(self):
+        P = torch.full((13, 13), -10.0)
+        P[0, 0] = math.log(0.9)
+        P[1, 1] = math.log(0.5)      # col 1 prefers row 2: no mutual pair for row 1 ...
+        P[2, 1] = math.log(0.6)
+        P[2, 2] = math.log(0.55)     # ... but (1,1) + (2,2) beats (2,1) alone
+        m0, _, _ = M.filter_matches(P, 3, 3, 0.1)
+        self.assertEqual(m0.tolist(), [0, -1, 1])
+        m0, m1, sc = M.assign_matches(P, 3, 3, 0.1, "optimal")
+        self.assertEqual(m0.tolist(), [0, 1, 2])
+        self.assertEqual(m1.tolist(), [0, 1, 2])
+        self.assertAlmostEqual(float(sc[2]), 0.55, places=5)
+        m0, _, _ = M.assign_matches(P, 3, 3, 0.52, "optimal")  # the threshold still applies
+        self.assertEqual(m0.tolist(), [0, -1, 2])
+        with self.assertRaises(ValueError):
+            M.assign_matches(P, 3, 3, 0.1, "greedy")
+
     def test_metrics(self):
         tp, npred, ngt, p, r, f = E.pair_prf({(0, 0), (1, 2)}, torch.tensor([0, 1, -1]))
         self.assertEqual((tp, npred, ngt), (1, 2, 2))

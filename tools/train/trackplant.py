@@ -90,7 +90,7 @@ def test_runs(net, cfg, threshold, caps, test_pairs, runs, seed):
         rc = rotated(caps, names, rng, TEST_ROT_DEG)
         batch = E.prepare(net, rc, test_pairs, cfg)
         with torch.no_grad():
-            cands = E.candidates(E.log_assign(net, batch), batch["counts"])
+            cands = E.candidates(E.log_assign(net, batch), batch["counts"], cfg.get("assignment", "mutual"))
         m = E.metrics(cands, batch, threshold)["mean"]
         res.append((m["precision"], m["recall"], m["f1"]))
     return res
