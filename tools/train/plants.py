@@ -14,7 +14,9 @@ again after a kill goes on where it stopped:
 2. WORK/loso_<X>_to_<Y>.json: a matcher trained on species X only (pairs 1-3 days apart, X's
    val-split plants choose the threshold) on pre_X, tested on every species-Y pair 2 days apart,
    each scan turned by U(-20, 20) deg about the vertical, 10 runs (the paper's Pheno4D protocol,
-   trackplant.py's test_runs); no Y scan is seen before the test.
+   trackplant.py's test_runs); no Y scan is seen before the test. Matches are CFG's "optimal"
+   assignment (model.assign_matches); a checkpoint trained under the mutual argmax gets its
+   threshold chosen afresh on its val pairs (rethreshold).
 3. --out: a matcher on both species (every plant but the val-split ones, which choose the
    threshold) on pre_both, exported with its golden file; the model card holds the LOSO results,
    the budgets and steps of every stage and the command.
