@@ -189,7 +189,8 @@ def export(checkpoint, out, pretrained=None, data_root=None, golden_pairs=4, gol
                      "step_time_s": ck.get("step_time_s"), "budget_minutes": ck.get("budget_minutes"),
                      "runs": ck.get("runs"), "threads": ck.get("threads"), "gap_power": ck.get("gap_power"),
                      "augmentation": ck.get("aug"), "lr": ck.get("lr"),
-                     "init": ck.get("init")},  # fine-tuned from: that run's command, data and budget
+                     "init": ck.get("init"),  # fine-tuned from: that run's command, data and budget
+                     "rethreshold": ck.get("rethreshold")},  # threshold chosen afresh under another assignment rule
         "date": datetime.datetime.now().isoformat(timespec="seconds"),
         "trained": ck.get("date"),
         "command": {"train": ck.get("command"), "export": command or " ".join(sys.argv)},
