@@ -70,6 +70,36 @@ void BM_encoder(benchmark::State& state, ContextFn make_ctx) {
   LabelBackend(state, *ctx);
 }
 BENCHMARK_CAPTURE(BM_encoder, vulkan, &BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+// The Vulkan device with one context (device, queue, model) per worker, the clouds split
+// between them, as `pomona batch --workers` runs: a CPU driver (lavapipe) runs each device's
+// queue on one thread, so this is how it uses every core. range(0): workers (0 = one per core).
+void BM_encoder_workers(benchmark::State& state) {
+  const auto& clouds = BenchClouds();
+  if (clouds.empty()) return state.SkipWithError("set POMONA_BENCH_CLOUDS to a dataset with extracted clouds");
+  const size_t n = state.range(0) ? size_t(state.range(0)) : std::max(1u, std::thread::hardware_concurrency());
+  std::vector<std::unique_ptr<Matcher>> ms;
+  std::vector<std::vector<Cloud>> parts(n);
+  for (size_t i = 0; i < clouds.size(); ++i) parts[i * n / clouds.size()].push_back(clouds[i]);
+  for (size_t w = 0; w < n; ++w) {
+    auto ctx = Context::Create({.vulkan = true});
+    if (!ctx.ok()) return state.SkipWithError(ctx.error().c_str());
+    auto m = Matcher::Load(*ctx, Model());
+    if (!m.ok()) return state.SkipWithError(m.error().c_str());
+    (*m)->ShapeDescriptors(parts[w]).value();  // warm-up: pipelines compiled, buffers sized
+    ms.push_back(std::move(*m));
+    if (w == 0) LabelBackend(state, **ctx);
+  }
+  for (auto _ : state) {
+    std::vector<std::thread> th;
+    for (size_t w = 0; w < n; ++w)
+      th.emplace_back([&, w] { benchmark::DoNotOptimize(ms[w]->ShapeDescriptors(parts[w]).value().data()); });
+    for (auto& t : th) t.join();
+  }
+  state.counters["descriptors/s"] = benchmark::Counter(double(clouds.size()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["workers"] = double(n);
+}
+BENCHMARK(BM_encoder_workers)->ArgName("workers")->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK_CAPTURE(BM_encoder, native, &NativeBenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 BENCHMARK_CAPTURE(BM_encoder, native_fp32, &NativeFp32BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 

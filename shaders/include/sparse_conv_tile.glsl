@@ -34,17 +34,27 @@ uint j[RPT];
 float keep[RPT];
 vec4 acc[RPT * GPT];
 
-// acc[r * GPT + g] += keep[r] * W_k[:, g0 + g]^T x[j[r]].
+// acc[r * GPT + g] += keep[r] * W_k[:, g0 + g]^T x[j[r]]. Each step's XS products reach acc in
+// one assignment: llvmpipe writes a loop-carried value back under the lanes' mask (load, blend,
+// store) on every assignment. fma: llvmpipe contracts no a * b + c by itself.
 void add_products(uint k, uint g0) {
   for (uint c0 = 0; c0 < CIN; c0 += XS) {
     vec4 xq[RPT];
     [[unroll]] for (uint r = 0; r < RPT; ++r)
       xq[r] = keep[r] * read_x(X4 != 0u ? j[r] * (CIN / 4u) + c0 / 4u : j[r] * CIN + c0);
-    [[unroll]] for (uint c = 0; c < XS; ++c) {
-      vec4 wv[GPT];
-      [[unroll]] for (uint g = 0; g < GPT; ++g) wv[g] = read_w((k * CIN + c0 + c) * CG + g0 + g);
-      [[unroll]] for (uint r = 0; r < RPT; ++r)
-        [[unroll]] for (uint g = 0; g < GPT; ++g) acc[r * GPT + g] += xq[r][c] * wv[g];
+    vec4 w0[GPT], w1[GPT], w2[GPT], w3[GPT];
+    [[unroll]] for (uint g = 0; g < GPT; ++g) {
+      w0[g] = read_w((k * CIN + c0) * CG + g0 + g);
+      if (XS == 4u) {
+        w1[g] = read_w((k * CIN + c0 + 1u) * CG + g0 + g);
+        w2[g] = read_w((k * CIN + c0 + 2u) * CG + g0 + g);
+        w3[g] = read_w((k * CIN + c0 + 3u) * CG + g0 + g);
+      }
     }
+    [[unroll]] for (uint r = 0; r < RPT; ++r)
+      [[unroll]] for (uint g = 0; g < GPT; ++g)
+        acc[r * GPT + g] = XS == 4u ? fma(vec4(xq[r].w), w3[g], fma(vec4(xq[r].z), w2[g],
+                                          fma(vec4(xq[r].y), w1[g], fma(vec4(xq[r].x), w0[g], acc[r * GPT + g]))))
+                                    : fma(vec4(xq[r].x), w0[g], acc[r * GPT + g]);
   }
 }
