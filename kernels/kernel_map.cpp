@@ -6,7 +6,8 @@ namespace {
 struct MapPush {
   uint32_t out_slot, in_slot, mask;
   int32_t stride;
-  static constexpr const char* kFields = "out_slot in_slot mask stride";
+  uint32_t mode;  // 0 every offset; a submanifold map: 1 the centre, then 2 the lower half and mirrors
+  static constexpr const char* kFields = "out_slot in_slot mask stride mode";
 };
 }  // namespace
 
@@ -22,9 +23,19 @@ Status KernelMap::Record(Stream& s, const Buffer& out_coords, const Buffer& coun
                        const Buffer& in_coords, uint32_t in_slot, const Buffer& in_table, int32_t in_stride,
                        Buffer& nbr) const {
   if (s.native()) { RecordNative(s, out_coords, counts, out_slot, max_out, in_coords, in_slot, in_table, in_stride, nbr); return {}; }
-  const MapPush push{out_slot, in_slot, static_cast<uint32_t>(in_table.bytes() / 4 - 1), in_stride};
-  s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, push, GridFor(max_out * volume(), wg_, per_),
-             "kernel_map");
+  const uint32_t mask = static_cast<uint32_t>(in_table.bytes() / 4 - 1), kv = volume();
+  // A submanifold map (the level's own coordinates, odd K) is symmetric: half the offsets are
+  // searched, the others written from their mirror (kernel_map.comp), as on the native backend.
+  if (&out_coords == &in_coords && out_slot == in_slot && K_ % 2 == 1) {
+    s.Fill(nbr, kEmpty, max_out * kv * 4);
+    s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, MapPush{out_slot, in_slot, mask, in_stride, 1},
+               GridFor(max_out, wg_, per_), "kernel_map");
+    s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, MapPush{out_slot, in_slot, mask, in_stride, 2},
+               GridFor(max_out * (kv / 2), wg_, per_), "kernel_map");
+    return {};
+  }
+  s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, MapPush{out_slot, in_slot, mask, in_stride, 0},
+             GridFor(max_out * kv, wg_, per_), "kernel_map");
   return {};
 }
 
