@@ -24,18 +24,19 @@ Status KernelMap::Record(Stream& s, const Buffer& out_coords, const Buffer& coun
                        Buffer& nbr) const {
   if (s.native()) { RecordNative(s, out_coords, counts, out_slot, max_out, in_coords, in_slot, in_table, in_stride, nbr); return {}; }
   const uint32_t mask = static_cast<uint32_t>(in_table.bytes() / 4 - 1), kv = volume();
+  auto pass = [&](uint32_t mode, uint64_t per_row) {
+    s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, MapPush{out_slot, in_slot, mask, in_stride, mode},
+               GridFor(max_out * per_row, wg_, per_), "kernel_map");
+  };
   // A submanifold map (the level's own coordinates, odd K) is symmetric: half the offsets are
   // searched, the others written from their mirror (kernel_map.comp), as on the native backend.
   if (&out_coords == &in_coords && out_slot == in_slot && K_ % 2 == 1) {
     s.Fill(nbr, kEmpty, max_out * kv * 4);
-    s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, MapPush{out_slot, in_slot, mask, in_stride, 1},
-               GridFor(max_out, wg_, per_), "kernel_map");
-    s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, MapPush{out_slot, in_slot, mask, in_stride, 2},
-               GridFor(max_out * (kv / 2), wg_, per_), "kernel_map");
-    return {};
+    pass(1, 1);
+    pass(2, kv / 2);
+  } else {
+    pass(0, kv);
   }
-  s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, MapPush{out_slot, in_slot, mask, in_stride, 0},
-             GridFor(max_out * kv, wg_, per_), "kernel_map");
   return {};
 }
 

@@ -184,7 +184,7 @@ def main():
     th = card["threshold"] if a.threshold is None else a.threshold
     caps, pairs = data.load_dataset(a.data, [a.split])
     batch = prepare(net, caps, pairs, cfg)
-    m = metrics(candidates(log_assign(net, batch), batch["counts"], cfg.get("assignment", "mutual")), batch, th)
+    m = metrics(candidates(log_assign(net, batch), batch["counts"], M.assignment_of(cfg)), batch, th)
     print("%s split, threshold %.2f: %s" % (a.split, th, fmt(m)))
     for g, mg in m["by_day_gap"].items():
         print("  day gap %s: %s" % (g, fmt(mg)))

@@ -115,7 +115,7 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold, full=False):
         sc = np.zeros((G, T), np.float32)
         for g in range(G):
             na, nb = int(counts[g, 0]), int(counts[g, 1])
-            a, b, s = M.assign_matches(P[g], na, nb, threshold, cfg.get("assignment", "mutual"))
+            a, b, s = M.assign_matches(P[g], na, nb, threshold, M.assignment_of(cfg))
             m0[g, :na], m1[g, :nb], sc[g, :na] = a.numpy(), b.numpy(), s.numpy()
         out["matches0"], out["matches1"], out["scores0"] = m0, m1, sc
         out["counts"] = counts.numpy().astype(np.float32)

@@ -534,6 +534,11 @@ def optimal_assignment(cost):
 ASSIGNMENTS = ("mutual", "optimal")
 
 
+def assignment_of(cfg):
+    """A config's assignment rule: "mutual" where it names none (every card before the rule)."""
+    return cfg.get("assignment", "mutual")
+
+
 def assign_matches(P, na, nb, threshold, rule="mutual"):
     """The matches of one pair under the model card's assignment rule: "mutual" (the paper's:
     mutual argmax, filter_matches) or "optimal" (the one-to-one assignment of largest total log

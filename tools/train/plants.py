@@ -38,6 +38,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import data  # noqa: E402
 import evaluate as E  # noqa: E402
 import export as X  # noqa: E402
+import model as M  # noqa: E402
 import pretrain as P  # noqa: E402
 import train as T  # noqa: E402
 import trackplant as TP  # noqa: E402
@@ -77,17 +78,17 @@ def matcher_pairs(pairs, species):
     return [dict(p, split="val" if p["split"] == "val" else "train") for p in subset(pairs, species, GAPS_TRAIN)]
 
 
-def rethreshold(ck, ck_path, caps, val_pairs):
+def rethreshold(ck, ck_path, caps, pairs, species):
     """A checkpoint trained under another assignment rule: its threshold chosen afresh on its
-    own validation pairs under CFG's rule (weights and epoch unchanged), saved in place."""
-    if ck["config"].get("assignment", "mutual") == CFG["assignment"]:
+    own validation pairs (the species' val-split plants) under CFG's rule (weights and epoch
+    unchanged), saved in place."""
+    if M.assignment_of(ck["config"]) == CFG["assignment"]:
         return ck
+    val_pairs = [p for p in matcher_pairs(pairs, species) if p["split"] == "val"]
     net = X.model_from_checkpoint(ck)
-    net.eval()
     cfg = dict(ck["config"], assignment=CFG["assignment"])
     batch = E.prepare(net, caps, val_pairs, cfg)
-    with torch.no_grad():
-        cands = E.candidates(E.log_assign(net, batch), batch["counts"], cfg["assignment"])
+    cands = E.candidates(E.log_assign(net, batch), batch["counts"], cfg["assignment"])
     th, m = E.best_threshold(cands, batch)
     ck = dict(ck, config=cfg, threshold=th, val_metrics=m,
               rethreshold={"from": ck["threshold"], "assignment": cfg["assignment"], "val_pairs": len(val_pairs),
@@ -160,7 +161,7 @@ def main():
                 ck_path = os.path.join(a.work, "matcher_%s.pt" % src)
                 ck = torch.load(ck_path) if os.path.exists(ck_path) and not os.path.exists(ck_path + ".resume") \
                     else matcher(src, ck_path, a.matcher_minutes)
-                ck = rethreshold(ck, ck_path, caps, [p for p in matcher_pairs(pairs, src) if p["split"] == "val"])
+                ck = rethreshold(ck, ck_path, caps, pairs, src)
                 net = X.model_from_checkpoint(ck)
                 test = [dict(p, split="test") for p in subset(pairs, dst) if p["day_gap"] == a.gap]
                 runs = TP.test_runs(net, ck["config"], ck["threshold"], caps, test, a.runs, a.seed + 1000)
@@ -185,7 +186,7 @@ def main():
         ck_path = os.path.join(a.work, "matcher_both.pt")
         ck = torch.load(ck_path) if os.path.exists(ck_path) and not os.path.exists(ck_path + ".resume") \
             else matcher("both", ck_path, a.ship_minutes)
-        ck = rethreshold(ck, ck_path, caps, [p for p in matcher_pairs(pairs, "both") if p["split"] == "val"])
+        ck = rethreshold(ck, ck_path, caps, pairs, "both")
         ck["data"] = ("TrackPlant3D maize and tomato (every plant; the val-split plants choose the threshold), "
                       "pomona import-trackplant (metres, centred per scan)")
         ck["test"] = {"leave_one_species_out": loso, "stages": stages,

@@ -31,6 +31,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import data  # noqa: E402
 import evaluate as E  # noqa: E402
 import export as X  # noqa: E402
+import model as M  # noqa: E402
 import train as T  # noqa: E402
 
 TEST_ROT_DEG = 20.0  # the paper's test rotation about z; training augments by the same
@@ -90,7 +91,7 @@ def test_runs(net, cfg, threshold, caps, test_pairs, runs, seed):
         rc = rotated(caps, names, rng, TEST_ROT_DEG)
         batch = E.prepare(net, rc, test_pairs, cfg)
         with torch.no_grad():
-            cands = E.candidates(E.log_assign(net, batch), batch["counts"], cfg.get("assignment", "mutual"))
+            cands = E.candidates(E.log_assign(net, batch), batch["counts"], M.assignment_of(cfg))
         m = E.metrics(cands, batch, threshold)["mean"]
         res.append((m["precision"], m["recall"], m["f1"]))
     return res

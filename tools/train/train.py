@@ -222,7 +222,7 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         if not losses:
             break
         epoch += 1
-        cands = E.candidates(E.log_assign(net, val_batch), val_batch["counts"], cfg.get("assignment", "mutual"))
+        cands = E.candidates(E.log_assign(net, val_batch), val_batch["counts"], M.assignment_of(cfg))
         th, m = E.best_threshold(cands, val_batch)
         hist.append({"epoch": epoch, "step": step, "loss": float(np.mean(losses)) if losses else None,
                      "val_f1": m["mean"]["f1"], "threshold": th, "elapsed_s": loop.elapsed()})
