@@ -10,8 +10,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
-#include "pipeline/assoc/hungarian.h"
 #include "pipeline/matcher/fruitlet_cache.h"
+#include "pipeline/matcher/host_assignment.h"
 #include "pipeline/matcher/match_assignment.h"
 #include "pipeline/matcher/positional_encoder.h"
 #include "pipeline/matcher/shape_encoder.h"
@@ -150,26 +150,24 @@ Result<std::vector<PairMatches>> ReadMatches(const std::vector<ClusterPair>& pai
   return out;
 }
 
-// assignment "optimal" (model.py assign_matches): the matches of one pair re-chosen from its
-// log assignment as the one-to-one assignment of largest total over the valid block.
-void OptimalMatches(PairMatches& r, uint64_t T, float threshold) {
-  const size_t na = r.m0.size(), nb = r.m1.size();
-  std::fill(r.m0.begin(), r.m0.end(), -1);
-  std::fill(r.m1.begin(), r.m1.end(), -1);
-  std::fill(r.scores0.begin(), r.scores0.end(), 0.f);
-  if (!na || !nb) return;
-  std::vector<std::vector<double>> cost(na, std::vector<double>(nb));
-  for (size_t i = 0; i < na; ++i)
-    for (size_t j = 0; j < nb; ++j) cost[i][j] = -double(r.log_assign[i * (T + 1) + j]);
-  const std::vector<int> col = HungarianAssign(cost);
-  for (size_t i = 0; i < na; ++i) {
-    if (col[i] < 0) continue;
-    const float s = std::exp(-float(cost[i][size_t(col[i])]));
-    if (s <= threshold) continue;
-    r.m0[i] = col[i];
-    r.m1[size_t(col[i])] = int32_t(i);
-    r.scores0[i] = s;
-  }
+// The pairs with every cloud turned about the vertical by deg (model.py turned_about_z: in
+// double, rounded to float; 0 deg gives the clouds unchanged, and so their cache entries).
+std::vector<ClusterPair> TurnedAboutZ(const std::vector<ClusterPair>& pairs, double deg) {
+  const double a = deg * (M_PI / 180.0), c = std::cos(a), s = std::sin(a);
+  auto turn = [&](const std::vector<Cloud>& clouds) {
+    std::vector<Cloud> out(clouds);
+    for (Cloud& cl : out)
+      for (auto& p : cl) {
+        const double x = p[0], y = p[1];
+        p[0] = float(c * x - s * y);
+        p[1] = float(s * x + c * y);
+      }
+    return out;
+  };
+  std::vector<ClusterPair> out;
+  out.reserve(pairs.size());
+  for (const auto& q : pairs) out.push_back({turn(q.a), turn(q.b)});
+  return out;
 }
 
 }  // namespace
@@ -288,6 +286,15 @@ Result<MatcherConfig> ConfigFromModelCard(const std::string& text) {
     if (m != "none" && m != "image_rms") return Fail("model card: pos_norm " + m + " is not none or image_rms");
     c.pos_norm_rms = m == "image_rms";
   }
+  if (k.contains("view_rotations_deg")) {
+    const auto& v = k["view_rotations_deg"];
+    if (!v.is_array() || v.empty()) return Fail("model card: view_rotations_deg is not a non-empty list of angles");
+    for (const auto& d : v) {
+      if (!d.is_number() || !std::isfinite(d.get<double>()))
+        return Fail("model card: view_rotations_deg holds " + d.dump() + ", not a finite angle");
+      c.view_rotations_deg.push_back(d.get<double>());
+    }
+  }
   if (k.contains("assignment")) {
     const std::string m = k["assignment"].get<std::string>();
     if (m != "mutual" && m != "optimal") return Fail("model card: assignment " + m + " is not mutual or optimal");
@@ -345,9 +352,40 @@ Result<std::vector<float>> Matcher::ShapeDescriptors(const std::vector<Cloud>& c
   return fm.Encode(cp, o, timings_);
 }
 
-// The forward pass (model.py FruitletMatcher.forward with the last layer's head), for chunks
-// of pairs in one stream and one readback.
+// The forward pass (model.py FruitletMatcher.forward with the last layer's head).
+// config.view_rotations_deg: the log assignments of the pairs as seen from each heading,
+// averaged (in the views' order, as evaluate.py view_candidates), then the assignment rule.
 Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pairs, const MatcherRunOptions& o) {
+  timings_.clear();
+  const auto& views = cfg_.view_rotations_deg;
+  if (views.size() < 2 && (views.empty() || views[0] == 0.0)) return RunView(pairs, o);
+  MatcherRunOptions vo = o;
+  vo.log_assign = true;
+  std::vector<PairMatches> mean;
+  for (size_t v = 0; v < views.size(); ++v) {
+    POMONA_ASSIGN(auto r, RunView(TurnedAboutZ(pairs, views[v]), vo));
+    if (v == 0) {
+      mean = std::move(r);
+      continue;
+    }
+    for (size_t q = 0; q < r.size(); ++q)
+      for (size_t k = 0; k < r[q].log_assign.size(); ++k) mean[q].log_assign[k] += r[q].log_assign[k];
+  }
+  const uint64_t T = cfg_.max_tokens;
+  for (auto& r : mean) {
+    for (float& x : r.log_assign) x /= float(views.size());
+    if (cfg_.optimal_assignment)
+      OptimalMatches(r, T, cfg_.threshold);
+    else
+      MutualMatches(r, T, cfg_.threshold);
+    if (!o.log_assign) r.log_assign.clear();
+  }
+  model_->stats.pairs -= (views.size() - 1) * pairs.size();  // a pair is one pair, whatever its views
+  return mean;
+}
+
+// One view: the forward pass for chunks of pairs in one stream and one readback.
+Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>& pairs, const MatcherRunOptions& o) {
   FruitletMatcher& fm = *model_;
   const uint64_t P = pairs.size(), T = cfg_.max_tokens;
   if (!P) return std::vector<PairMatches>{};
@@ -359,7 +397,6 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   const Layout L = PlanChunks(pairs, uint32_t(T), cp);
   POMONA_ASSIGN(auto in, GatherInputs(pairs, L, cfg_, fm.cache));
   fm.stats.host_ms += ms_since(t_host);
-  timings_.clear();
   const auto t_enc = Clock::now();
   std::vector<float> shape(fm.shape_encoder ? L.rows * cfg_.shape_dim : 0, 0.f);
   if (fm.shape_encoder) {

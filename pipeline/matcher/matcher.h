@@ -45,6 +45,9 @@ struct MatcherConfig {
   // assignment over the valid block (Hungarian, on the host) instead of the mutual argmax;
   // either keeps a pair whose exp(P) exceeds the threshold (model.py assign_matches).
   bool optimal_assignment = false;
+  // view_rotations_deg: each pair matched as seen from these headings (both images turned
+  // about the vertical), the log assignments averaged before the assignment rule; empty: once.
+  std::vector<double> view_rotations_deg;
   uint32_t corner_values() const { return pos_box ? 24 : 12; }
 };
 
@@ -101,6 +104,7 @@ class Matcher {
  private:
   struct FruitletMatcher;  // the modules and their activations (matcher.cpp)
   Matcher() = default;
+  Result<std::vector<PairMatches>> RunView(const std::vector<ClusterPair>& pairs, const MatcherRunOptions& o);
   MatcherConfig cfg_;
   std::unique_ptr<FruitletMatcher> model_;
   std::vector<KernelTiming> timings_;

@@ -6,7 +6,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -28,6 +31,31 @@ std::string DumpOf(const std::string& path) {
   if (!s.ok()) return "cannot open: " + s.error();
   auto d = (*s)->Dump();
   return d.ok() ? *d : "cannot dump: " + d.error();
+}
+
+// Two store dumps hold the same content: every token equal, numbers to 1e-5 relative. A score
+// computed for fruitlets encoded in another batch (after a restart, or by the other process)
+// can differ in its last bits: the batch sets the GEMMs' shapes, and so their summation order.
+::testing::AssertionResult SameStore(const std::string& got, const std::string& want) {
+  std::istringstream g(got), w(want);
+  std::string a, b;
+  for (size_t line = 1; std::getline(g, a) && std::getline(w, b); ++line) {
+    std::istringstream ta(a), tb(b);
+    std::string x, y;
+    while (true) {
+      const bool more_a = bool(ta >> x), more_b = bool(tb >> y);
+      if (!more_a && !more_b) break;
+      char* ea = nullptr;
+      char* eb = nullptr;
+      const double u = more_a ? std::strtod(x.c_str(), &ea) : 0, v = more_b ? std::strtod(y.c_str(), &eb) : 0;
+      const bool numbers = more_a && more_b && *ea == 0 && *eb == 0 && ea != x.c_str() && eb != y.c_str();
+      if (numbers ? std::fabs(u - v) > 1e-5 * std::max(1.0, std::fabs(v)) : !(more_a && more_b && x == y))
+        return ::testing::AssertionFailure() << "line " << line << ":\n  got  " << a << "\n  want " << b;
+    }
+  }
+  if (std::count(got.begin(), got.end(), '\n') != std::count(want.begin(), want.end(), '\n'))
+    return ::testing::AssertionFailure() << "dumps of different lengths:\n" << got << "\nwant\n" << want;
+  return ::testing::AssertionSuccess();
 }
 
 // `pomona track --store store ds` (native backend) in a child, output to out (or /dev/null).
@@ -113,7 +141,7 @@ TEST_F(TrackCli, PrintsOneLinePerCaptureAndGrowthReadsTheStore) {
   std::printf("%zu captures in %.1f s, worst per-capture latency %.0f ms\n", lines, full_s_, worst);
   // Running it again over the same captures is a no-op.
   ASSERT_EQ(Wait(StartTrack(*whole_, {*ds_})), 0);
-  EXPECT_EQ(DumpOf(*whole_), *want_);
+  EXPECT_TRUE(SameStore(DumpOf(*whole_), *want_));
 
   // `growth --store` reads the tracks back.
   const std::string csv = (*dir_ / "growth.csv").string();
@@ -163,7 +191,7 @@ TEST_F(TrackCli, KilledAtRandomPointsThenRerunEqualsUninterrupted) {
     ++kills;
   }
   ASSERT_EQ(Wait(StartTrack(store, {*ds_})), 0);
-  EXPECT_EQ(DumpOf(store), *want_) << kills << " kills, " << restarts << " restarts";
+  EXPECT_TRUE(SameStore(DumpOf(store), *want_)) << kills << " kills, " << restarts << " restarts";
 }
 
 TEST_F(TrackCli, TwoProcessesOnOneStoreAreSerialised) {
@@ -173,7 +201,7 @@ TEST_F(TrackCli, TwoProcessesOnOneStoreAreSerialised) {
   EXPECT_EQ(Wait(b), 0);
   // Both go through the captures in one order, each capture added once by whichever is first,
   // with the other's captures in its track: the store of one run.
-  EXPECT_EQ(DumpOf(store), *want_);
+  EXPECT_TRUE(SameStore(DumpOf(store), *want_));
 }
 
 TEST_F(TrackCli, WatchPicksUpCapturesAsTheyAppear) {
@@ -193,7 +221,7 @@ TEST_F(TrackCli, WatchPicksUpCapturesAsTheyAppear) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_EQ(Wait(pid), 0);
-  EXPECT_EQ(DumpOf(store), *want_);
+  EXPECT_TRUE(SameStore(DumpOf(store), *want_));
   std::ifstream lines(out);
   size_t n = 0;
   for (std::string l; std::getline(lines, l);) ++n;

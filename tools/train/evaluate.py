@@ -21,7 +21,9 @@ import data  # noqa: E402
 import model as M  # noqa: E402
 import safetensors_io  # noqa: E402
 
-THRESHOLDS = [round(0.01 * i, 2) for i in range(1, 100)]
+# Below 0.01 for models under the optimal assignment, whose true matches on scans of another
+# species can carry exp(P) of a few thousandths (ties go to the lowest threshold).
+THRESHOLDS = [0.001, 0.002, 0.005] + [round(0.01 * i, 2) for i in range(1, 100)]
 
 
 def prepare(net, caps, pairs, cfg, shape_cache=None):
@@ -33,6 +35,32 @@ def prepare(net, caps, pairs, cfg, shape_cache=None):
     if cfg["use_shape"] and shape_cache is None:
         shape_cache = encode_all(net, caps, samples)
     return collate(samples, cfg, lambda key, flip: shape_cache[key] if shape_cache else None)
+
+
+def prepare_views(net, caps, pairs, cfg):
+    """One prepared batch per view of cfg (model.views_of): every scan of the pairs turned about
+    the vertical by the view's angle (model.turned_about_z, as Matcher::Run does)."""
+    views = M.views_of(cfg)
+    if views == [0.0]:
+        return [prepare(net, caps, pairs, cfg)]
+    names = {n for p in pairs for n in (p["a"], p["b"])}
+    out = []
+    for d in views:
+        turned = dict(caps)
+        for n in names:
+            c = caps[n]
+            turned[n] = data.Capture(n, [data.Fruitlet(f.mask_id, M.turned_about_z(f.points, d), f.fruitlet_id)
+                                         for f in c.fruitlets], c.detections, c.labels)
+        out.append(prepare(net, turned, pairs, cfg))
+    return out
+
+
+def view_candidates(net, batches, cfg):
+    """candidates() of the log assignment averaged over the views' batches (prepare_views)."""
+    P = log_assign(net, batches[0])
+    for b in batches[1:]:
+        P = P + log_assign(net, b)
+    return candidates(P / len(batches) if len(batches) > 1 else P, batches[0]["counts"], M.assignment_of(cfg))
 
 
 def encode_all(net, caps, samples):
@@ -183,9 +211,9 @@ def main():
     net, cfg, card = load_exported(a.model)
     th = card["threshold"] if a.threshold is None else a.threshold
     caps, pairs = data.load_dataset(a.data, [a.split])
-    batch = prepare(net, caps, pairs, cfg)
-    m = metrics(candidates(log_assign(net, batch), batch["counts"], M.assignment_of(cfg)), batch, th)
-    print("%s split, threshold %.2f: %s" % (a.split, th, fmt(m)))
+    batches = prepare_views(net, caps, pairs, cfg)
+    m = metrics(view_candidates(net, batches, cfg), batches[0], th)
+    print("%s split, threshold %g: %s" % (a.split, th, fmt(m)))
     for g, mg in m["by_day_gap"].items():
         print("  day gap %s: %s" % (g, fmt(mg)))
     if a.json:

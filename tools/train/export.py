@@ -109,6 +109,12 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold, full=False):
         if full:
             out["log_assignment_layers"] = torch.stack(layers, 0).numpy()
         P = layers[-1]
+        views = M.views_of(cfg)
+        if views != [0.0]:  # log_assignment, matches and scores: the views' mean (MODEL.md 7)
+            P = view_log_assign(net, pair_clouds, views[0], cfg, counts)
+            for d in views[1:]:
+                P = P + view_log_assign(net, pair_clouds, d, cfg, counts)
+            P = P / len(views)
         out["log_assignment"] = P.numpy()
         m0 = np.full((G, T), -2, np.float32)
         m1 = np.full((G, T), -2, np.float32)
@@ -120,6 +126,25 @@ def golden_tensors(net, dec, pair_clouds, cfg, threshold, full=False):
         out["matches0"], out["matches1"], out["scores0"] = m0, m1, sc
         out["counts"] = counts.numpy().astype(np.float32)
     return out
+
+
+def view_log_assign(net, pair_clouds, deg, cfg, counts):
+    """The last layer's P [G, T+1, T+1] of the pairs with every cloud turned about z by deg."""
+    T = cfg["max_tokens"]
+    turned = [[[M.turned_about_z(c, deg) for c in side] for side in sides] for sides in pair_clouds]
+    corners = torch.zeros(len(turned), 2, T, M.pos_dim(cfg))
+    shape = torch.zeros(len(turned), 2, T, cfg["shape_dim"]) if cfg["use_shape"] else None
+    desc = net.encode_shapes([c for sides in turned for side in sides for c in side]) if cfg["use_shape"] else None
+    f = 0
+    for g, sides in enumerate(turned):
+        for side in range(2):
+            cor = M.image_corners(sides[side], cfg["pos_mode"], cfg.get("pos_norm", "none"))
+            for t in range(len(sides[side])):
+                corners[g, side, t] = torch.from_numpy(np.asarray(cor[t], np.float32))
+                if shape is not None:
+                    shape[g, side, t] = desc[f]
+                f += 1
+    return net(shape, corners, counts, all_layers=False)[-1]
 
 
 def golden_clouds(g):

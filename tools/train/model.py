@@ -539,6 +539,21 @@ def assignment_of(cfg):
     return cfg.get("assignment", "mutual")
 
 
+def views_of(cfg):
+    """The headings (degrees about the vertical) a pair is matched from, its log assignments
+    averaged before the assignment rule (config.view_rotations_deg; [0]: the pair as it is)."""
+    return [float(d) for d in cfg.get("view_rotations_deg") or [0.0]]
+
+
+def turned_about_z(points, deg):
+    """A cloud [n,3] turned about the z axis through the origin by deg, in float64 and rounded
+    to float32 as the runtime does (Matcher::Run's views)."""
+    a = math.radians(deg)
+    c, s = math.cos(a), math.sin(a)
+    p = np.asarray(points, np.float64)
+    return np.stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1], p[:, 2]], 1).astype(np.float32)
+
+
 def assign_matches(P, na, nb, threshold, rule="mutual"):
     """The matches of one pair under the model card's assignment rule: "mutual" (the paper's:
     mutual argmax, filter_matches) or "optimal" (the one-to-one assignment of largest total log

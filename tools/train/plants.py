@@ -15,7 +15,8 @@ again after a kill goes on where it stopped:
    val-split plants choose the threshold) on pre_X, tested on every species-Y pair 2 days apart,
    each scan turned by U(-20, 20) deg about the vertical, 10 runs (the paper's Pheno4D protocol,
    trackplant.py's test_runs); no Y scan is seen before the test. Matches are CFG's "optimal"
-   assignment (model.assign_matches); a checkpoint trained under the mutual argmax gets its
+   assignment (model.assign_matches) on the log assignment averaged over CFG's three views
+   (MODEL.md 7); a checkpoint trained under other inference settings (an earlier run's) gets its
    threshold chosen afresh on its val pairs (rethreshold).
 3. --out: a matcher on both species (every plant but the val-split ones, which choose the
    threshold) on pre_both, exported with its golden file; the model card holds the LOSO results,
@@ -50,7 +51,12 @@ AUG = dict(data.MATCHER_AUG, z_rot_deg=TP.TEST_ROT_DEG, cluster_scale=0.2, fruit
 # assignment "optimal": the one-to-one assignment of largest total log assignment rather than
 # the mutual argmax (model.assign_matches): on the other species' scans it keeps the pairs a
 # mutual argmax loses to a neighbour (recall 80 -> 88-90 % at the same precision).
-CFG = {"pos_mode": "box", "pos_norm": "image_rms", "pos_scale": 1.0, "assignment": "optimal"}
+# view_rotations_deg: each pair matched as seen from three headings (both scans turned about
+# the vertical by -10, 0 and 10 deg), the log assignments averaged before the assignment: the
+# shape encoder sees voxels in the scan's own axes, so its descriptors of a turned organ differ.
+CFG = {"pos_mode": "box", "pos_norm": "image_rms", "pos_scale": 1.0, "assignment": "optimal",
+       "view_rotations_deg": [-10.0, 0.0, 10.0]}
+TEST_TIME = ("assignment", "view_rotations_deg")  # CFG keys that change inference only, not training
 GAPS_TRAIN = (1, 2, 3)
 ENCODER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "models",
                        "pomona_shape_encoder.safetensors")
@@ -79,24 +85,26 @@ def matcher_pairs(pairs, species):
 
 
 def rethreshold(ck, ck_path, caps, pairs, species):
-    """A checkpoint trained under another assignment rule: its threshold chosen afresh on its
-    own validation pairs (the species' val-split plants) under CFG's rule (weights and epoch
-    unchanged), saved in place."""
-    if M.assignment_of(ck["config"]) == CFG["assignment"]:
+    """A checkpoint trained under other inference settings (TEST_TIME: the assignment rule, the
+    views): its threshold chosen afresh on its own validation pairs (the species' val-split
+    plants) under CFG's (weights and epoch unchanged), saved in place."""
+    want = {k: CFG[k] for k in TEST_TIME}
+    had = {"assignment": M.assignment_of(ck["config"]), "view_rotations_deg": M.views_of(ck["config"])}
+    if had == {"assignment": want["assignment"], "view_rotations_deg": M.views_of(want)}:
         return ck
     val_pairs = [p for p in matcher_pairs(pairs, species) if p["split"] == "val"]
     net = X.model_from_checkpoint(ck)
-    cfg = dict(ck["config"], assignment=CFG["assignment"])
-    batch = E.prepare(net, caps, val_pairs, cfg)
-    cands = E.candidates(E.log_assign(net, batch), batch["counts"], cfg["assignment"])
-    th, m = E.best_threshold(cands, batch)
+    cfg = dict(ck["config"], **want)
+    batches = E.prepare_views(net, caps, val_pairs, cfg)
+    th, m = E.best_threshold(E.view_candidates(net, batches, cfg), batches[0])
     ck = dict(ck, config=cfg, threshold=th, val_metrics=m,
-              rethreshold={"from": ck["threshold"], "assignment": cfg["assignment"], "val_pairs": len(val_pairs),
-                           "note": "weights and epoch chosen under the mutual argmax; threshold chosen afresh"})
+              rethreshold={"from": ck["threshold"], "from_settings": had, "settings": want,
+                           "val_pairs": len(val_pairs),
+                           "note": "weights and epoch chosen under the earlier settings; threshold chosen afresh"})
     torch.save(ck, ck_path + ".tmp")
     os.replace(ck_path + ".tmp", ck_path)
-    print("%s: threshold %.2f under the %s assignment (val mean F1 %.1f)" % (
-        os.path.basename(ck_path), th, cfg["assignment"], 100 * m["mean"]["f1"]), flush=True)
+    print("%s: threshold %g under %s (val mean F1 %.1f)" % (
+        os.path.basename(ck_path), th, want, 100 * m["mean"]["f1"]), flush=True)
     return ck
 
 

@@ -258,6 +258,16 @@ class AssignmentTest(unittest.TestCase):
         with self.assertRaises(ValueError):
             M.assign_matches(P, 3, 3, 0.1, "greedy")
 
+    def test_views_turn_about_the_vertical(self):
+        self.assertEqual(M.views_of({}), [0.0])
+        self.assertEqual(M.views_of({"view_rotations_deg": [-10, 0, 10]}), [-10.0, 0.0, 10.0])
+        p = np.array([[1.0, 0.0, 0.3], [0.5, -2.0, -1.0]], np.float32)
+        np.testing.assert_array_equal(M.turned_about_z(p, 0.0), p)  # the clouds as they are
+        q = M.turned_about_z(p, 90.0)
+        self.assertEqual(q.dtype, np.float32)
+        np.testing.assert_allclose(q, [[0.0, 1.0, 0.3], [2.0, 0.5, -1.0]], atol=1e-6)
+        np.testing.assert_allclose(M.turned_about_z(q, -90.0), p, atol=1e-6)
+
     def test_metrics(self):
         tp, npred, ngt, p, r, f = E.pair_prf({(0, 0), (1, 2)}, torch.tensor([0, 1, -1]))
         self.assertEqual((tp, npred, ngt), (1, 2, 2))

@@ -31,7 +31,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import data  # noqa: E402
 import evaluate as E  # noqa: E402
 import export as X  # noqa: E402
-import model as M  # noqa: E402
 import train as T  # noqa: E402
 
 TEST_ROT_DEG = 20.0  # the paper's test rotation about z; training augments by the same
@@ -89,10 +88,10 @@ def test_runs(net, cfg, threshold, caps, test_pairs, runs, seed):
     net.eval()
     for _ in range(runs):
         rc = rotated(caps, names, rng, TEST_ROT_DEG)
-        batch = E.prepare(net, rc, test_pairs, cfg)
+        batches = E.prepare_views(net, rc, test_pairs, cfg)
         with torch.no_grad():
-            cands = E.candidates(E.log_assign(net, batch), batch["counts"], M.assignment_of(cfg))
-        m = E.metrics(cands, batch, threshold)["mean"]
+            cands = E.view_candidates(net, batches, cfg)
+        m = E.metrics(cands, batches[0], threshold)["mean"]
         res.append((m["precision"], m["recall"], m["f1"]))
     return res
 

@@ -169,7 +169,7 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
                 torch.save((cache, half), shapes + ".tmp")
                 os.replace(shapes + ".tmp", shapes)
         net.shape_encoder.requires_grad_(False)
-    val_batch = E.prepare(net, caps, va, cfg)
+    val_batches = E.prepare_views(net, caps, va, cfg)
     params = [p for n, p in net.named_parameters() if not n.startswith("shape_encoder.")]
     opt = torch.optim.Adam(params, lr=lr)
     pb = data.PairBatcher(caps, tr, cfg["max_tokens"], cfg["pos_mode"], aug, extra, cfg.get("pos_norm", "none"))
@@ -222,11 +222,11 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         if not losses:
             break
         epoch += 1
-        cands = E.candidates(E.log_assign(net, val_batch), val_batch["counts"], M.assignment_of(cfg))
-        th, m = E.best_threshold(cands, val_batch)
+        cands = E.view_candidates(net, val_batches, cfg)
+        th, m = E.best_threshold(cands, val_batches[0])
         hist.append({"epoch": epoch, "step": step, "loss": float(np.mean(losses)) if losses else None,
                      "val_f1": m["mean"]["f1"], "threshold": th, "elapsed_s": loop.elapsed()})
-        log("epoch %d step %d lr %.1e loss %.4f | val F1 %.2f (P %.2f R %.2f) @ %.2f | sample %.3fs step %.3fs | %.0fs" % (
+        log("epoch %d step %d lr %.1e loss %.4f | val F1 %.2f (P %.2f R %.2f) @ %g | sample %.3fs step %.3fs | %.0fs" % (
             epoch, step, cur, hist[-1]["loss"] or float("nan"), 100 * m["mean"]["f1"],
             100 * m["mean"]["precision"], 100 * m["mean"]["recall"], th,
             np.mean(times["sample"][-steps_per_epoch:]), np.mean(times["step"][-steps_per_epoch:]),
@@ -256,7 +256,7 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
         torch.save(ck, out + ".tmp")
         os.replace(out + ".tmp", out)
-    log("train done: best val mean F1 %.2f @ threshold %.2f (epoch %d of %d), %.0fs" % (
+    log("train done: best val mean F1 %.2f @ threshold %g (epoch %d of %d), %.0fs" % (
         100 * best["f1"], best["threshold"], best["epoch"], epoch, clock.elapsed()))
     return ck
 
