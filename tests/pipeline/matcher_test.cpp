@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "pipeline/assoc/hungarian.h"
+#include "pipeline/matcher/host_assignment.h"
 #include "runtime/weights.h"
 #include "tests/cli_run.h"
 #include "tests/harness.h"
@@ -352,6 +353,38 @@ TEST_F(DeviceTest, MatcherViewsAverageTheTurnedPairs) {
         ASSERT_NEAR(q.log_assign[k], mean[p][k] / 3.f, 1e-5f * (1.f + std::fabs(mean[p][k] / 3.f))) << "pair " << p;
       ExpectOptimalMatches(q, g.T, views.threshold, p);
     }
+  });
+}
+
+// The host's mutual argmax (what a model with views runs on its mean) gives the device's
+// matches and scores from the same log assignment: the fruitlet model on its golden pairs.
+TEST_F(DeviceTest, HostMutualMatchesAreTheDevices) {
+  const std::string model = std::string(POMONA_SOURCE_DIR) + "/models/pomona_assoc.safetensors";
+  const std::string golden = std::string(POMONA_SOURCE_DIR) + "/models/pomona_assoc.golden.safetensors";
+  if (!std::filesystem::exists(model) || !std::filesystem::exists(golden)) GTEST_SKIP() << "no shipped fruitlet model";
+  const Golden g = ReadGolden(golden);
+  ForEachBackend([&] {
+    auto m = Matcher::Load(ctx, model);
+    ASSERT_TRUE(m.ok()) << m.error();
+    ASSERT_FALSE((*m)->config().optimal_assignment);
+    MatcherRunOptions o;
+    o.log_assign = true;
+    auto r = (*m)->Run(g.pairs, o);
+    ASSERT_TRUE(r.ok()) << r.error();
+    size_t matched = 0;
+    for (size_t p = 0; p < r->size(); ++p) {
+      PairMatches host = (*r)[p];
+      std::fill(host.m0.begin(), host.m0.end(), 7);  // poisoned
+      std::fill(host.scores0.begin(), host.scores0.end(), -1.f);
+      MutualMatches(host, g.T, (*m)->config().threshold);
+      EXPECT_EQ(host.m0, (*r)[p].m0) << "pair " << p;
+      EXPECT_EQ(host.m1, (*r)[p].m1) << "pair " << p;
+      for (size_t i = 0; i < host.m0.size(); ++i) {
+        EXPECT_NEAR(host.scores0[i], (*r)[p].scores0[i], 1e-5f) << "pair " << p << " A " << i;
+        matched += host.m0[i] >= 0;
+      }
+    }
+    EXPECT_GT(matched, 0u);
   });
 }
 
