@@ -358,6 +358,7 @@ Result<std::vector<float>> Matcher::ShapeDescriptors(const std::vector<Cloud>& c
 Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pairs, const MatcherRunOptions& o) {
   timings_.clear();
   const auto& views = cfg_.view_rotations_deg;
+  model_->stats.pairs += pairs.size();  // a pair is one pair, whatever its views
   if (views.size() < 2 && (views.empty() || views[0] == 0.0)) return RunView(pairs, o);
   MatcherRunOptions vo = o;
   vo.log_assign = true;
@@ -380,7 +381,6 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
       MutualMatches(r, T, cfg_.threshold);
     if (!o.log_assign) r.log_assign.clear();
   }
-  model_->stats.pairs -= (views.size() - 1) * pairs.size();  // a pair is one pair, whatever its views
   return mean;
 }
 
@@ -437,7 +437,6 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
       if (!o.log_assign) r.log_assign.clear();
     }
   fm.stats.transformer_ms += ms_since(t_tf);
-  fm.stats.pairs += P;
   return out;
 }
 

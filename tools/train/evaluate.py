@@ -60,7 +60,7 @@ def view_candidates(net, batches, cfg):
     P = log_assign(net, batches[0])
     for b in batches[1:]:
         P = P + log_assign(net, b)
-    return candidates(P / len(batches) if len(batches) > 1 else P, batches[0]["counts"], M.assignment_of(cfg))
+    return candidates(P / len(batches), batches[0]["counts"], M.assignment_of(cfg))
 
 
 def encode_all(net, caps, samples):
