@@ -19,6 +19,7 @@
 
 #include "pipeline/track/store.h"
 #include "tests/harness.h"
+#include "tests/store_dump.h"
 
 namespace pomona::test {
 namespace {
@@ -31,31 +32,6 @@ std::string DumpOf(const std::string& path) {
   if (!s.ok()) return "cannot open: " + s.error();
   auto d = (*s)->Dump();
   return d.ok() ? *d : "cannot dump: " + d.error();
-}
-
-// Two store dumps hold the same content: every token equal, numbers to 1e-5 relative. A score
-// computed for fruitlets encoded in another batch (after a restart, or by the other process)
-// can differ in its last bits: the batch sets the GEMMs' shapes, and so their summation order.
-::testing::AssertionResult SameStore(const std::string& got, const std::string& want) {
-  std::istringstream g(got), w(want);
-  std::string a, b;
-  for (size_t line = 1; std::getline(g, a) && std::getline(w, b); ++line) {
-    std::istringstream ta(a), tb(b);
-    std::string x, y;
-    while (true) {
-      const bool more_a = bool(ta >> x), more_b = bool(tb >> y);
-      if (!more_a && !more_b) break;
-      char* ea = nullptr;
-      char* eb = nullptr;
-      const double u = more_a ? std::strtod(x.c_str(), &ea) : 0, v = more_b ? std::strtod(y.c_str(), &eb) : 0;
-      const bool numbers = more_a && more_b && *ea == 0 && *eb == 0 && ea != x.c_str() && eb != y.c_str();
-      if (numbers ? std::fabs(u - v) > 1e-5 * std::max(1.0, std::fabs(v)) : !(more_a && more_b && x == y))
-        return ::testing::AssertionFailure() << "line " << line << ":\n  got  " << a << "\n  want " << b;
-    }
-  }
-  if (std::count(got.begin(), got.end(), '\n') != std::count(want.begin(), want.end(), '\n'))
-    return ::testing::AssertionFailure() << "dumps of different lengths:\n" << got << "\nwant\n" << want;
-  return ::testing::AssertionSuccess();
 }
 
 // `pomona track --store store ds` (native backend) in a child, output to out (or /dev/null).

@@ -17,6 +17,7 @@
 #include "pipeline/track/track_association.h"
 #include "pipeline/track/tracker.h"
 #include "tests/harness.h"
+#include "tests/store_dump.h"
 
 namespace pomona::test {
 namespace {
@@ -256,7 +257,7 @@ TEST(Tracker, FollowsSyntheticFruitletsAndContinuesFromTheStore) {
   auto a = SeasonStore::Open(whole), b = SeasonStore::Open(halves);
   ASSERT_TRUE(a.ok() && b.ok());
   const std::string da = (*a)->Dump().value(), db = (*b)->Dump().value();
-  EXPECT_EQ(da, db);
+  EXPECT_TRUE(SameStore(db, da));
   // The store read back as growth tracks: one track per persistent fruitlet.
   auto season = ReadSeason(**a);
   ASSERT_TRUE(season.ok()) << season.error();
