@@ -109,21 +109,32 @@ else()
 endif()
 
 if(POMONA_PCL_SOURCES)
+  # PCL's code is its own shared library (libpomona_pcl, hidden visibility but for its API in
+  # pipeline/baselines/icp_align_pcl.h): it is compiled for the baseline x86-64 and 16-byte
+  # Eigen alignment libpcl was built with (PCL's headers take other paths under __AVX__, and
+  # pcl::VoxelGrid double-frees when compiled for x86-64-v3), and inside libpomona its Eigen
+  # inline functions would be merged with the x86-64-v3 ones (one aligned_malloc, another
+  # aligned_free: a bad free in a clang -O1 build).
   find_package(PCL REQUIRED COMPONENTS common filters kdtree search registration)
-  add_library(pomona_pcl OBJECT ${POMONA_PCL_SOURCES})
+  add_library(pomona_pcl SHARED ${POMONA_PCL_SOURCES})
+  set_target_properties(pomona_pcl PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
   target_include_directories(pomona_pcl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PCL_INCLUDE_DIRS})
-  target_link_libraries(pomona_pcl PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
+  target_link_libraries(pomona_pcl PRIVATE ${PCL_LIBRARIES})
   target_compile_definitions(pomona_pcl PRIVATE ${PCL_DEFINITIONS} EIGEN_MAX_ALIGN_BYTES=16)
-  # PCL's headers also take other paths under __AVX__ than the baseline x86-64 libpcl was built
-  # with (pcl::VoxelGrid double-frees when its header is compiled for x86-64-v3): code that
-  # includes them is compiled for PCL's instruction set. Only the ICP baseline is here.
   if(POMONA_CPU_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     set(POMONA_PCL_ARCH -march=x86-64)
     target_compile_options(pomona_pcl PRIVATE ${POMONA_PCL_ARCH})
   endif()
-  target_sources(pomona PRIVATE $<TARGET_OBJECTS:pomona_pcl>)
-  target_link_libraries(pomona PRIVATE ${PCL_LIBRARIES})
+  target_link_libraries(pomona PRIVATE pomona_pcl)
+  set(POMONA_LIBRARIES pomona pomona_pcl)
+else()
+  set(POMONA_LIBRARIES pomona)
 endif()
+# libpomona exports its own API only, so that a program built for another instruction set
+# (or the PCL tests, built for PCL's) cannot interpose its Eigen inline functions.
+target_link_options(pomona PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/cmake/pomona.map")
+set_property(TARGET pomona APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmake/pomona.map)
 
 # --- the CLI ---
 file(GLOB POMONA_CLI_SOURCES CONFIGURE_DEPENDS tools/pomona/*.cpp)
@@ -141,7 +152,7 @@ if(POMONA_BUILD_BENCH)
 endif()
 
 # --- install + package config so other projects can find_package(Pomona) ---
-install(TARGETS pomona pomona_cli EXPORT PomonaTargets
+install(TARGETS ${POMONA_LIBRARIES} pomona_cli EXPORT PomonaTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

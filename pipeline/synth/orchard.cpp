@@ -182,7 +182,6 @@ WorldState BuildWorld(const ClusterModel& c, const SynthParams& p, int day, int 
   WorldState w;
   Scene& s = w.scene;
   const M3 twist = RandomWalkRotation(HashCombine(c.seed, 77), day, p.cluster_rotation_deg_per_sqrt_day);
-  auto about_bud = [&](const V3& q) { return c.bud + twist * (q - c.bud); };
 
   // Branch: a gently sagging chain of capsules; spur and bud knob on top.
   const Material bark = Mat({0.15, 0.10, 0.07}, {0.30, 0.24, 0.18}, 0.05, 10, 3, c.tex_seed + 1);

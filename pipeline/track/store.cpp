@@ -33,7 +33,7 @@ CREATE INDEX observations_by_fruitlet ON observations(fruitlet);
 // A prepared statement, finalised on scope exit.
 class Stmt {
  public:
-  Stmt(sqlite3* db, const char* sql) : db_(db) { rc_ = sqlite3_prepare_v2(db, sql, -1, &s_, nullptr); }
+  Stmt(sqlite3* db, const char* sql) { rc_ = sqlite3_prepare_v2(db, sql, -1, &s_, nullptr); }
   ~Stmt() { sqlite3_finalize(s_); }
   bool ok() const { return rc_ == SQLITE_OK; }
   Stmt& Bind(int i, int64_t v) { return Check(sqlite3_bind_int64(s_, i, v)); }
@@ -69,7 +69,6 @@ class Stmt {
     if (rc != SQLITE_OK && rc_ == SQLITE_OK) rc_ = rc;
     return *this;
   }
-  sqlite3* db_;
   sqlite3_stmt* s_ = nullptr;
   int rc_;
 };

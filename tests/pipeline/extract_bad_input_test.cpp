@@ -23,7 +23,10 @@ class ExtractBadInput : public ::testing::Test {
   static void SetUpTestSuite() {
     root_ = (fs::temp_directory_path() / ("pomona_extract_bad_" + std::to_string(getpid()))).string();
     fs::remove_all(root_);
-    ASSERT_EQ(Cli("synth --out " + root_ + "/ds --clusters 1 --seed 11").code, 0);
+    // One capture is spoiled per test: an orchard of two (one session on two days) is enough.
+    fs::create_directories(root_);
+    std::ofstream(root_ + "/params.json") << R"({"schedules": [{"days": [0, 2], "weight": 1}], "shots_per_session_weights": [1]})";
+    ASSERT_EQ(Cli("synth --out " + root_ + "/ds --clusters 1 --seed 11 --params " + root_ + "/params.json").code, 0);
     for (const auto& e : fs::directory_iterator(root_ + "/ds"))
       if (fs::exists(e.path() / "capture.json")) {
         capture_ = e.path().string();

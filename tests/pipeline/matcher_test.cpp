@@ -43,7 +43,7 @@ Golden ReadGolden(const std::string& path) {
   const bool padded = pshape.size() == 3;
   size_t row = 0;
   for (size_t f = 0; f < F; ++f) {
-    Cloud c(size_t(pc[f]));
+    Cloud c(static_cast<size_t>(pc[f]));
     if (padded) row = f * size_t(pshape[1]);
     for (size_t i = 0; i < c.size(); ++i, ++row)
       for (int a = 0; a < 3; ++a) c[i][a] = pts[row * 3 + a];

@@ -1,31 +1,9 @@
-// PCL half of ICP-Assoc (kept in a *_pcl.cpp so PCL headers reach only this unit).
-#include <pcl/filters/voxel_grid.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
-#include <pcl/registration/icp.h>
-
-#include "pipeline/assoc/hungarian.h"
 #include "pipeline/baselines/icp_assoc.h"
 
+#include "pipeline/assoc/hungarian.h"
+#include "pipeline/baselines/icp_align_pcl.h"
+
 namespace pomona {
-namespace {
-
-using Cloud = pcl::PointCloud<pcl::PointXYZ>;
-
-Cloud::Ptr Downsampled(const ClusterCloud& c, float voxel) {
-  Cloud::Ptr all(new Cloud);
-  for (const auto& f : c.fruitlets)
-    for (const auto& p : f.points) all->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  if (all->empty() || voxel <= 0) return all;
-  Cloud::Ptr out(new Cloud);
-  pcl::VoxelGrid<pcl::PointXYZ> grid;
-  grid.setInputCloud(all);
-  grid.setLeafSize(voxel, voxel, voxel);
-  grid.filter(*out);
-  return out;
-}
-
-}  // namespace
 
 Association AssignByCost(const std::vector<int>& ids_a, const std::vector<int>& ids_b,
                          const std::vector<std::vector<double>>& cost, double max_cost) {
@@ -41,27 +19,17 @@ Association AssignByCost(const std::vector<int>& ids_a, const std::vector<int>& 
 }
 
 IcpAssocResult IcpAssoc(const ClusterCloud& a, const ClusterCloud& b, const IcpAssocParams& p) {
+  auto packed = [](const ClusterCloud& c) {
+    std::vector<float> xyz;
+    for (const auto& f : c.fruitlets)
+      for (const auto& q : f.points) xyz.insert(xyz.end(), {q.x(), q.y(), q.z()});
+    return xyz;
+  };
+  const IcpAlignResult align =
+      IcpAlignPcl(packed(a), packed(b), p.voxel_m, p.coarse_distance_m, p.fine_distance_m, p.max_iterations);
   IcpAssocResult out;
-  auto src = Downsampled(a, p.voxel_m), dst = Downsampled(b, p.voxel_m);
-  if (src->size() >= 3 && dst->size() >= 3) {
-    Eigen::Matrix4f T = Eigen::Matrix4f::Identity();
-    for (float dist : {p.coarse_distance_m, p.fine_distance_m}) {
-      pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
-      icp.setInputSource(src);
-      icp.setInputTarget(dst);
-      icp.setMaxCorrespondenceDistance(dist);
-      icp.setMaximumIterations(p.max_iterations);
-      icp.setTransformationEpsilon(1e-10);
-      icp.setEuclideanFitnessEpsilon(1e-12);
-      Cloud aligned;
-      icp.align(aligned, T);
-      if (icp.hasConverged()) {
-        T = icp.getFinalTransformation();
-        out.converged = true;
-      }
-    }
-    out.transform = T;
-  }
+  out.transform = Eigen::Map<const Eigen::Matrix4f>(align.transform.data());
+  out.converged = align.converged;
   std::vector<int> ids_a, ids_b, all_a, all_b;
   std::vector<Eigen::Vector3f> ca, cb;
   for (const auto& f : a.fruitlets) {
