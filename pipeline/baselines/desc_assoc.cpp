@@ -60,22 +60,8 @@ std::vector<float> NeighbourHistogram(const std::vector<Eigen::Vector3f>& c, siz
 
 Association DescAssoc(const ClusterCloud& a, const ClusterCloud& b, const DescAssocParams& p) {
   const auto icp = IcpAssoc(LocalVolume(a, p.volume_margin_m), LocalVolume(b, p.volume_margin_m), p.icp);
-  const Eigen::Matrix3f R = icp.transform.topLeftCorner<3, 3>();
-  const Eigen::Vector3f t = icp.transform.topRightCorner<3, 1>();
-  std::vector<int> ids_a, ids_b, all_a, all_b;
-  std::vector<Eigen::Vector3f> ca, cb;
-  for (const auto& f : a.fruitlets) {
-    all_a.push_back(f.id);
-    if (f.points.empty()) continue;
-    ids_a.push_back(f.id);
-    ca.push_back(R * f.Centroid() + t);
-  }
-  for (const auto& f : b.fruitlets) {
-    all_b.push_back(f.id);
-    if (f.points.empty()) continue;
-    ids_b.push_back(f.id);
-    cb.push_back(f.Centroid());
-  }
+  const FruitletCentroids A = CentroidsOf(a, icp.transform), B = CentroidsOf(b);
+  const auto &ca = A.centroids, &cb = B.centroids;
   std::vector<std::vector<double>> cost(ca.size(), std::vector<double>(cb.size()));
   for (size_t i = 0; i < ca.size(); ++i) {
     const auto ha = NeighbourHistogram(ca, i, p.bin_deg);
@@ -88,8 +74,8 @@ Association DescAssoc(const ClusterCloud& a, const ClusterCloud& b, const DescAs
                    p.w_spread * std::abs(sa - Spread(cb, j)) / 0.01f;
     }
   }
-  Association r = AssignByCost(ids_a, ids_b, cost, p.max_cost);
-  CompleteUnmatched(r, all_a, all_b);
+  Association r = AssignByCost(A.ids, B.ids, cost, p.max_cost);
+  CompleteUnmatched(r, A.all, B.all);
   return r;
 }
 

@@ -5,6 +5,19 @@
 
 namespace pomona {
 
+FruitletCentroids CentroidsOf(const ClusterCloud& c, const Eigen::Matrix4f& T) {
+  FruitletCentroids out;
+  const Eigen::Matrix3f R = T.topLeftCorner<3, 3>();
+  const Eigen::Vector3f t = T.topRightCorner<3, 1>();
+  for (const auto& f : c.fruitlets) {
+    out.all.push_back(f.id);
+    if (f.points.empty()) continue;
+    out.ids.push_back(f.id);
+    out.centroids.push_back(R * f.Centroid() + t);
+  }
+  return out;
+}
+
 Association AssignByCost(const std::vector<int>& ids_a, const std::vector<int>& ids_b,
                          const std::vector<std::vector<double>>& cost, double max_cost) {
   Association r;
@@ -30,26 +43,13 @@ IcpAssocResult IcpAssoc(const ClusterCloud& a, const ClusterCloud& b, const IcpA
   IcpAssocResult out;
   out.transform = Eigen::Map<const Eigen::Matrix4f>(align.transform.data());
   out.converged = align.converged;
-  std::vector<int> ids_a, ids_b, all_a, all_b;
-  std::vector<Eigen::Vector3f> ca, cb;
-  for (const auto& f : a.fruitlets) {
-    all_a.push_back(f.id);
-    if (f.points.empty()) continue;
-    ids_a.push_back(f.id);
-    const Eigen::Vector3f c = f.Centroid();
-    ca.push_back(out.transform.topLeftCorner<3, 3>() * c + out.transform.topRightCorner<3, 1>());
-  }
-  for (const auto& f : b.fruitlets) {
-    all_b.push_back(f.id);
-    if (f.points.empty()) continue;
-    ids_b.push_back(f.id);
-    cb.push_back(f.Centroid());
-  }
+  const FruitletCentroids A = CentroidsOf(a, out.transform), B = CentroidsOf(b);
+  const auto &ca = A.centroids, &cb = B.centroids;
   std::vector<std::vector<double>> cost(ca.size(), std::vector<double>(cb.size()));
   for (size_t i = 0; i < ca.size(); ++i)
     for (size_t j = 0; j < cb.size(); ++j) cost[i][j] = (ca[i] - cb[j]).norm();
-  out.association = AssignByCost(ids_a, ids_b, cost, p.reject_m);
-  CompleteUnmatched(out.association, all_a, all_b);
+  out.association = AssignByCost(A.ids, B.ids, cost, p.reject_m);
+  CompleteUnmatched(out.association, A.all, B.all);
   return out;
 }
 

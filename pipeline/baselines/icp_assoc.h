@@ -25,6 +25,14 @@ struct IcpAssocResult {
 
 IcpAssocResult IcpAssoc(const ClusterCloud& a, const ClusterCloud& b, const IcpAssocParams& params = {});
 
+// Shared with Desc-Assoc: a cluster's fruitlet ids (all, and those with a cloud) and the
+// centroids of those with one, moved by T.
+struct FruitletCentroids {
+  std::vector<int> all, ids;
+  std::vector<Eigen::Vector3f> centroids;
+};
+FruitletCentroids CentroidsOf(const ClusterCloud& c, const Eigen::Matrix4f& T = Eigen::Matrix4f::Identity());
+
 // Shared with Desc-Assoc: Hungarian assignment on a cost matrix between the fruitlets with a
 // cloud, keeping assignments with cost < max_cost; score = -cost.
 Association AssignByCost(const std::vector<int>& ids_a, const std::vector<int>& ids_b,
