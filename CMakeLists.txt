@@ -82,7 +82,8 @@ endif()
 # objects or frees Eigen memory: Debian's PCL (and OpenCV) are built for baseline x86-64, where
 # it is 16 bytes; under -march=x86-64-v3 Eigen would use 32, and structs holding fixed-size
 # matrices (ICP's Matrix4f) or memory freed across the libraries would disagree (wrong fields,
-# double frees). PUBLIC, so consumers of the installed headers agree too.
+# double frees). PUBLIC, so consumers of the installed headers agree too. (It caps the static
+# alignment only: heap blocks stay 32-byte aligned under AVX, 16 under SSE; see libpomona_pcl.)
 target_compile_definitions(pomona PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
 target_include_directories(pomona PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
@@ -110,11 +111,11 @@ endif()
 
 if(POMONA_PCL_SOURCES)
   # PCL's code is its own shared library (libpomona_pcl, hidden visibility but for its API in
-  # pipeline/baselines/icp_align_pcl.h): it is compiled for the baseline x86-64 and 16-byte
-  # Eigen alignment libpcl was built with (PCL's headers take other paths under __AVX__, and
-  # pcl::VoxelGrid double-frees when compiled for x86-64-v3), and inside libpomona its Eigen
-  # inline functions would be merged with the x86-64-v3 ones (one aligned_malloc, another
-  # aligned_free: a bad free in a clang -O1 build).
+  # pipeline/baselines/icp_align_pcl.h): it is compiled for the baseline x86-64 libpcl was
+  # built with (PCL's headers take other paths under __AVX__, and pcl::VoxelGrid double-frees
+  # when compiled for x86-64-v3), where Eigen's heap alignment is 16 (plain malloc) against
+  # libpomona's 32 under AVX (Eigen's own aligned_malloc); inside libpomona the linker would
+  # keep one copy of each Eigen inline function for both (a bad free in a clang -O1 build).
   find_package(PCL REQUIRED COMPONENTS common filters kdtree search registration)
   add_library(pomona_pcl SHARED ${POMONA_PCL_SOURCES})
   set_target_properties(pomona_pcl PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

@@ -1,8 +1,11 @@
 // The PCL half of ICP-Assoc: voxel-downsample both clouds, then ICP (coarse, then fine
 // correspondence distance). It is its own shared library, libpomona_pcl, compiled for the
-// instruction set and Eigen alignment libpcl was built with and exporting only this function:
-// its Eigen and PCL inline code is then never merged with libpomona's (compiled for
-// x86-64-v3, 32-byte alignment), whose aligned_malloc frees differently. Only plain types cross.
+// instruction set libpcl was built with (baseline x86-64) and exporting only this function.
+// Eigen's heap alignment follows the instruction set even with EIGEN_MAX_ALIGN_BYTES=16: 32
+// bytes under AVX (its own aligned_malloc, an offset into a malloc block), 16 under SSE (plain
+// malloc). Inside libpomona the linker kept one copy of each Eigen inline function for both
+// kinds of unit, pairing one's aligned_malloc with the other's free (a bad free in a clang
+// -O1 build; gcc -O3 inlines them and hides it). Only plain types cross this boundary.
 #pragma once
 #include <array>
 #include <vector>
