@@ -15,7 +15,18 @@ Result<KernelMap> KernelMap::Create(std::shared_ptr<Context> ctx, uint32_t K) {
   KernelMap m;
   m.ctx_ = ctx;
   m.K_ = K;
-  POMONA_ASSIGN(m.kernel_, Kernel::Create(ctx, KernelSpec::For<MapPush>("kernel_map", 5, {m.wg_, m.per_, K, CoordHash::kMaxProbes})));
+  // Texel reads where the device's texel buffers cover a binding (the table's R32 texels are
+  // the most), else kernel_map_storage.
+  const bool texel = ctx->texel_reads(4);
+  auto spec = KernelSpec::For<MapPush>(texel ? "kernel_map" : "kernel_map_storage", 5,
+                                       {m.wg_, m.per_, K, CoordHash::kMaxProbes});
+  if (texel)
+    spec.WithTexel(0, VK_FORMAT_R32G32B32A32_SINT).WithTexel(1, VK_FORMAT_R32G32B32A32_SINT).WithTexel(2, VK_FORMAT_R32_UINT);
+  POMONA_ASSIGN(m.kernel_, Kernel::Create(ctx, spec));
+  if (!ctx->native()) {  // passes sized by the level's row count (kernels/row_grid.h)
+    POMONA_ASSIGN(auto grid, RowGrid::Create(ctx, 2));
+    m.grid_ = std::make_shared<RowGrid>(std::move(grid));
+  }
   return m;
 }
 
@@ -24,20 +35,21 @@ Status KernelMap::Record(Stream& s, const Buffer& out_coords, const Buffer& coun
                        Buffer& nbr) const {
   if (s.native()) { RecordNative(s, out_coords, counts, out_slot, max_out, in_coords, in_slot, in_table, in_stride, nbr); return {}; }
   const uint32_t mask = static_cast<uint32_t>(in_table.bytes() / 4 - 1), kv = volume();
-  auto pass = [&](uint32_t mode, uint64_t per_row) {
-    s.Dispatch(*kernel_, {out_coords, in_coords, in_table, counts, nbr}, MapPush{out_slot, in_slot, mask, in_stride, mode},
-               GridFor(max_out * per_row, wg_, per_), "kernel_map");
+  auto pass = [&](uint32_t mode, uint32_t per_row, uint32_t entry) -> Status {
+    POMONA_TRY(grid_->Record(s, counts, out_slot, max_out, {per_row, per_, 1, wg_}, entry));
+    s.DispatchIndirect(*kernel_, {out_coords, in_coords, in_table, counts, nbr},
+                       MapPush{out_slot, in_slot, mask, in_stride, mode}, grid_->args(), RowGrid::Offset(entry),
+                       "kernel_map");
+    return {};
   };
   // A submanifold map (the level's own coordinates, odd K) is symmetric: half the offsets are
   // searched, the others written from their mirror (kernel_map.comp), as on the native backend.
   if (&out_coords == &in_coords && out_slot == in_slot && K_ % 2 == 1) {
     s.Fill(nbr, kEmpty, max_out * kv * 4);
-    pass(1, 1);
-    pass(2, kv / 2);
-  } else {
-    pass(0, kv);
+    POMONA_TRY(pass(1, 1, 0));
+    return pass(2, kv / 2, 1);
   }
-  return {};
+  return pass(0, kv, 0);
 }
 
 std::vector<uint32_t> KernelMap::Reference(const std::vector<Coord>& out_coords, const std::vector<Coord>& in_coords,

@@ -52,7 +52,14 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
                          : KernelSpec::For<SparseConvPush>(texel ? "sparse_conv" : "sparse_conv_storage", 6, constants);
   if (texel)
     spec.WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
+  if (texel && c.offsets_) spec.WithStorageTexel(5, VK_FORMAT_R32G32B32A32_SFLOAT);  // out, read and written
   POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, spec));
+  // Grids sized by the device's row counts (kernels/row_grid.h): the fused one by the level's
+  // rows; the offset schedule's pair lists by the rows x KV, each offset's pass by its list.
+  if (!ctx->native()) {
+    POMONA_ASSIGN(auto grid, RowGrid::Create(ctx, c.offsets_ ? kv + 1 : 1));
+    c.grid_ = std::make_shared<RowGrid>(std::move(grid));
+  }
   if (!c.offsets_) return c;
   POMONA_ASSIGN(c.pairs_kernel_, Kernel::Create(ctx, KernelSpec::For<PairsPush>("sparse_conv_pairs", 4, {c.wg_, kv})));
   return c;
@@ -72,8 +79,8 @@ Status SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const B
                         uint64_t max_out, Buffer& out) const {
   if (s.native()) { RecordNative(s, x, nbr, counts, out_slot, max_out, out); return {}; }
   if (offsets_) return RecordOffsets(s, x, nbr, counts, out_slot, max_out, out);
-  const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cout_ / 4 / gpt_);
-  s.Dispatch(*kernel_, {x, nbr, *w_, *b_, out, counts}, SparseConvPush{out_slot}, GridFor(threads, wg_), label_.c_str());
+  POMONA_TRY(grid_->Record(s, counts, out_slot, max_out, Shape(), 0));
+  s.DispatchIndirect(*kernel_, {x, nbr, *w_, *b_, out, counts}, SparseConvPush{out_slot}, grid_->args(), 0, label_.c_str());
   return {};
 }
 
@@ -90,19 +97,21 @@ Status SparseConv::RecordOffsets(Stream& s, const Buffer& x, const Buffer& nbr, 
     POMONA_ASSIGN(list_counts_, Buffer::Create(ctx_, std::max<uint64_t>(kv_, 4) * 4));
   }
   // out = 0; every offset but the centre over its list; then the centre over every row, with
-  // the bias and the activation (sparse_conv_offset.glsl).
-  const uint32_t n = uint32_t(max_out), cg = cout_ / 4, centre = kv_ / 2;
+  // the bias and the activation (sparse_conv_offset.glsl). The centre's "list length" is the
+  // row count (sparse_conv_pairs.comp writes it), so one RowGrid pass sizes all KV passes.
+  const uint32_t n = uint32_t(max_out), centre = kv_ / 2;
   s.Fill(out, 0, max_out * cout_ * 4);
   s.Fill(*list_counts_, 0);
-  s.Dispatch(*pairs_kernel_, {nbr, counts, *lists_, *list_counts_}, PairsPush{out_slot, n, centre},
-             GridFor(max_out * kv_, wg_), "sparse_conv_pairs");
-  const uint64_t threads = (max_out + rpt_ - 1) / rpt_ * (cg / gpt_);
+  POMONA_TRY(grid_->Record(s, counts, out_slot, max_out, {kv_, 1, 1, wg_}, kv_));  // entry KV: the pairs pass
+  s.DispatchIndirect(*pairs_kernel_, {nbr, counts, *lists_, *list_counts_}, PairsPush{out_slot, n, centre},
+                     grid_->args(), RowGrid::Offset(kv_), "sparse_conv_pairs");
+  POMONA_TRY(grid_->Record(s, *list_counts_, 0, max_out, Shape(), 0, kv_));
   for (uint32_t k = 0; k < kv_; ++k)
     if (k != centre)
-      s.Dispatch(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{k, n, out_slot, 0},
-                 GridFor(threads, wg_), label_.c_str());
-  s.Dispatch(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{centre, n, out_slot, 1},
-             GridFor(threads, wg_), label_.c_str());
+      s.DispatchIndirect(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{k, n, out_slot, 0},
+                         grid_->args(), RowGrid::Offset(k), label_.c_str());
+  s.DispatchIndirect(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{centre, n, out_slot, 1},
+                     grid_->args(), RowGrid::Offset(centre), label_.c_str());
   return {};
 }
 

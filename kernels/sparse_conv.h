@@ -8,6 +8,7 @@
 // on fruitlet voxel shells, for KV + 1 dispatches and two fills).
 #pragma once
 #include "kernels/coord_hash.h"
+#include "kernels/row_grid.h"
 
 namespace pomona {
 
@@ -55,6 +56,9 @@ class SparseConv {
   bool offsets_ = false;
   // The offset schedule's pair lists [kv, max_out] and their counts [kv], grown as needed.
   mutable std::shared_ptr<Buffer> lists_, list_counts_;
+  std::shared_ptr<RowGrid> grid_;  // the dispatches' sizes (Vulkan)
+  // One invocation per RPT rows x GPT channel groups, wg_ to a workgroup.
+  RowShape Shape() const { return {1, rpt_, cout_ / 4 / gpt_, wg_}; }
   std::shared_ptr<Buffer> w_, b_;
   uint32_t cin_ = 0, cout_ = 0, kv_ = 0, wg_ = 64, rpt_ = 8, gpt_ = 1;
 };

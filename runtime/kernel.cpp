@@ -27,7 +27,7 @@ std::vector<std::string> EmbeddedShaderNames() {
 uint32_t TexelBytes(VkFormat f) {
   switch (f) {
     case VK_FORMAT_R32_SFLOAT: case VK_FORMAT_R32_UINT: return 4;
-    case VK_FORMAT_R32G32B32A32_SFLOAT: case VK_FORMAT_R32G32B32A32_UINT: return 16;
+    case VK_FORMAT_R32G32B32A32_SFLOAT: case VK_FORMAT_R32G32B32A32_UINT: case VK_FORMAT_R32G32B32A32_SINT: return 16;
     default: return 0;
   }
 }
@@ -93,8 +93,7 @@ Result<std::shared_ptr<Kernel>> Kernel::Create(std::shared_ptr<Context> ctx, con
   std::vector<VkDescriptorSetLayoutBinding> binds(spec.bindings);
   for (uint32_t i = 0; i < spec.bindings; ++i) {
     binds[i].binding = i;
-    binds[i].descriptorType = spec.texel_format(i) != VK_FORMAT_UNDEFINED ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
-                                                                          : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    binds[i].descriptorType = spec.descriptor_type(i);
     binds[i].descriptorCount = 1;
     binds[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
   }

@@ -35,8 +35,10 @@ struct KernelSpec {
   std::vector<uint32_t> constants;  // specialization constants, constant_id 0..n-1 (32-bit each)
   std::vector<std::string> push_fields;  // the C++ struct's field names, in order
   // Per binding: VK_FORMAT_UNDEFINED (or past the end) a storage buffer, else a read-only uniform
-  // texel buffer of that format (`samplerBuffer` in the shader).
+  // texel buffer of that format (`samplerBuffer` in the shader), or where its bit of
+  // storage_texels is set a storage texel buffer (`imageBuffer`, read and written).
   std::vector<VkFormat> texel_formats;
+  uint64_t storage_texels = 0;
 
   // The spec of an op whose push constants are P: size and field names come from the type, and
   // Kernel::Create rejects a shader whose push block or bindings differ.
@@ -51,6 +53,17 @@ struct KernelSpec {
     return *this;
   }
   KernelSpec&& WithTexel(uint32_t binding, VkFormat format) && { return std::move(WithTexel(binding, format)); }
+  KernelSpec& WithStorageTexel(uint32_t binding, VkFormat format) & {
+    storage_texels |= uint64_t{1} << binding;
+    return WithTexel(binding, format);
+  }
+  bool storage_texel(uint32_t binding) const { return binding < 64 && (storage_texels >> binding & 1); }
+  // The descriptor type of a binding.
+  VkDescriptorType descriptor_type(uint32_t binding) const {
+    return texel_format(binding) == VK_FORMAT_UNDEFINED ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
+           : storage_texel(binding)                     ? VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER
+                                                        : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  }
   VkFormat texel_format(uint32_t binding) const {
     return binding < texel_formats.size() ? texel_formats[binding] : VK_FORMAT_UNDEFINED;
   }

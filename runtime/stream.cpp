@@ -101,10 +101,11 @@ VkDescriptorSet Stream::AllocateSet(VkDescriptorSetLayout layout) {
   for (;;) {
     if (set_pool_in_use_ == set_pools_.size()) {
       const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kDescriptorsPerPool},
-                                            {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kDescriptorsPerPool}};
+                                            {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kDescriptorsPerPool},
+                                            {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, kDescriptorsPerPool}};
       VkDescriptorPoolCreateInfo dpci{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
       dpci.maxSets = kSetsPerPool;
-      dpci.poolSizeCount = 2;
+      dpci.poolSizeCount = 3;
       dpci.pPoolSizes = sizes;
       VkDescriptorPool p = VK_NULL_HANDLE;
       if (vkCreateDescriptorPool(dev, &dpci, nullptr, &p) != VK_SUCCESS) return VK_NULL_HANDLE;
@@ -126,10 +127,12 @@ void Stream::Barrier() {
   if (!pending_barrier_) return;
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT |
-                     VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT |
+                     VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT;
   const VkPipelineStageFlags stages = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
-  vkCmdPipelineBarrier(cmd_, stages, stages, 0, 1, &mb, 0, nullptr, 0, nullptr);
+  // Indirect dispatches read their sizes at DRAW_INDIRECT: after earlier writes, before later ones.
+  const VkPipelineStageFlags all = stages | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT;
+  vkCmdPipelineBarrier(cmd_, all, all, 0, 1, &mb, 0, nullptr, 0, nullptr);
   pending_barrier_ = false;
 }
 
@@ -143,58 +146,84 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
                       uint32_t push_bytes, uint32_t gx, uint32_t gy, uint32_t gz, const char* label) {
   if (!recording_) return Note("Stream::Dispatch after Submit without Reset");
   const auto& spec = k.spec();
-  if (ctx_->native()) return Note(spec.shader + ": this op has no native CPU implementation yet");
-  if (bindings.size() != spec.bindings)
-    return Note(spec.shader + ": " + std::to_string(bindings.size()) + " bindings given, " +
-                std::to_string(spec.bindings) + " expected");
-  if (push_bytes != spec.push_constant_bytes)
-    return Note(spec.shader + ": push constants of " + std::to_string(push_bytes) + " bytes, " +
-                std::to_string(spec.push_constant_bytes) + " expected");
   const auto& caps = ctx_->caps();
   if (gx > caps.max_workgroup_count[0] || gy > caps.max_workgroup_count[1] || gz > caps.max_workgroup_count[2])
     return Note(spec.shader + ": dispatch of " + std::to_string(gx) + "x" + std::to_string(gy) + "x" +
                 std::to_string(gz) + " workgroups exceeds the device's maximum");
   if (gx == 0 || gy == 0 || gz == 0) return;  // nothing to do
+  if (!Bind(k, bindings, push, push_bytes)) return;
+  vkCmdDispatch(cmd_, gx, gy, gz);
+  pending_barrier_ = true;
+  ++dispatches_;
+  Stamp(label ? label : spec.shader.c_str());
+}
 
+void Stream::DispatchIndirect(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push,
+                              uint32_t push_bytes, const Buffer& args, uint64_t offset, const char* label) {
+  if (!recording_) return Note("Stream::DispatchIndirect after Submit without Reset");
+  const auto& spec = k.spec();
+  if (offset % 4 || offset + 12 > args.bytes())
+    return Note(spec.shader + ": indirect arguments at byte " + std::to_string(offset) + " are outside their buffer");
+  if (!Bind(k, bindings, push, push_bytes)) return;
+  vkCmdDispatchIndirect(cmd_, args.handle(), offset);
+  pending_barrier_ = true;
+  ++dispatches_;
+  Stamp(label ? label : spec.shader.c_str());
+}
+
+bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push, uint32_t push_bytes) {
+  const auto& spec = k.spec();
+  auto fail = [&](std::string problem) {
+    Note(std::move(problem));
+    return false;
+  };
+  if (ctx_->native()) return fail(spec.shader + ": this op has no native CPU implementation yet");
+  if (bindings.size() != spec.bindings)
+    return fail(spec.shader + ": " + std::to_string(bindings.size()) + " bindings given, " +
+                std::to_string(spec.bindings) + " expected");
+  if (push_bytes != spec.push_constant_bytes)
+    return fail(spec.shader + ": push constants of " + std::to_string(push_bytes) + " bytes, " +
+                std::to_string(spec.push_constant_bytes) + " expected");
+  const auto& caps = ctx_->caps();
   VkDescriptorSet set = AllocateSet(k.set_layout());
-  if (!set) return Note(spec.shader + ": descriptor set allocation failed");
+  if (!set) return fail(spec.shader + ": descriptor set allocation failed");
   std::vector<VkDescriptorBufferInfo> infos;
   std::vector<VkBufferView> views(bindings.size(), VK_NULL_HANDLE);
   infos.reserve(bindings.size());
   for (const auto& b : bindings) {
-    if (!b.buffer) return Note(spec.shader + ": null buffer binding");
+    if (!b.buffer) return fail(spec.shader + ": null buffer binding");
     uint64_t range = b.range == VK_WHOLE_SIZE ? b.buffer->bytes() - b.offset : b.range;
     const uint32_t i = static_cast<uint32_t>(infos.size());
     if (const VkFormat f = spec.texel_format(i); f != VK_FORMAT_UNDEFINED) {
       const uint64_t texel = TexelBytes(f), elements = std::max<uint64_t>(range / texel, 1);
       if (b.offset % std::max<uint64_t>(caps.min_texel_buffer_offset_alignment, 1))
-        return Note(spec.shader + ": texel binding offset " + std::to_string(b.offset) + " is not aligned");
+        return fail(spec.shader + ": texel binding offset " + std::to_string(b.offset) + " is not aligned");
       if (elements > caps.max_texel_buffer_elements)
-        return Note(spec.shader + ": texel binding of " + std::to_string(elements) +
+        return fail(spec.shader + ": texel binding of " + std::to_string(elements) +
                     " texels exceeds maxTexelBufferElements (" + std::to_string(caps.max_texel_buffer_elements) +
                     "); the kernel must split it");
       // (a view of one texel may reach into the 16 bytes every buffer has at least)
       if (b.offset + elements * texel > std::max<uint64_t>(b.buffer->bytes(), 16))
-        return Note(spec.shader + ": binding overruns its buffer");
+        return fail(spec.shader + ": binding overruns its buffer");
       VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
       vci.buffer = b.buffer->handle();
       vci.format = f;
       vci.offset = b.offset;
       vci.range = elements * texel;
       if (vkCreateBufferView(ctx_->device(), &vci, nullptr, &views[i]) != VK_SUCCESS)
-        return Note(spec.shader + ": vkCreateBufferView failed");
+        return fail(spec.shader + ": vkCreateBufferView failed");
       views_.push_back(views[i]);
       infos.push_back({});
       continue;
     }
     const uint64_t align = std::max<uint64_t>(caps.min_storage_buffer_offset_alignment, 1);
     if (b.offset % align)
-      return Note(spec.shader + ": binding offset " + std::to_string(b.offset) + " is not a multiple of " +
+      return fail(spec.shader + ": binding offset " + std::to_string(b.offset) + " is not a multiple of " +
                   std::to_string(align));
     if (range > ctx_->storage_range())
-      return Note(spec.shader + ": binding of " + std::to_string(range) + " bytes exceeds maxStorageBufferRange (" +
+      return fail(spec.shader + ": binding of " + std::to_string(range) + " bytes exceeds maxStorageBufferRange (" +
                   std::to_string(ctx_->storage_range()) + "); the kernel must split it");
-    if (b.offset + range > b.buffer->bytes()) return Note(spec.shader + ": binding overruns its buffer");
+    if (b.offset + range > b.buffer->bytes()) return fail(spec.shader + ": binding overruns its buffer");
     infos.push_back({b.buffer->handle(), b.offset, std::max<uint64_t>(range, 4)});
   }
   std::vector<VkWriteDescriptorSet> writes(infos.size());
@@ -204,7 +233,7 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
     writes[i].dstBinding = i;
     writes[i].descriptorCount = 1;
     if (views[i]) {
-      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+      writes[i].descriptorType = spec.descriptor_type(i);
       writes[i].pTexelBufferView = &views[i];
     } else {
       writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
@@ -217,10 +246,7 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
   vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.pipeline());
   vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.layout(), 0, 1, &set, 0, nullptr);
   if (push_bytes) vkCmdPushConstants(cmd_, k.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes, push);
-  vkCmdDispatch(cmd_, gx, gy, gz);
-  pending_barrier_ = true;
-  ++dispatches_;
-  Stamp(label ? label : spec.shader.c_str());
+  return true;
 }
 
 void Stream::Host(std::function<void()> task, const char* label) {

@@ -61,6 +61,16 @@ class Stream {
   void Dispatch(const Kernel& k, std::initializer_list<BufferView> bindings, const P& push, Grid g, const char* label) {
     Dispatch(k, bindings, &push, sizeof(P), g.x, g.y, 1, label);
   }
+  // One dispatch whose workgroup counts (3 uint32: x, y, z) a dispatch recorded before wrote
+  // into `args` at `offset`: sized by a count only the device knows (a list's length), so no
+  // workgroup runs past it (llvmpipe runs a returned invocation's code masked, not skipped).
+  void DispatchIndirect(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push,
+                        uint32_t push_bytes, const Buffer& args, uint64_t offset, const char* label = nullptr);
+  template <typename P>
+  void DispatchIndirect(const Kernel& k, std::initializer_list<BufferView> bindings, const P& push, const Buffer& args,
+                        uint64_t offset, const char* label) {
+    DispatchIndirect(k, bindings, &push, sizeof(P), args, offset, label);
+  }
   // Native CPU backend: records one host task (an op's native implementation); tasks run in
   // recording order at Submit, each free to use ctx.pool(). On Vulkan streams it is an error.
   void Host(std::function<void()> task, const char* label);
@@ -96,6 +106,8 @@ class Stream {
  private:
   Stream() = default;
   Status Begin();
+  // Checks and binds a dispatch's pipeline, descriptor set and push constants (after the barrier).
+  bool Bind(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push, uint32_t push_bytes);
   VkDescriptorSet AllocateSet(VkDescriptorSetLayout layout);
   void Barrier();
   void Stamp(const char* label);

@@ -13,7 +13,17 @@
 layout(std430, binding = 1) readonly buffer Nbr { uint nbr[]; };
 layout(std430, binding = 3) readonly buffer Lists { uint list[]; };        // [KV, max_out]
 layout(std430, binding = 4) readonly buffer ListCounts { uint list_count[]; };  // [KV]
+#ifdef STORAGE_READS
 layout(std430, binding = 5) buffer Out { vec4 o[]; };
+vec4 load_out(uint e) { return o[e]; }
+void store_out(uint e, vec4 v) { o[e] = v; }
+#else
+// A storage texel buffer: llvmpipe reads and writes a texel per lane, a storage buffer a float
+// per lane (in a loop with a branch each).
+layout(binding = 5, rgba32f) uniform restrict imageBuffer o;
+vec4 load_out(uint e) { return imageLoad(o, int(e)); }
+void store_out(uint e, vec4 v) { imageStore(o, int(e), v); }
+#endif
 layout(std430, binding = 6) readonly buffer Counts { uint counts[]; };
 layout(std430, binding = 7) readonly buffer B { vec4 bias[]; };
 layout(push_constant) uniform P { uint k, max_out, out_slot, final; } p;
@@ -38,7 +48,7 @@ void main() {
     if (i0 + r < n)
       [[unroll]] for (uint g = 0; g < GPT; ++g) {
         const uint e = orow[r] * CG + g0 + g;
-        const vec4 v = o[e] + acc[r * GPT + g];
-        o[e] = !last ? v : RELU != 0u ? max(v + bias[g0 + g], vec4(0.0)) : v + bias[g0 + g];
+        const vec4 v = load_out(e) + acc[r * GPT + g];
+        store_out(e, !last ? v : RELU != 0u ? max(v + bias[g0 + g], vec4(0.0)) : v + bias[g0 + g]);
       }
 }

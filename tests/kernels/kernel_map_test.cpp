@@ -1,5 +1,7 @@
 #include "kernels/kernel_map.h"
 
+#include <algorithm>
+
 #include "kernels/downsample.h"
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"
@@ -39,6 +41,43 @@ TEST_F(DeviceTest, KernelMapMatchesReference) {
 
 TEST_F(DeviceTest, KernelMapMatchesReferenceWithRepeatedCoordinates) {
   ForEachBackend([&] { CheckKernelMap(ctx, true); });
+}
+
+// Devices with small texel buffers run kernel_map_storage: the same maps.
+TEST_F(DeviceTest, KernelMapStorageReadsMatchReference) {
+  auto storage = StorageReadsContext();
+  ASSERT_FALSE(storage->texel_reads(4));
+  CheckKernelMap(storage, true);
+  EXPECT_TRUE(storage->validation_messages().empty());
+}
+
+// The encoder bounds each level's rows on the host (up to ~3x the voxels): the map covers the
+// device's count and leaves the rows past it as they were (Vulkan sizes its passes by that count,
+// kernels/row_grid.h).
+TEST_F(DeviceTest, KernelMapStopsAtTheDeviceCount) {
+  ForEachBackend([&] {
+    const uint64_t seed = FreshSeed();
+    auto in = RandomCoords(3000, 5, 20, 1, seed);
+    auto hash = CoordHash::Create(ctx).value();
+    auto din = UploadVec(ctx, in);
+    const uint32_t n = uint32_t(in.size() / 3);  // the level's rows; the host's bound is in.size()
+    auto counts = Counts(ctx, {uint32_t(in.size()), n});
+    auto table = Buffer::Create(ctx, HashCapacity(in.size()) * 4).value();
+    auto status = CoordHash::CreateStatus(ctx).value();
+    auto m2 = KernelMap::Create(ctx, 2).value();
+    auto nbr = Buffer::Create(ctx, in.size() * 8 * 4).value();
+    nbr->Fill(0x1234).value();
+    auto s = Stream::Create(ctx).value();
+    hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
+    m2.Record(*s, *din, *counts, 1, in.size(), *din, 0, *table, 1, *nbr).value();
+    ASSERT_TRUE(s->Run().ok());
+    const auto got = ReadVec<uint32_t>(*nbr, in.size() * 8);
+    const std::vector<Coord> first(in.begin(), in.begin() + n);
+    const auto ref = KernelMap::Reference(first, in, 2, 1);
+    EXPECT_TRUE(std::equal(ref.begin(), ref.end(), got.begin())) << "seed " << seed;
+    EXPECT_TRUE(std::all_of(got.begin() + ref.size(), got.end(), [](uint32_t v) { return v == 0x1234; }))
+        << "rows past the count were written; seed " << seed;
+  });
 }
 
 }  // namespace pomona::test
