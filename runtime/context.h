@@ -4,6 +4,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -74,6 +75,7 @@ struct ContextOptions {
 };
 
 class ThreadPool;
+class Kernel;
 
 class Context {
  public:
@@ -131,6 +133,7 @@ class Context {
   void clear_validation_messages();
 
  private:
+  friend class Kernel;  // its cache below
   Context() = default;
   static VKAPI_ATTR VkBool32 VKAPI_CALL OnMessage(VkDebugUtilsMessageSeverityFlagBitsEXT,
                                                   VkDebugUtilsMessageTypeFlagsEXT,
@@ -153,6 +156,10 @@ class Context {
   std::unique_ptr<ThreadPool> pool_;
   mutable std::mutex messages_mutex_;
   std::vector<std::string> messages_;
+  // Kernel::Create's pipelines by spec: ops of one shape (a model's Linear layers) share one
+  // pipeline instead of each compiling its own (lavapipe takes ~10 ms a pipeline).
+  std::mutex kernels_mutex_;
+  std::map<std::string, std::weak_ptr<Kernel>> kernels_;
 };
 
 // Context::FindMemoryType over any memory table (exposed so tests can feed a discrete GPU's).

@@ -77,9 +77,17 @@ Result<std::shared_ptr<Kernel>> Kernel::Create(std::shared_ptr<Context> ctx, con
   for (uint32_t i = 0; i < spec.bindings; ++i)
     if (spec.texel_format(i) != VK_FORMAT_UNDEFINED && !TexelBytes(spec.texel_format(i)))
       return Fail(spec.shader + ": binding " + std::to_string(i) + " has a texel format the runtime does not know");
+  // One pipeline per spec and context: the cache holds it while some op does.
+  std::string key = spec.shader + "|" + std::to_string(spec.bindings) + "|" + std::to_string(spec.push_constant_bytes) +
+                    "|" + Join(spec.push_fields) + "|" + std::to_string(spec.storage_texels);
+  for (uint32_t c : spec.constants) key += "," + std::to_string(c);
+  for (VkFormat f : spec.texel_formats) key += ";" + std::to_string(int(f));
+  std::lock_guard<std::mutex> lock(ctx->kernels_mutex_);
+  if (auto hit = ctx->kernels_[key].lock()) return hit;
   POMONA_ASSIGN(auto words, EmbeddedShader(spec.shader));
   POMONA_TRY(CheckInterface(spec, words));
   std::shared_ptr<Kernel> k(new Kernel());
+  ctx->kernels_[key] = k;
   k->ctx_ = ctx;
   k->spec_ = spec;
   if (ctx->native()) return k;  // no pipeline: ops record host tasks instead (Stream::Host)

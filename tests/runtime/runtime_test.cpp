@@ -116,6 +116,23 @@ TEST_F(DeviceTest, PushStructMustMatchTheShader) {
   });
 }
 
+// Ops of one shape share one pipeline per context (a model's Linear layers): the same spec gives
+// the same kernel while one is alive; other constants or another context give another.
+TEST_F(DeviceTest, OneSpecIsOnePipeline) {
+  ForEachBackend([&] {
+    auto a = Kernel::Create(ctx, KernelSpec::For<Right>("add", 3, {64, 16})).value();
+    auto b = Kernel::Create(ctx, KernelSpec::For<Right>("add", 3, {64, 16})).value();
+    auto c = Kernel::Create(ctx, KernelSpec::For<Right>("add", 3, {64, 8})).value();
+    EXPECT_EQ(a.get(), b.get());
+    EXPECT_NE(a.get(), c.get());
+    EXPECT_EQ(c->spec().constants, (std::vector<uint32_t>{64, 8}));
+  });
+  auto other = Context::Create({.vulkan = true}).value();
+  auto a = Kernel::Create(ctx, KernelSpec::For<Right>("add", 3, {64, 16})).value();
+  auto d = Kernel::Create(other, KernelSpec::For<Right>("add", 3, {64, 16})).value();
+  EXPECT_NE(a.get(), d.get());
+}
+
 TEST_F(DeviceTest, TensorViewsShareTheBuffer) {
   ForEachBackend([&] {
     auto c = ctx;
