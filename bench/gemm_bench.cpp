@@ -24,12 +24,13 @@ void BM_gemm(benchmark::State& state, ContextFn make_ctx, int tiled) {
   const uint64_t M = static_cast<uint64_t>(state.range(0)) * kTokensPerPair;
   const uint32_t N = static_cast<uint32_t>(state.range(1)), K = 256;
   auto x = Buffer::FromHost<float>(ctx, RandomVec(M * K, 1)).value();
-  auto w = Buffer::FromHost<float>(ctx, RandomVec(uint64_t{N} * K, 2)).value();
+  const auto W = RandomVec(uint64_t{N} * K, 2);
   auto b = Buffer::FromHost<float>(ctx, RandomVec(N, 3)).value();
   auto y = Buffer::Create(ctx, M * N * 4).value();
   GemmOptions o;
   o.tiled = tiled;
   auto op = Gemm::Create(ctx, N, K, o).value();
+  auto w = Buffer::FromHost<float>(ctx, op.PackWeights(W)).value();
   auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   BufferView bv(*b);
   DeviceTimer timer;
@@ -45,6 +46,7 @@ void BM_gemm(benchmark::State& state, ContextFn make_ctx, int tiled) {
 
 BENCHMARK_CAPTURE(BM_gemm, vulkan_direct, &BenchContext, 0)->Apply(Args);
 BENCHMARK_CAPTURE(BM_gemm, vulkan_tiled, &BenchContext, 1)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, vulkan_outer, &BenchContext, 2)->Apply(Args);
 BENCHMARK_CAPTURE(BM_gemm, native, &NativeBenchContext, -1)->Apply(Args);
 
 void BM_gemm_eigen(benchmark::State& state) {

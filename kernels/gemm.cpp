@@ -21,7 +21,27 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   g.k_ = K;
   g.bias_ = o.bias;
   g.act_ = o.act;
-  g.tiled_ = o.tiled < 0 ? ctx->caps().type != DeviceType::kCpu : o.tiled > 0;
+  const bool cpu = ctx->caps().type == DeviceType::kCpu;
+  const bool texel = ctx->texel_reads(16);  // gemm.comp, or gemm_storage.comp where texel buffers are small
+  g.outer_ = !ctx->native() && texel && K % 4 == 0 && N % 4 == 0 && (o.tiled == 2 || (o.tiled < 0 && cpu));
+  g.tiled_ = !g.outer_ && (o.tiled < 0 ? !cpu : o.tiled == 1);
+  if (g.outer_) {
+    // 8 rows x up to 4 groups of 4 columns per invocation, 64 to a workgroup: the sparse
+    // convolutions' tile on CPU drivers (kernels/sparse_conv.cpp).
+    const uint32_t cg = N / 4;
+    g.rm_ = o.rm ? o.rm : 8;
+    g.rn_ = o.rn ? o.rn : (cg % 4 == 0 ? 4 : cg % 2 == 0 ? 2 : 1);
+    g.wg_ = o.wg ? o.wg : 64;
+    if (cg % g.rn_) return Fail("gemm: " + std::to_string(g.rn_) + " column groups do not divide N/4");
+    if (g.wg_ > ctx->caps().max_workgroup_invocations) return Fail("gemm: workgroup too large for this device");
+    g.bm_ = g.rm_;
+    auto spec = KernelSpec::For<GemmPush>("gemm_outer", 6,
+                                          {g.wg_, g.rm_, K, N, 1u, 0u, g.rn_, 1u, static_cast<uint32_t>(o.act),
+                                           o.bias ? 1u : 0u});
+    spec.WithTexel(0, VK_FORMAT_R32G32B32A32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
+    POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, spec));
+    return g;
+  }
   const uint32_t bk = 16;
   if (g.tiled_) {
     // 16x16 invocations, each a 4x4 register tile: a 64x64 output tile per workgroup.
@@ -42,13 +62,20 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   }
   if (g.wg_ > ctx->caps().max_workgroup_invocations) return Fail("gemm: workgroup too large for this device");
   const bool vec4 = K % 4 == 0;
-  const bool texel = ctx->texel_reads(16);  // gemm.comp, or gemm_storage.comp where texel buffers are small
   auto spec = KernelSpec::For<GemmPush>(texel ? "gemm" : "gemm_storage", 6,
                                         {g.wg_, g.rm_, g.rn_, static_cast<uint32_t>(o.act), o.bias ? 1u : 0u,
                                          vec4 ? 1u : 0u, g.tiled_ ? 1u : 0u, g.bm_, g.bn_, bk});
   if (texel) spec.WithTexel(1, VK_FORMAT_R32G32B32A32_SFLOAT).WithTexel(3, VK_FORMAT_R32G32B32A32_SFLOAT);
   POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, spec));
   return g;
+}
+
+std::vector<float> Gemm::PackWeights(const std::vector<float>& W) const {
+  if (!outer_ || W.size() != uint64_t{n_} * k_) return W;
+  std::vector<float> t(W.size());
+  for (uint32_t n = 0; n < n_; ++n)
+    for (uint32_t k = 0; k < k_; ++k) t[uint64_t{k} * n_ + n] = W[uint64_t{n} * k_ + k];
+  return t;
 }
 
 Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {
@@ -77,6 +104,11 @@ Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bia
     BufferView xc(*x.buffer, x.offset + m0 * k_ * 4, m * k_ * 4);
     BufferView yc(*y.buffer, y.offset + m0 * n_ * 4, m * n_ * 4);
     const GemmPush p{static_cast<uint32_t>(m), n_, k_};
+    if (outer_) {
+      const Grid g = GridFor((m + rm_ - 1) / rm_ * (n_ / 4 / rn_), wg_);
+      s.Dispatch(*kernel_, {xc, w, w, w, b, yc}, p, g.x, g.y, 1, "gemm");
+      continue;
+    }
     const auto gx = static_cast<uint32_t>((m + bm_ - 1) / bm_);
     const auto gy = (n_ + bn_ - 1) / bn_;
     // Bindings 1 and 3 are the vec4 (texel) views, read only when K % 4 == 0; otherwise any

@@ -1,6 +1,7 @@
 // Gemm: the linear layer Y[M,N] = act(X[M,K] W[N,K]^T + bias[N]) with W in PyTorch's
 // [out, in] layout, for every row of a batch at once (tokens of many cluster pairs).
-// The schedule follows the device: direct on CPU drivers, shared-memory tiles on GPUs.
+// The schedule follows the device: on CPU drivers the outer one (the sparse convolutions' register
+// tile over W^T, where K and N are multiples of 4) or direct, shared-memory tiles on GPUs.
 // Rows beyond one storage binding (maxStorageBufferRange) are split into several dispatches.
 #pragma once
 #include <memory>
@@ -15,7 +16,9 @@ namespace pomona {
 struct GemmOptions {
   Activation act = Activation::kNone;
   bool bias = true;
-  int tiled = -1;        // -1: by device type (CPU: direct, GPU: tiled)
+  // -1: by device type (CPU drivers: outer where K, N % 4 == 0 and texel reads, else direct;
+  // GPUs: tiled); 0 direct, 1 tiled, 2 outer (direct where its shape or device does not allow).
+  int tiled = -1;
   uint32_t wg = 0;       // 0: default per schedule
   uint32_t rm = 0, rn = 0;
 };
@@ -23,11 +26,15 @@ struct GemmOptions {
 class Gemm {
  public:
   static Result<Gemm> Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, GemmOptions opts = {});
-  // bias may be null when opts.bias is false.
+  // W [N, K] (PyTorch's [out, in]) as this schedule reads it: itself, or W^T [K, N] for the
+  // outer schedule. Upload this once and pass it to Record.
+  std::vector<float> PackWeights(const std::vector<float>& W) const;
+  // w: PackWeights(W) on the device; bias may be null when opts.bias is false.
   Status Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
   uint32_t N() const { return n_; }
   uint32_t K() const { return k_; }
   bool tiled() const { return tiled_; }
+  bool outer() const { return outer_; }
 
   static void Reference(const float* x, const float* w, const float* bias, float* y, uint64_t M, uint32_t N,
                         uint32_t K, Activation act);
@@ -38,7 +45,7 @@ class Gemm {
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t n_ = 0, k_ = 0, wg_ = 0, rm_ = 0, rn_ = 0, bm_ = 0, bn_ = 0;
-  bool tiled_ = false, bias_ = true;
+  bool tiled_ = false, outer_ = false, bias_ = true;
 };
 
 }  // namespace pomona

@@ -6,7 +6,8 @@ Result<Linear> Linear::Make(std::shared_ptr<Context> ctx, const std::vector<floa
                             uint32_t in, uint32_t out, Activation act) {
   Linear l;
   POMONA_ASSIGN(l.gemm_, Gemm::Create(ctx, out, in, {.act = act}));
-  POMONA_ASSIGN(l.weight_, Tensor::FromHost(ctx, W, {out, in}));
+  // In the layout the GEMM's schedule reads ([out, in], or [in, out] for the outer schedule).
+  POMONA_ASSIGN(l.weight_, Tensor::FromHost(ctx, l.gemm_.PackWeights(W), {out, in}));
   POMONA_ASSIGN(l.bias_, Tensor::FromHost(ctx, b, {out}));
   return l;
 }

@@ -15,7 +15,7 @@ struct GemmCase {
 
 void PrintTo(const GemmCase& c, std::ostream* os) {
   *os << c.M << "x" << c.N << "x" << c.K << " act" << static_cast<int>(c.act) << (c.bias ? " bias" : "")
-      << (c.tiled ? " tiled" : " direct");
+      << (c.tiled == 2 ? " outer" : c.tiled ? " tiled" : " direct");
 }
 
 double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t seed, uint32_t* dispatches = nullptr) {
@@ -29,7 +29,7 @@ double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t 
   auto op = Gemm::Create(ctx, c.N, c.K, o);
   EXPECT_TRUE(op.ok()) << (op.ok() ? "" : op.error());
   if (!op.ok()) return INFINITY;
-  auto dx = Upload(ctx, x), dw = Upload(ctx, w), db = Upload(ctx, b), dy = PoisonedBuffer(ctx, c.M * c.N);
+  auto dx = Upload(ctx, x), dw = Upload(ctx, op->PackWeights(w)), db = Upload(ctx, b), dy = PoisonedBuffer(ctx, c.M * c.N);
   auto s = Stream::Create(ctx).value();
   BufferView bv(*db);
   op->Record(*s, *dx, *dw, c.bias ? &bv : nullptr, *dy, c.M).value();
@@ -52,7 +52,7 @@ std::vector<GemmCase> Cases() {
   std::vector<GemmCase> v;
   const Activation acts[] = {Activation::kNone, Activation::kRelu, Activation::kGelu};
   int i = 0;
-  for (int tiled : {0, 1}) {
+  for (int tiled : {0, 1, 2}) {
     // Shapes of the matcher, and sizes that are no multiple of any tile or of 4.
     for (auto [M, N, K] : std::vector<std::tuple<uint64_t, uint32_t, uint32_t>>{
              {1, 1, 1}, {7, 5, 3}, {13, 257, 255}, {96, 256, 256}, {65, 512, 256}, {33, 256, 512},
@@ -69,7 +69,7 @@ INSTANTIATE_TEST_SUITE_P(Shapes, GemmTest, ::testing::ValuesIn(Cases()));
 TEST_F(DeviceTest, GemmSplitsRowsAcrossBindings) {
   // A 16 KiB binding cap splits 300 rows of K=100 (400 B each) into several dispatches.
   auto small = SmallRangeContext(16 * 1024);
-  for (int tiled : {0, 1}) {
+  for (int tiled : {0, 1, 2}) {
     uint32_t dispatches = 0;
     EXPECT_TRUE(ErrorWithin(RunGemm(small, {300, 24, 100, Activation::kRelu, true, tiled}, FreshSeed(), &dispatches), 1e-5));
     EXPECT_GE(dispatches, 8u);
