@@ -2,7 +2,7 @@
 //              [--method transformer|icp|desc] [--batch-size N] [--workers N]
 // Associates every pair, batching pairs per device submission, one JSON line per pair.
 // Batches run on --workers threads, each with its own device context and model (default: one
-// per core on a Vulkan CPU driver, whose queue runs on one thread; one elsewhere), and are
+// per core on a Vulkan CPU driver; one elsewhere), and are
 // written in order, so the file is the same whatever the number of workers.
 // Each line is appended with one write() once its batch is done, so a killed run loses no
 // finished pair; --resume drops a torn last line, skips the pairs already written and appends
@@ -197,8 +197,10 @@ int Batch(const std::vector<std::string>& argv) {
     if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
     ctx = *c;
   }
-  // Workers: a Vulkan CPU driver runs each device's queue on one thread, so one context per
-  // core keeps every core busy; the native backend and GPUs already use theirs from one.
+  // Workers: one context per core on a Vulkan CPU driver, which overlaps one worker's host work
+  // with another's dispatches (lavapipe also spreads a dispatch's workgroups over its threads, so
+  // since the indirect dispatches one worker is as fast here: README); the native backend and
+  // GPUs already use theirs from one.
   const bool cpu_driver = ctx && ctx->caps().type == DeviceType::kCpu;
   const auto workers_opt =
       args.integer("--workers", cpu_driver ? std::max(1u, std::min(8u, std::thread::hardware_concurrency())) : 1, 1);
