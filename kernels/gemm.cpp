@@ -33,17 +33,8 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
     g.rn_ = o.rn ? o.rn : (cg % 4 == 0 ? 4 : cg % 2 == 0 ? 2 : 1);
     g.wg_ = o.wg ? o.wg : 64;
     if (cg % g.rn_) return Fail("gemm: " + std::to_string(g.rn_) + " column groups do not divide N/4");
-    if (g.wg_ > ctx->caps().max_workgroup_invocations) return Fail("gemm: workgroup too large for this device");
     g.bm_ = g.rm_;
-    auto spec = KernelSpec::For<GemmPush>("gemm_outer", 6,
-                                          {g.wg_, g.rm_, K, N, 1u, 0u, g.rn_, 1u, static_cast<uint32_t>(o.act),
-                                           o.bias ? 1u : 0u});
-    spec.WithTexel(0, VK_FORMAT_R32G32B32A32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
-    POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, spec));
-    return g;
-  }
-  const uint32_t bk = 16;
-  if (g.tiled_) {
+  } else if (g.tiled_) {
     // 16x16 invocations, each a 4x4 register tile: a 64x64 output tile per workgroup.
     g.rm_ = o.rm ? o.rm : 4;
     g.rn_ = o.rn ? o.rn : 4;
@@ -61,6 +52,15 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
     g.bn_ = g.wg_ * g.rn_;
   }
   if (g.wg_ > ctx->caps().max_workgroup_invocations) return Fail("gemm: workgroup too large for this device");
+  if (g.outer_) {
+    auto spec = KernelSpec::For<GemmPush>("gemm_outer", 6,
+                                          {g.wg_, g.rm_, K, N, 1u, 0u, g.rn_, 1u, static_cast<uint32_t>(o.act),
+                                           o.bias ? 1u : 0u});
+    spec.WithTexel(0, VK_FORMAT_R32G32B32A32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
+    POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, spec));
+    return g;
+  }
+  const uint32_t bk = 16;
   const bool vec4 = K % 4 == 0;
   auto spec = KernelSpec::For<GemmPush>(texel ? "gemm" : "gemm_storage", 6,
                                         {g.wg_, g.rm_, g.rn_, static_cast<uint32_t>(o.act), o.bias ? 1u : 0u,
@@ -105,8 +105,7 @@ Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bia
     BufferView yc(*y.buffer, y.offset + m0 * n_ * 4, m * n_ * 4);
     const GemmPush p{static_cast<uint32_t>(m), n_, k_};
     if (outer_) {
-      const Grid g = GridFor((m + rm_ - 1) / rm_ * (n_ / 4 / rn_), wg_);
-      s.Dispatch(*kernel_, {xc, w, w, w, b, yc}, p, g.x, g.y, 1, "gemm");
+      s.Dispatch(*kernel_, {xc, w, w, w, b, yc}, p, GridFor((m + rm_ - 1) / rm_ * (n_ / 4 / rn_), wg_), "gemm");
       continue;
     }
     const auto gx = static_cast<uint32_t>((m + bm_ - 1) / bm_);

@@ -23,9 +23,9 @@ Result<KernelMap> KernelMap::Create(std::shared_ptr<Context> ctx, uint32_t K) {
   if (texel)
     spec.WithTexel(0, VK_FORMAT_R32G32B32A32_SINT).WithTexel(1, VK_FORMAT_R32G32B32A32_SINT).WithTexel(2, VK_FORMAT_R32_UINT);
   POMONA_ASSIGN(m.kernel_, Kernel::Create(ctx, spec));
-  if (!ctx->native()) {  // passes sized by the level's row count (kernels/row_grid.h)
-    POMONA_ASSIGN(auto grid, RowGrid::Create(ctx, 2));
-    m.grid_ = std::make_shared<RowGrid>(std::move(grid));
+  // Vulkan passes sized by the level's row count (kernels/row_grid.h).
+  if (!ctx->native()) {
+    POMONA_ASSIGN(m.grid_, RowGrid::Create(ctx, 2));
   }
   return m;
 }
@@ -36,9 +36,9 @@ Status KernelMap::Record(Stream& s, const Buffer& out_coords, const Buffer& coun
   if (s.native()) { RecordNative(s, out_coords, counts, out_slot, max_out, in_coords, in_slot, in_table, in_stride, nbr); return {}; }
   const uint32_t mask = static_cast<uint32_t>(in_table.bytes() / 4 - 1), kv = volume();
   auto pass = [&](uint32_t mode, uint32_t per_row, uint32_t entry) -> Status {
-    POMONA_TRY(grid_->Record(s, counts, out_slot, max_out, {per_row, per_, 1, wg_}, entry));
+    POMONA_TRY(grid_.Record(s, counts, out_slot, max_out, {per_row, per_, 1, wg_}, entry));
     s.DispatchIndirect(*kernel_, {out_coords, in_coords, in_table, counts, nbr},
-                       MapPush{out_slot, in_slot, mask, in_stride, mode}, grid_->args(), RowGrid::Offset(entry),
+                       MapPush{out_slot, in_slot, mask, in_stride, mode}, grid_.args(), RowGrid::Offset(entry),
                        "kernel_map");
     return {};
   };

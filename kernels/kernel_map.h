@@ -21,7 +21,7 @@ class KernelMap {
   void RecordNative(Stream& s, const Buffer& out_coords, const Buffer& counts, uint32_t out_slot, uint64_t max_out, const Buffer& in_coords, uint32_t in_slot, const Buffer& in_table, int32_t in_stride, Buffer& nbr) const;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
-  std::shared_ptr<RowGrid> grid_;  // Vulkan: the passes' sizes
+  RowGrid grid_;  // Vulkan: the passes' sizes
   uint32_t K_ = 3, wg_ = 64, per_ = 4;
 };
 

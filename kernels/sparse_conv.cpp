@@ -57,8 +57,7 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   // Grids sized by the device's row counts (kernels/row_grid.h): the fused one by the level's
   // rows; the offset schedule's pair lists by the rows x KV, each offset's pass by its list.
   if (!ctx->native()) {
-    POMONA_ASSIGN(auto grid, RowGrid::Create(ctx, c.offsets_ ? kv + 1 : 1));
-    c.grid_ = std::make_shared<RowGrid>(std::move(grid));
+    POMONA_ASSIGN(c.grid_, RowGrid::Create(ctx, c.offsets_ ? kv + 1 : 1));
   }
   if (!c.offsets_) return c;
   POMONA_ASSIGN(c.pairs_kernel_, Kernel::Create(ctx, KernelSpec::For<PairsPush>("sparse_conv_pairs", 4, {c.wg_, kv})));
@@ -79,8 +78,8 @@ Status SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const B
                         uint64_t max_out, Buffer& out) const {
   if (s.native()) { RecordNative(s, x, nbr, counts, out_slot, max_out, out); return {}; }
   if (offsets_) return RecordOffsets(s, x, nbr, counts, out_slot, max_out, out);
-  POMONA_TRY(grid_->Record(s, counts, out_slot, max_out, Shape(), 0));
-  s.DispatchIndirect(*kernel_, {x, nbr, *w_, *b_, out, counts}, SparseConvPush{out_slot}, grid_->args(), 0, label_.c_str());
+  POMONA_TRY(grid_.Record(s, counts, out_slot, max_out, Shape(), 0));
+  s.DispatchIndirect(*kernel_, {x, nbr, *w_, *b_, out, counts}, SparseConvPush{out_slot}, grid_.args(), 0, label_.c_str());
   return {};
 }
 
@@ -102,16 +101,16 @@ Status SparseConv::RecordOffsets(Stream& s, const Buffer& x, const Buffer& nbr, 
   const uint32_t n = uint32_t(max_out), centre = kv_ / 2;
   s.Fill(out, 0, max_out * cout_ * 4);
   s.Fill(*list_counts_, 0);
-  POMONA_TRY(grid_->Record(s, counts, out_slot, max_out, {kv_, 1, 1, wg_}, kv_));  // entry KV: the pairs pass
+  POMONA_TRY(grid_.Record(s, counts, out_slot, max_out, {kv_, 1, 1, wg_}, kv_));  // entry KV: the pairs pass
   s.DispatchIndirect(*pairs_kernel_, {nbr, counts, *lists_, *list_counts_}, PairsPush{out_slot, n, centre},
-                     grid_->args(), RowGrid::Offset(kv_), "sparse_conv_pairs");
-  POMONA_TRY(grid_->Record(s, *list_counts_, 0, max_out, Shape(), 0, kv_));
+                     grid_.args(), RowGrid::Offset(kv_), "sparse_conv_pairs");
+  POMONA_TRY(grid_.Record(s, *list_counts_, 0, max_out, Shape(), 0, kv_));
   for (uint32_t k = 0; k < kv_; ++k)
     if (k != centre)
       s.DispatchIndirect(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{k, n, out_slot, 0},
-                         grid_->args(), RowGrid::Offset(k), label_.c_str());
+                         grid_.args(), RowGrid::Offset(k), label_.c_str());
   s.DispatchIndirect(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{centre, n, out_slot, 1},
-                     grid_->args(), RowGrid::Offset(centre), label_.c_str());
+                     grid_.args(), RowGrid::Offset(centre), label_.c_str());
   return {};
 }
 

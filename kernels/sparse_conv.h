@@ -1,6 +1,7 @@
 // SparseConv: sparse 3-D convolution as gather-GEMM over a kernel map (KernelMap):
 // out[o] = act(b + sum_k W_k^T x[nbr[o, k]]), W [KV, Cin, Cout] (MinkowskiEngine's layout),
-// Cout a multiple of 4, for o < counts[out_slot] (device count; max_out sizes the dispatch).
+// Cout a multiple of 4, for o < counts[out_slot] (device count, at most max_out, which sizes the
+// buffers; the dispatches follow the count: kernels/row_grid.h).
 // Two Vulkan schedules: fused (sparse_conv.comp: one dispatch, each invocation's rows through
 // every offset any of them has) and offsets (sparse_conv_pairs.comp builds a pair list per
 // offset, then one sparse_conv_offset.comp dispatch per offset computes only the present
@@ -56,7 +57,7 @@ class SparseConv {
   bool offsets_ = false;
   // The offset schedule's pair lists [kv, max_out] and their counts [kv], grown as needed.
   mutable std::shared_ptr<Buffer> lists_, list_counts_;
-  std::shared_ptr<RowGrid> grid_;  // the dispatches' sizes (Vulkan)
+  RowGrid grid_;  // the dispatches' sizes (Vulkan)
   // One invocation per RPT rows x GPT channel groups, wg_ to a workgroup.
   RowShape Shape() const { return {1, rpt_, cout_ / 4 / gpt_, wg_}; }
   std::shared_ptr<Buffer> w_, b_;
