@@ -55,29 +55,49 @@ find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 include(EmbedShaders)
 pomona_embed_shaders(POMONA_SHADER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
 
-# --- the library ---
-file(GLOB_RECURSE POMONA_SOURCES CONFIGURE_DEPENDS
-  runtime/*.cpp kernels/*.cpp pipeline/*.cpp)
+# --- the lean engine core (Pomona::core): runtime, kernels (both backends), the weights reader
+# and the matcher's modules. Its only shared-library dependencies are the Vulkan loader and the
+# C/C++ runtime (Eigen and nlohmann are header-only; OpenBLAS is loaded at run time when
+# present, kernels/cpu/sgemm.cpp), so it travels to a bare GPU machine (tools/gpu-check.sh) and
+# a robot links it to run the matcher on clouds it already has.
+file(GLOB_RECURSE POMONA_CORE_SOURCES CONFIGURE_DEPENDS runtime/*.cpp kernels/*.cpp pipeline/matcher/*.cpp)
+list(APPEND POMONA_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/assoc/hungarian.cpp)
+add_library(pomona_core SHARED ${POMONA_CORE_SOURCES} ${POMONA_SHADER_SOURCES})
+set_target_properties(pomona_core PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME core)
+add_library(Pomona::core ALIAS pomona_core)
+target_include_directories(pomona_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pomona>)
+target_link_libraries(pomona_core PUBLIC Vulkan::Vulkan Eigen3::Eigen
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
+target_compile_definitions(pomona_core PUBLIC POMONA_VERSION="${PROJECT_VERSION}")
+# The core's Eigen objects stay inside it (its version script exports pomona:: only), so its
+# alignment is its own; the pipeline library below shares Eigen objects with PCL and OpenCV.
+target_compile_definitions(pomona_core PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
+target_compile_options(pomona_core PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+target_link_options(pomona_core PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/cmake/pomona.map")
+set_property(TARGET pomona_core APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmake/pomona.map)
+
+# Binaries find the models at run time in share/pomona/models beside their own folder
+# (pipeline/matcher/model_path.h): the build tree gets that folder as a link to models/.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/pomona)
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/models ${CMAKE_BINARY_DIR}/share/pomona/models SYMBOLIC)
+
+# --- the pipeline library (Pomona::pomona): captures, stereo, clouds, association methods,
+# tracking, growth and file formats over the core, with OpenCV, PCL, AprilTag, SQLite, yaml-cpp.
+file(GLOB_RECURSE POMONA_SOURCES CONFIGURE_DEPENDS pipeline/*.cpp)
+list(FILTER POMONA_SOURCES EXCLUDE REGEX "/pipeline/matcher/")
+list(REMOVE_ITEM POMONA_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/assoc/hungarian.cpp)
 # Translation units that need PCL are named *_pcl.cpp and built in their own target,
 # so PCL's heavy headers reach only them.
 list(FILTER POMONA_SOURCES EXCLUDE REGEX "_pcl\\.cpp$")
 file(GLOB_RECURSE POMONA_PCL_SOURCES CONFIGURE_DEPENDS pipeline/*_pcl.cpp)
 
 # Shared, so that consumers of the installed package need only its public dependencies.
-add_library(pomona SHARED ${POMONA_SOURCES} ${POMONA_SHADER_SOURCES})
+add_library(pomona SHARED ${POMONA_SOURCES})
 set_target_properties(pomona PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 add_library(Pomona::pomona ALIAS pomona)
-# OpenBLAS for the native backend's GEMMs (kernels/cpu/sgemm.cpp; Eigen when it is absent).
-find_path(POMONA_OPENBLAS_INCLUDE openblas_config.h PATH_SUFFIXES openblas-pthread openblas)
-find_library(POMONA_OPENBLAS_LIBRARY openblas)
-if(POMONA_OPENBLAS_INCLUDE AND POMONA_OPENBLAS_LIBRARY)
-  message(STATUS "native GEMMs: OpenBLAS (${POMONA_OPENBLAS_LIBRARY})")
-  target_include_directories(pomona PRIVATE ${POMONA_OPENBLAS_INCLUDE})
-  target_link_libraries(pomona PRIVATE ${POMONA_OPENBLAS_LIBRARY})
-  target_compile_definitions(pomona PRIVATE POMONA_HAVE_OPENBLAS)
-else()
-  message(STATUS "native GEMMs: Eigen (install libopenblas-dev for OpenBLAS)")
-endif()
 # Eigen's alignment must be one value in every translation unit and library that shares Eigen
 # objects or frees Eigen memory: Debian's PCL (and OpenCV) are built for baseline x86-64, where
 # it is 16 bytes; under -march=x86-64-v3 Eigen would use 32, and structs holding fixed-size
@@ -85,17 +105,11 @@ endif()
 # double frees). PUBLIC, so consumers of the installed headers agree too. (It caps the static
 # alignment only: heap blocks stay 32-byte aligned under AVX, 16 under SSE; see libpomona_pcl.)
 target_compile_definitions(pomona PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
-target_include_directories(pomona PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pomona>)
 target_link_libraries(pomona
-  PUBLIC Vulkan::Vulkan Eigen3::Eigen
+  PUBLIC pomona_core
   PUBLIC ${OpenCV_LIBS}
   PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${YAML_CPP_LIBRARIES} SQLite::SQLite3)
 target_include_directories(pomona PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(pomona PUBLIC POMONA_VERSION="${PROJECT_VERSION}")
-# Fallback model location for binaries run from the build tree (installed ones use share/).
-target_compile_definitions(pomona PRIVATE POMONA_SOURCE_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models")
 target_compile_options(pomona PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
 find_package(apriltag QUIET)
@@ -128,14 +142,19 @@ if(POMONA_PCL_SOURCES)
     target_compile_options(pomona_pcl PRIVATE ${POMONA_PCL_ARCH})
   endif()
   target_link_libraries(pomona PRIVATE pomona_pcl)
-  set(POMONA_LIBRARIES pomona pomona_pcl)
+  set(POMONA_LIBRARIES pomona_core pomona pomona_pcl)
 else()
-  set(POMONA_LIBRARIES pomona)
+  set(POMONA_LIBRARIES pomona_core pomona)
 endif()
 # libpomona exports its own API only, so that a program built for another instruction set
 # (or the PCL tests, built for PCL's) cannot interpose its Eigen inline functions.
 target_link_options(pomona PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/cmake/pomona.map")
 set_property(TARGET pomona APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmake/pomona.map)
+
+# What the core sees on a machine (devices, validation layer, native GEMMs), linking the core only.
+add_executable(pomona_core_info tools/core_info/main.cpp)
+set_target_properties(pomona_core_info PROPERTIES OUTPUT_NAME pomona-core-info)
+target_link_libraries(pomona_core_info PRIVATE pomona_core nlohmann_json::nlohmann_json)
 
 # --- the CLI ---
 file(GLOB POMONA_CLI_SOURCES CONFIGURE_DEPENDS tools/pomona/*.cpp)
@@ -157,7 +176,7 @@ if(POMONA_BUILD_BENCH)
 endif()
 
 # --- install + package config so other projects can find_package(Pomona) ---
-install(TARGETS ${POMONA_LIBRARIES} pomona_cli EXPORT PomonaTargets
+install(TARGETS ${POMONA_LIBRARIES} pomona_cli pomona_core_info EXPORT PomonaTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

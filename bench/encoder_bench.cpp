@@ -1,8 +1,9 @@
 // The shape encoder alone (voxelisation + sparse convolutions + mean) on real extracted fruitlet
 // clouds, with the shipped model's encoder, on both backends beside PyTorch CPU
 // (tools/train/model.py encode_shapes on tools/train/sparse.py) on the same clouds and the same
-// threads. Set POMONA_BENCH_CLOUDS to a dataset whose clouds are extracted (DATASET/clouds/*.ply,
-// e.g. `pomona synth` + `pomona extract-dataset`); skipped without it.
+// threads. The clouds are bench_clouds.h's: in pomona-bench, a dataset whose clouds are
+// extracted when POMONA_BENCH_CLOUDS names one (DATASET/clouds/*.ply, e.g. `pomona synth` +
+// `pomona extract-dataset`), else the shipped model's golden clouds (512, repeated).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -15,43 +16,17 @@
 #include <unistd.h>
 
 #include "bench/bench_util.h"
-#include "pipeline/assoc/cluster.h"
+#include "bench/bench_clouds.h"
 #include "pipeline/matcher/matcher.h"
 
 namespace pomona::bench {
 namespace {
 
-constexpr size_t kClouds = 512;
-
-const std::vector<Cloud>& BenchClouds() {
-  static std::vector<Cloud> clouds = [] {
-    std::vector<Cloud> out;
-    const char* d = std::getenv("POMONA_BENCH_CLOUDS");
-    if (!d) return out;
-    std::vector<std::string> files;
-    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(d) / "clouds"))
-      if (e.path().extension() == ".ply") files.push_back(e.path().string());
-    std::sort(files.begin(), files.end());
-    for (const auto& f : files) {
-      auto cc = LoadClusterCloud(f);
-      if (!cc.ok()) continue;
-      for (const auto& fr : cc->fruitlets) {
-        if (fr.points.size() < 8 || out.size() >= kClouds) continue;
-        Cloud c;
-        for (const auto& p : fr.points) c.push_back({p.x(), p.y(), p.z()});
-        out.push_back(std::move(c));
-      }
-    }
-    return out;
-  }();
-  return clouds;
-}
-
-std::string Model() { return std::string(POMONA_SOURCE_DIR) + "/models/pomona_assoc.safetensors"; }
+std::string Model() { return ShippedModel(); }
 
 void BM_encoder(benchmark::State& state, ContextFn make_ctx) {
   const auto& clouds = BenchClouds();
-  if (clouds.empty()) return state.SkipWithError("set POMONA_BENCH_CLOUDS to a dataset with extracted clouds");
+  if (clouds.empty()) return state.SkipWithError("no clouds: set POMONA_BENCH_CLOUDS to a dataset with extracted clouds, or POMONA_MODELS");
   auto ctx = make_ctx();
   auto m = Matcher::Load(ctx, Model());
   if (!m.ok()) return state.SkipWithError(m.error().c_str());
@@ -76,7 +51,7 @@ BENCHMARK_CAPTURE(BM_encoder, vulkan, &BenchContext)->Unit(benchmark::kMilliseco
 // queue on one thread, so this is how it uses every core. range(0): workers (0 = one per core).
 void BM_encoder_workers(benchmark::State& state) {
   const auto& clouds = BenchClouds();
-  if (clouds.empty()) return state.SkipWithError("set POMONA_BENCH_CLOUDS to a dataset with extracted clouds");
+  if (clouds.empty()) return state.SkipWithError("no clouds: set POMONA_BENCH_CLOUDS to a dataset with extracted clouds, or POMONA_MODELS");
   const size_t n = state.range(0) ? size_t(state.range(0)) : std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::unique_ptr<Matcher>> ms;
   std::vector<std::vector<Cloud>> parts(n);
@@ -106,7 +81,7 @@ BENCHMARK_CAPTURE(BM_encoder, native_fp32, &NativeFp32BenchContext)->Unit(benchm
 // PyTorch CPU on the same clouds (bench/encoder_torch_bench.py), the native backend's threads.
 void BM_encoder_torch(benchmark::State& state) {
   const auto& clouds = BenchClouds();
-  if (clouds.empty()) return state.SkipWithError("set POMONA_BENCH_CLOUDS to a dataset with extracted clouds");
+  if (clouds.empty()) return state.SkipWithError("no clouds: set POMONA_BENCH_CLOUDS to a dataset with extracted clouds, or POMONA_MODELS");
   const std::string f = "/tmp/pomona_encoder_bench_" + std::to_string(::getpid()) + ".bin";
   {
     std::ofstream o(f, std::ios::binary);
@@ -119,15 +94,17 @@ void BM_encoder_torch(benchmark::State& state) {
     }
   }
   double dps = 0;
+  const auto src = SourceDir();
   for (auto _ : state) {
-    const std::string cmd = "/usr/bin/python3 " + std::string(POMONA_SOURCE_DIR) + "/bench/encoder_torch_bench.py " +
+    if (!src) continue;
+    const std::string cmd = "/usr/bin/python3 " + *src + "/bench/encoder_torch_bench.py " +
                             Model() + " " + f + " " + std::to_string(NativeBenchThreads()) + " 3";
     FILE* p = popen(cmd.c_str(), "r");
     if (!p || std::fscanf(p, "descriptors_per_s %lf", &dps) != 1) dps = 0;
     if (p) pclose(p);
   }
   std::remove(f.c_str());
-  if (dps <= 0) return state.SkipWithError("PyTorch peer failed (python3-torch?)");
+  if (dps <= 0) return state.SkipWithError("PyTorch peer failed (python3-torch? the source tree: POMONA_SOURCE_DIR)");
   state.counters["descriptors/s"] = dps;
   state.counters["threads"] = NativeBenchThreads();
 }

@@ -1,7 +1,10 @@
 // GEMM at the matcher's shapes (M = pairs x 16 tokens, K x N = 256x256 and 256x512) on the
 // Vulkan device and the native CPU backend beside Eigen on the same data in the same run. Eigen
-// (OpenMP) runs on as many threads as the native backend.
+// runs on as many threads as the native backend: its rows split over the same thread pool, one
+// single-threaded Eigen GEMM per block (no OpenMP, so the bench links nothing beyond the core).
 #include <Eigen/Core>
+
+#include <algorithm>
 
 #include "bench/bench_util.h"
 #include "kernels/gemm.h"
@@ -57,17 +60,19 @@ void BM_gemm_eigen(benchmark::State& state) {
   Eigen::Map<const Mat> X(xv.data(), static_cast<Eigen::Index>(M), K), W(wv.data(), N, K);
   Eigen::Map<const Eigen::RowVectorXf> B(bv.data(), N);
   Mat Y(static_cast<Eigen::Index>(M), N);
-  // Compiled here with OpenMP; set to the native backend's thread count (every core unless
-  // $POMONA_THREADS says otherwise) so that peer and native run on the same threads.
-  const int eigen_threads = Eigen::nbThreads();
-  Eigen::setNbThreads(NativeBenchThreads());
+  // The native backend's pool (every core unless $POMONA_THREADS says otherwise), so that peer
+  // and native run on the same threads; blocks of at least 16 rows.
+  ThreadPool& pool = NativeBenchContext()->pool();
+  const uint64_t grain = std::max<uint64_t>(16, (M + pool.size() - 1) / pool.size());
   for (auto _ : state) {
-    Y.noalias() = X * W.transpose();
-    Y.rowwise() += B;
+    pool.ParallelFor(M, grain, [&](uint64_t lo, uint64_t hi) {
+      const auto rows = static_cast<Eigen::Index>(hi - lo), first = static_cast<Eigen::Index>(lo);
+      Y.middleRows(first, rows).noalias() = X.middleRows(first, rows) * W.transpose();
+      Y.middleRows(first, rows).rowwise() += B;
+    });
     benchmark::DoNotOptimize(Y.data());
   }
-  state.counters["threads"] = Eigen::nbThreads();
-  Eigen::setNbThreads(eigen_threads);
+  state.counters["threads"] = pool.size();
   state.counters["GFLOP/s_wall"] =
       benchmark::Counter(2.0 * M * N * K * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }

@@ -14,6 +14,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "bench/bench_clouds.h"
 #include "bench/bench_util.h"
 #include "pipeline/matcher/matcher.h"
 
@@ -21,20 +22,28 @@ namespace pomona::bench {
 
 namespace {
 
+// The model every row runs: a randomly initialised one written by tests/pipeline/matcher_golden.py
+// (the PyTorch peer loads the same file) where the source tree and python3-torch are here, else
+// the shipped fruitlet model (a pack: no PyTorch row). "" if neither.
 std::string ModelDir() {
   static std::string dir = [] {
+    const auto src = SourceDir();
+    if (!src) return std::string();
     const std::string d = (std::filesystem::temp_directory_path() / ("pomona_mbench_" + std::to_string(::getpid()))).string();
     std::filesystem::create_directories(d);
-    const std::string cmd = "/usr/bin/python3 " + std::string(POMONA_SOURCE_DIR) + "/tests/pipeline/matcher_golden.py " +
-                            d + " 1 7 > " + d + "/log.txt 2>&1";
+    const std::string cmd = "/usr/bin/python3 " + *src + "/tests/pipeline/matcher_golden.py " + d + " 1 7 > " + d +
+                            "/log.txt 2>&1";
     if (std::system(cmd.c_str()) != 0) {
-      std::fprintf(stderr, "matcher_bench: writing the random model failed (see %s/log.txt)\n", d.c_str());
-      std::exit(2);
+      std::fprintf(stderr, "matcher_bench: writing the random model failed (see %s/log.txt): the shipped model runs\n",
+                   d.c_str());
+      return std::string();
     }
     return d;
   }();
   return dir;
 }
+
+std::string MatcherModel() { return ModelDir().empty() ? ShippedModel() : ModelDir() + "/random.safetensors"; }
 
 int Threads() {
   if (const char* t = std::getenv("POMONA_BENCH_THREADS")) return std::atoi(t);
@@ -83,8 +92,9 @@ void WritePairs(const std::vector<ClusterPair>& v, const std::string& path) {
 
 double TorchPairsPerSecond(const std::vector<ClusterPair>& v, int reps) {
   const std::string d = ModelDir(), pf = d + "/pairs_" + std::to_string(v.size()) + ".bin";
+  if (d.empty()) return 0;
   WritePairs(v, pf);
-  const std::string cmd = "/usr/bin/python3 " + std::string(POMONA_SOURCE_DIR) + "/bench/matcher_torch_bench.py " + d +
+  const std::string cmd = "/usr/bin/python3 " + *SourceDir() + "/bench/matcher_torch_bench.py " + d +
                           "/random.safetensors " + pf + " " + std::to_string(Threads()) + " " + std::to_string(reps);
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return 0;
@@ -97,8 +107,9 @@ double TorchPairsPerSecond(const std::vector<ClusterPair>& v, int reps) {
 // Times the matcher on ctx over n synthetic pairs: pairs/s, the summed time of all labelled
 // kernels per batch, and each kernel's time (us_<label>) as counters.
 void RunMatcher(benchmark::State& state, const std::shared_ptr<Context>& ctx, const std::vector<ClusterPair>& pairs) {
-  auto m = Matcher::Load(ctx, ModelDir() + "/random.safetensors");
+  auto m = Matcher::Load(ctx, MatcherModel());
   if (!m.ok()) return state.SkipWithError(m.error().c_str());
+  state.SetLabel(ctx->caps().name + ", " + std::filesystem::path(MatcherModel()).filename().string());
   MatcherRunOptions o;
   o.timestamps = true;
   (*m)->Run(pairs, o).value();  // warm-up: buffers and ops sized once

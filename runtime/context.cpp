@@ -313,6 +313,8 @@ VKAPI_ATTR VkBool32 VKAPI_CALL Context::OnMessage(VkDebugUtilsMessageSeverityFla
   return VK_FALSE;
 }
 
+bool Context::ValidationLayerAvailable() { return LayerAvailable("VK_LAYER_KHRONOS_validation"); }
+
 Result<Context::Listing> Context::ListDevices(const ContextOptions& options) {
   Listing out;
   auto b = MakeInstance(false, nullptr);

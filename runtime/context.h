@@ -91,6 +91,8 @@ class Context {
     uint32_t selected = 0;
   };
   static Result<Listing> ListDevices(const ContextOptions& options = {});
+  // Whether the Vulkan loader finds the Khronos validation layer (POMONA_VALIDATION needs it).
+  static bool ValidationLayerAvailable();
 
   ~Context();
   Context(const Context&) = delete;

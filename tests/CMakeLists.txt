@@ -1,36 +1,57 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Every tests/**/*_test.cpp goes into one binary; ctest runs each test case on its own with
-# the Khronos validation layer on, and the shared fixture fails a test on any message.
+# Two binaries of GoogleTest cases; ctest runs each case on its own with the Khronos validation
+# layer on, and the shared fixture fails a test on any message:
+#  - pomona_core_tests: what links the lean core alone (tests/kernels, tests/runtime,
+#    tests/matcher): every op against its host reference on both backends, the runtime, the
+#    shipped fruitlet model's golden pairs. It travels in tools/gpu-check.sh's pack, so it finds
+#    the models and the source tree at run time and has no OpenCV or PCL in it.
+#  - pomona_tests: the pipeline and the CLI (tests/pipeline, tests/cli_test.cpp) and the
+#    references' comparisons with OpenCV (*_opencv_test.cpp).
+file(GLOB_RECURSE POMONA_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/*_test.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/matcher/*_test.cpp)
+list(FILTER POMONA_CORE_TEST_SOURCES EXCLUDE REGEX "_(pcl|opencv)_test\\.cpp$")
 file(GLOB_RECURSE POMONA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(FILTER POMONA_TEST_SOURCES EXCLUDE REGEX "_pcl_test\\.cpp$")
+list(REMOVE_ITEM POMONA_TEST_SOURCES ${POMONA_CORE_TEST_SOURCES})
 file(GLOB_RECURSE POMONA_PCL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_pcl_test.cpp)
 # The sanitizer build (.ci/run) runs only the tests tests/sanitize-tests.txt names: it compiles
 # only the files that define one of them.
-if(POMONA_SANITIZE)
-  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/sanitize-tests.txt POMONA_SANITIZE_PATTERN)
-  string(STRIP "${POMONA_SANITIZE_PATTERN}" POMONA_SANITIZE_PATTERN)
-  set(POMONA_SANITIZED_SOURCES)
-  foreach(src IN LISTS POMONA_TEST_SOURCES)
+function(pomona_sanitized_only var)
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/sanitize-tests.txt pattern)
+  string(STRIP "${pattern}" pattern)
+  set(kept)
+  foreach(src IN LISTS ${var})
     file(STRINGS ${src} cases REGEX "^(TEST|TEST_F)\\(")
     foreach(c IN LISTS cases)
       string(REGEX REPLACE "^TEST(_F)?\\(([A-Za-z0-9_]+), *([A-Za-z0-9_]+).*" "\\2.\\3" name "${c}")
-      if(name MATCHES "${POMONA_SANITIZE_PATTERN}")
-        list(APPEND POMONA_SANITIZED_SOURCES ${src})
+      if(name MATCHES "${pattern}")
+        list(APPEND kept ${src})
         break()
       endif()
     endforeach()
   endforeach()
-  set(POMONA_TEST_SOURCES ${POMONA_SANITIZED_SOURCES})
+  set(${var} ${kept} PARENT_SCOPE)
+endfunction()
+if(POMONA_SANITIZE)
+  pomona_sanitized_only(POMONA_TEST_SOURCES)
+  pomona_sanitized_only(POMONA_CORE_TEST_SOURCES)
 endif()
-add_executable(pomona_tests ${POMONA_TEST_SOURCES} harness.cpp)
+
+add_library(pomona_test_harness STATIC harness.cpp)
+target_link_libraries(pomona_test_harness PUBLIC pomona_core GTest::gtest)
+target_include_directories(pomona_test_harness PUBLIC ${CMAKE_SOURCE_DIR})
+
+add_executable(pomona_core_tests ${POMONA_CORE_TEST_SOURCES})
+target_link_libraries(pomona_core_tests PRIVATE pomona_test_harness GTest::gtest_main)
+
+add_executable(pomona_tests ${POMONA_TEST_SOURCES})
 # ximgproc: OpenCV's WLS disparity filter is the peer of the refinement (stereo_refine_test).
-target_link_libraries(pomona_tests PRIVATE pomona GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json
+target_link_libraries(pomona_tests PRIVATE pomona pomona_test_harness GTest::gtest_main nlohmann_json::nlohmann_json
   ${OpenCV_LIBS} opencv_ximgproc)
-target_include_directories(pomona_tests PRIVATE ${CMAKE_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(pomona_tests PRIVATE POMONA_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  POMONA_CLI="$<TARGET_FILE:pomona_cli>")
+target_include_directories(pomona_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(pomona_tests PRIVATE POMONA_CLI="$<TARGET_FILE:pomona_cli>")
 add_dependencies(pomona_tests pomona_cli)
 
 # Tests that compare against PCL are their own binary so PCL headers stay out of the rest.
@@ -40,13 +61,16 @@ if(POMONA_PCL_TEST_SOURCES)
   target_link_libraries(pomona_pcl_tests PRIVATE pomona GTest::gtest GTest::gtest_main ${PCL_LIBRARIES})
   target_include_directories(pomona_pcl_tests PRIVATE ${CMAKE_SOURCE_DIR} ${PCL_INCLUDE_DIRS})
   target_compile_options(pomona_pcl_tests PRIVATE ${POMONA_PCL_ARCH})  # PCL's instruction set
-  target_compile_definitions(pomona_pcl_tests PRIVATE ${PCL_DEFINITIONS} POMONA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  target_compile_definitions(pomona_pcl_tests PRIVATE ${PCL_DEFINITIONS})
   gtest_discover_tests(pomona_pcl_tests DISCOVERY_MODE PRE_TEST
     PROPERTIES ENVIRONMENT "POMONA_VALIDATION=1" TIMEOUT 600)
 endif()
 
-gtest_discover_tests(pomona_tests DISCOVERY_MODE PRE_TEST
-  PROPERTIES ENVIRONMENT "POMONA_VALIDATION=1" TIMEOUT 600)
+# POMONA_REQUIRE_PEERS: here the PyTorch peers must run (a pack leaves them out).
+foreach(t pomona_core_tests pomona_tests)
+  gtest_discover_tests(${t} DISCOVERY_MODE PRE_TEST
+    PROPERTIES ENVIRONMENT "POMONA_VALIDATION=1;POMONA_REQUIRE_PEERS=1" TIMEOUT 600)
+endforeach()
 
 # The installed package: find_package(Pomona) from another project, binaries run from /tmp.
 add_test(NAME Install.FindPackageConsumer
@@ -71,7 +95,8 @@ endif()
 # The GPU launch shapes (runtime/schedule.h) on whatever device runs the suite: the element-wise
 # kernels give the same results with 256-wide workgroups and fewer elements per invocation, the
 # sparse convolution with its GPU tile (4 rows x 2 channel groups, 128 per workgroup).
-add_test(NAME Schedule.GpuShapesGiveTheSameResults COMMAND pomona_tests
-  "--gtest_filter=DeviceTest.Add*:DeviceTest.Backproject*:DeviceTest.Bilateral*:DeviceTest.Discontinuity*:DeviceTest.LrCheck*:DeviceTest.RadiusOutlier*:DeviceTest.CoordHash*:DeviceTest.KernelMap*:DeviceTest.ExtractionNativeMatchesVulkan:Sizes/DiscontinuityTest.*:Cases/SparseConvTest.MatchesReference*")
-set_tests_properties(Schedule.GpuShapesGiveTheSameResults PROPERTIES
+add_test(NAME Schedule.GpuShapesGiveTheSameResults COMMAND pomona_core_tests
+  "--gtest_filter=DeviceTest.Add*:DeviceTest.Backproject*:DeviceTest.Bilateral*:DeviceTest.Discontinuity*:DeviceTest.LrCheck*:DeviceTest.RadiusOutlier*:DeviceTest.CoordHash*:DeviceTest.KernelMap*:Sizes/DiscontinuityTest.*:Cases/SparseConvTest.MatchesReference*")
+add_test(NAME Schedule.GpuShapesExtractAsNative COMMAND pomona_tests "--gtest_filter=DeviceTest.ExtractionNativeMatchesVulkan")
+set_tests_properties(Schedule.GpuShapesGiveTheSameResults Schedule.GpuShapesExtractAsNative PROPERTIES
   ENVIRONMENT "POMONA_VALIDATION=1;POMONA_SCHEDULE=gpu" TIMEOUT 600)

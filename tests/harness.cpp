@@ -188,9 +188,36 @@ std::optional<std::string> DataDir() {
     if (fs::is_directory(env)) return std::string(env);
     return std::nullopt;
   }
-  fs::path p = fs::path(POMONA_SOURCE_DIR) / ".." / "shared" / "data";
-  if (fs::is_directory(p)) return fs::weakly_canonical(p).string();
+  // ../shared/data beside the source tree: found from the test binary (BUILD/tests/x, the build
+  // folder inside or beside the source tree), nothing compiled in.
+  for (const auto& root : Ancestors(4)) {
+    const fs::path p = root / "shared" / "data";
+    if (fs::is_directory(p)) return fs::weakly_canonical(p).string();
+  }
   return std::nullopt;
+}
+
+std::vector<std::filesystem::path> Ancestors(int levels) {
+  std::vector<std::filesystem::path> out;
+  std::error_code ec;
+  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return out;
+  for (int i = 0; i < levels && p.has_parent_path() && p.parent_path() != p; ++i) out.push_back(p = p.parent_path());
+  return out;
+}
+
+std::optional<std::string> SourceDir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("POMONA_SOURCE_DIR"); env && *env) return std::string(env);
+  for (const auto& root : Ancestors(4))
+    if (fs::exists(root / "tools" / "train" / "model.py") && fs::exists(root / "tests" / "harness.h"))
+      return root.string();
+  return std::nullopt;
+}
+
+bool PeersRequired() {
+  const char* e = std::getenv("POMONA_REQUIRE_PEERS");
+  return e && *e && std::string(e) != "0";
 }
 
 }  // namespace pomona::test

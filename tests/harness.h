@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -75,12 +76,29 @@ double RelError(const std::vector<float>& out, const std::vector<float>& ref);
 
 // ../shared/data (or $POMONA_DATA) if present.
 std::optional<std::string> DataDir();
+// The folders above the test binary's, nearest first (at most `levels`).
+std::vector<std::filesystem::path> Ancestors(int levels);
+// The source tree (tools/train, the PyTorch peers' scripts): $POMONA_SOURCE_DIR, else the nearest
+// folder above the test binary that holds it; absent where the binaries travel alone (a pack).
+std::optional<std::string> SourceDir();
+// $POMONA_REQUIRE_PEERS (ctest sets it): a peer (PyTorch) that cannot run fails the test
+// instead of leaving its comparison out.
+bool PeersRequired();
 
 // Tests that drive the CLI: a shell command's exit status, and a whole file's bytes.
 int Sh(const std::string& cmd);
 std::string Slurp(const std::string& path);
 
 }  // namespace pomona::test
+
+// Skip a test the device (or CPU) cannot run, naming the capability it lacks: the only skips
+// tools/gpu-check.sh accepts from a packed test (GoogleTest's JSON report holds no skip message,
+// so the capability is also a property of the test, "lacks_capability").
+#define POMONA_SKIP_LACKING(what)                                           \
+  do {                                                                      \
+    ::testing::Test::RecordProperty("lacks_capability", std::string(what)); \
+    GTEST_SKIP() << "lacks capability: " << (what);                         \
+  } while (0)
 
 // Skip the test with a clear message when the real data folder is absent.
 #define POMONA_REQUIRE_DATA(var, sub)                                                  \

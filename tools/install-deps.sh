@@ -10,4 +10,5 @@ $SUDO apt-get install -y --no-install-recommends \
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools \
   libeigen3-dev nlohmann-json3-dev libyaml-cpp-dev libopencv-dev libapriltag-dev libpcl-dev \
   libgtest-dev libbenchmark-dev clang libclang-rt-14-dev \
-  python3 python3-numpy python3-torch libopenblas0-pthread libopenblas-dev libsqlite3-dev
+  python3 python3-numpy python3-torch libopenblas0-pthread libopenblas-dev libsqlite3-dev \
+  mmdebstrap

@@ -1,41 +1,63 @@
 #include "kernels/cpu/sgemm.h"
 
-#include <mutex>
+#include <dlfcn.h>
+
+#include <cstdlib>
+#include <cstring>
 #include <string>
 
-#ifdef POMONA_HAVE_OPENBLAS
-#include <cblas.h>
-#else
 #include <Eigen/Core>
-#endif
 
 namespace pomona {
 
-#ifdef POMONA_HAVE_OPENBLAS
 namespace {
-// The pool runs one GEMM per thread: OpenBLAS's own threads would only compete with it.
-void SingleThreaded() {
-  static std::once_flag once;
-  std::call_once(once, [] { openblas_set_num_threads(1); });
+
+// OpenBLAS's C interface, loaded at run time so that the core links no BLAS: where Debian's
+// libopenblas0 is installed its kernels (picked for the CPU at load: AVX-512 on Zen 4 / Sapphire
+// Rapids) run the GEMMs, elsewhere (a bare GPU machine, POMONA_GEMM=eigen) Eigen's do.
+// The enum values are cblas.h's (CblasRowMajor 101, CblasNoTrans 111, CblasTrans 112).
+using SgemmFn = void (*)(int order, int trans_a, int trans_b, int m, int n, int k, float alpha, const float* a,
+                         int lda, const float* b, int ldb, float beta, float* c, int ldc);
+using SetThreadsFn = void (*)(int);
+using CoreNameFn = char* (*)();
+
+struct OpenBlas {
+  SgemmFn sgemm = nullptr;
+  std::string name = "Eigen";
+};
+
+const OpenBlas& Blas() {
+  static const OpenBlas blas = [] {
+    OpenBlas b;
+    const char* want = std::getenv("POMONA_GEMM");
+    if (want && std::strcmp(want, "eigen") == 0) return b;
+    void* lib = nullptr;
+    for (const char* so : {"libopenblas.so.0", "libopenblasp.so.0", "libopenblas.so"})
+      if ((lib = dlopen(so, RTLD_NOW | RTLD_LOCAL))) break;
+    if (!lib) return b;
+    auto sgemm = reinterpret_cast<SgemmFn>(dlsym(lib, "cblas_sgemm"));
+    auto threads = reinterpret_cast<SetThreadsFn>(dlsym(lib, "openblas_set_num_threads"));
+    auto core = reinterpret_cast<CoreNameFn>(dlsym(lib, "openblas_get_corename"));
+    if (!sgemm) return b;
+    // The pool runs one GEMM per thread: OpenBLAS's own threads would only compete with it.
+    if (threads) threads(1);
+    b.sgemm = sgemm;
+    b.name = std::string("OpenBLAS (") + (core ? core() : "?") + ")";
+    return b;
+  }();
+  return blas;
 }
+
 }  // namespace
 
 void Sgemm(bool trans_b, int64_t m, int64_t n, int64_t k, const float* A, int64_t lda, const float* B, int64_t ldb,
            float beta, float* C, int64_t ldc) {
   if (m <= 0 || n <= 0) return;
-  SingleThreaded();
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, trans_b ? CblasTrans : CblasNoTrans, int(m), int(n), int(k), 1.f, A,
-              int(lda), B, int(ldb), beta, C, int(ldc));
-}
-
-const char* SgemmBackend() {
-  static const std::string name = std::string("OpenBLAS (") + openblas_get_corename() + ")";
-  return name.c_str();
-}
-#else
-void Sgemm(bool trans_b, int64_t m, int64_t n, int64_t k, const float* A, int64_t lda, const float* B, int64_t ldb,
-           float beta, float* C, int64_t ldc) {
-  if (m <= 0 || n <= 0) return;
+  if (const auto& blas = Blas(); blas.sgemm) {
+    blas.sgemm(101, 111, trans_b ? 112 : 111, int(m), int(n), int(k), 1.f, A, int(lda), B, int(ldb), beta, C,
+               int(ldc));
+    return;
+  }
   using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   using Stride = Eigen::OuterStride<>;
   Eigen::Map<const Mat, 0, Stride> a(A, m, k, Stride(lda));
@@ -51,7 +73,6 @@ void Sgemm(bool trans_b, int64_t m, int64_t n, int64_t k, const float* A, int64_
   }
 }
 
-const char* SgemmBackend() { return "Eigen"; }
-#endif
+const char* SgemmBackend() { return Blas().name.c_str(); }
 
 }  // namespace pomona

@@ -1,7 +1,8 @@
 // One thread's fp32 GEMM for the native CPU backend (callers split rows over the pool):
 // C[m, n] = A[m, k] * B + beta * C, all row-major, B either [k, n] or (trans_b) [n, k].
-// OpenBLAS where the build found it (its kernels are picked at run time for the CPU: AVX-512 on
-// this machine, ~5x Eigen's AVX2 code at the encoder's and transformer's shapes), else Eigen.
+// OpenBLAS where libopenblas.so.0 is installed, loaded at run time (its kernels are picked for
+// the CPU: AVX-512 on this machine, ~5x Eigen's AVX2 code at the encoder's and transformer's
+// shapes), else Eigen; POMONA_GEMM=eigen asks for Eigen.
 #pragma once
 #include <cstdint>
 

@@ -1,7 +1,5 @@
 #include "pipeline/matcher/model_path.h"
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <filesystem>
 
@@ -9,24 +7,38 @@ namespace pomona {
 
 namespace fs = std::filesystem;
 
+std::vector<std::string> ModelSearchDirs() {
+  std::vector<std::string> dirs;
+  if (const char* env = std::getenv("POMONA_MODELS"); env && *env) dirs.push_back(env);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path bin = exe.parent_path();
+    dirs.push_back((bin / "share" / "pomona" / "models").string());
+    dirs.push_back((bin.parent_path() / "share" / "pomona" / "models").string());
+  }
+  return dirs;
+}
+
+Result<std::string> FindModelFile(const std::string& file) {
+  const auto dirs = ModelSearchDirs();
+  std::string where;
+  for (const auto& d : dirs) {
+    const fs::path p = fs::path(d) / file;
+    if (fs::exists(p)) return p.string();
+    where += (where.empty() ? "" : ", ") + d;
+  }
+  return Fail("no model file '" + file + "' found (looked in " + (where.empty() ? std::string("no folder") : where) +
+              "); pass --model or set POMONA_MODEL (a file) or POMONA_MODELS (a folder)");
+}
+
 Result<std::string> ResolveModelPath(const std::string& model, const std::string& ablation, bool scans) {
   if (!model.empty()) return model;
   if (const char* env = std::getenv("POMONA_MODEL"); env && *env && ablation.empty()) return std::string(env);
   const std::string file = !ablation.empty() ? "pomona_assoc_" + ablation + ".safetensors"
                            : scans          ? std::string("pomona_plants.safetensors")
                                             : std::string("pomona_assoc.safetensors");
-  std::vector<fs::path> tried;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) tried.push_back(exe.parent_path().parent_path() / "share" / "pomona" / "models" / file);
-#ifdef POMONA_SOURCE_MODELS
-  tried.push_back(fs::path(POMONA_SOURCE_MODELS) / file);
-#endif
-  for (const auto& p : tried)
-    if (fs::exists(p)) return p.string();
-  std::string where;
-  for (const auto& p : tried) where += (where.empty() ? "" : ", ") + p.string();
-  return Fail("no association model '" + file + "' found (looked in " + where + "); pass --model or set POMONA_MODEL");
+  return FindModelFile(file);
 }
 
 }  // namespace pomona

@@ -1,22 +1,23 @@
-// Where the shipped association model is found: an explicit --model, else $POMONA_MODEL,
-// else the installed share/pomona/models beside the binary, else the models/ folder of the
-// source tree the binary was built from. Ablation models are named
-// pomona_assoc_<ablation>.safetensors beside the main one; scans (laser-scanned plants, not
-// fruitlet stereo) default to the plant model pomona_plants.safetensors.
+// Where the shipped models are found, at run time: $POMONA_MODELS (a folder), else
+// share/pomona/models beside the running binary's folder (an installed prefix's bin/, the build
+// tree, whose share/pomona/models links to the source tree's models/, or a gpu-check pack) or
+// one level above it (bin/../share, build/tests/../share). Nothing is compiled in.
+// The association model is an explicit --model, else $POMONA_MODEL, else pomona_assoc.safetensors
+// there. Ablation models are named pomona_assoc_<ablation>.safetensors beside the main one;
+// scans (laser-scanned plants, not fruitlet stereo) default to the plant model
+// pomona_plants.safetensors.
 #pragma once
-#include <memory>
 #include <string>
+#include <vector>
 
-#include "pipeline/assoc/associator.h"
-#include "runtime/context.h"
 #include "runtime/result.h"
 
 namespace pomona {
 
+// The folders searched for model files, in order (existing or not).
+std::vector<std::string> ModelSearchDirs();
+// The first `file` in ModelSearchDirs(), or a one-line error naming every folder tried.
+Result<std::string> FindModelFile(const std::string& file);
 Result<std::string> ResolveModelPath(const std::string& model, const std::string& ablation, bool scans = false);
-// ctx: the caller's device context (null: one is made).
-Result<std::unique_ptr<Associator>> MakeTransformerAssociator(const std::string& model, const std::string& ablation,
-                                                              std::shared_ptr<Context> ctx = nullptr,
-                                                              bool scans = false);
 
 }  // namespace pomona

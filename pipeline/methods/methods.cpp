@@ -1,7 +1,7 @@
 #include "pipeline/methods/methods.h"
 
 #include "pipeline/baselines/baselines.h"
-#include "pipeline/matcher/model_path.h"
+#include "pipeline/methods/transformer_associator.h"
 
 namespace pomona {
 

@@ -1,7 +1,5 @@
 #include "kernels/bilateral.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include "tests/harness.h"
 #include "tests/kernels/stereo_test_util.h"
 
@@ -35,29 +33,26 @@ double MaxDiff(const std::vector<float>& a, const std::vector<float>& b, const s
 
 class BilateralTest : public DeviceTest, public ::testing::WithParamInterface<std::pair<int, int>> {};
 
-// Valid-only images: the shader is cv::bilateralFilter(CV_32F, 15, 1, 10) itself.
-TEST_P(BilateralTest, MatchesOpenCvOnValidImages) {
+// Valid-only images: the device is the host reference (which is cv::bilateralFilter(CV_32F, 15,
+// 1, 10): bilateral_opencv_test.cpp).
+TEST_P(BilateralTest, MatchesReferenceOnValidImages) {
   ForEachBackend([&] {
     const auto [w, h] = GetParam();
     const uint64_t seed = FreshSeed();
     auto img = SyntheticDisparity(w, h, seed);
-    cv::Mat1f src(h, w, img.data()), ref;
-    cv::bilateralFilter(src, ref, 15, 1.0, 10.0);
     auto out = RunGpu(ctx, img, w, h, 1);
-    std::vector<float> refv(ref.begin(), ref.end());
-    EXPECT_TRUE(WithinRel(out, refv, 1e-6)) << "seed " << seed;
-    EXPECT_LT(MaxDiff(out, refv, std::vector<bool>(out.size(), true)), 2e-4) << "seed " << seed;
     std::vector<float> cpu(img.size());
     Bilateral::Reference(img.data(), cpu.data(), w, h);
     EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
+    EXPECT_LT(MaxDiff(out, cpu, std::vector<bool>(out.size(), true)), 2e-4) << "seed " << seed;
   });
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, BilateralTest,
                          ::testing::Values(std::pair{8, 8}, std::pair{97, 61}, std::pair{160, 121}));
 
-// Invalid pixels (0, < 0, NaN, inf): never contribute, stay 0. At valid pixels this is what
-// OpenCV computes when the invalid pixels are NaN.
+// Invalid pixels (0, < 0, NaN, inf): never contribute, stay 0 (the reference's rule, which at
+// valid pixels is OpenCV's with the invalid pixels NaN: bilateral_opencv_test.cpp).
 TEST_F(DeviceTest, BilateralInvalidPixelRule) {
   ForEachBackend([&] {
     const int w = 123, h = 77;
@@ -67,18 +62,8 @@ TEST_F(DeviceTest, BilateralInvalidPixelRule) {
     std::vector<float> cpu(img.size());
     Bilateral::Reference(img.data(), cpu.data(), w, h);
     EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
-    cv::Mat1f nan_img(h, w);
-    std::vector<bool> valid(img.size());
-    for (size_t i = 0; i < img.size(); ++i) {
-      valid[i] = ValidDisparity(img[i]);
-      nan_img(int(i / w), int(i % w)) = valid[i] ? img[i] : std::numeric_limits<float>::quiet_NaN();
-    }
-    cv::Mat1f ref;
-    cv::bilateralFilter(nan_img, ref, 15, 1.0, 10.0);
-    std::vector<float> refv(ref.begin(), ref.end());
-    EXPECT_LT(MaxDiff(out, refv, valid), 2e-4) << "seed " << seed;
     for (size_t i = 0; i < img.size(); ++i)
-      if (!valid[i]) ASSERT_EQ(out[i], 0.f) << "invalid pixel " << i << " was filled";
+      if (!ValidDisparity(img[i])) ASSERT_EQ(out[i], 0.f) << "invalid pixel " << i << " was filled";
   });
 }
 

@@ -32,7 +32,7 @@ TEST_F(DeviceTest, ConvTransposeMatchesReferenceAndTorch) {
     EXPECT_EQ(gc, rc);
     EXPECT_TRUE(WithinRel(of, rf, 1e-5)) << "seed " << seed;
 
-    if (!TorchAvailable()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/sparse.py";
+    if (!TorchAvailable()) return RecordProperty("torch_peer", "absent");
     const std::string dir = RunTorch("convtr",
                                      {{"coords", {in.data(), in.size() * 16}},
                                       {"feats", {x.data(), x.size() * 4}},

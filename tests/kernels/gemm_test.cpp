@@ -95,9 +95,10 @@ TEST_F(DeviceTest, GemmBeyondMaxStorageBufferRange) {
   // X of 140000 x 256 floats is 143 MB, over lavapipe's 128 MiB binding limit.
   const uint64_t M = 140000;
   const uint32_t K = 256;
-  if (M * K * 4 <= ctx->storage_range()) GTEST_SKIP() << "device binds " << ctx->storage_range() << " bytes";
+  // A device that binds more (desktop GPUs: 4 GiB) is given lavapipe's limit through the test hook.
+  const auto c = M * K * 4 <= ctx->storage_range() ? SmallRangeContext(128ull << 20) : ctx;
   uint32_t dispatches = 0;
-  EXPECT_TRUE(ErrorWithin(RunGemm(ctx, {M, 8, K, Activation::kNone, true, -1}, FreshSeed(), &dispatches), 1e-5));
+  EXPECT_TRUE(ErrorWithin(RunGemm(c, {M, 8, K, Activation::kNone, true, -1}, FreshSeed(), &dispatches), 1e-5));
   EXPECT_GE(dispatches, 2u);
 }
 

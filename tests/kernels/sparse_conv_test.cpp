@@ -93,7 +93,7 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
     EXPECT_TRUE(WithinRel(of, r.Reference(c, x, W), 1e-5)) << "seed " << seed;  // on the same coordinates
 
     // PyTorch (tools/train/sparse.py) on the same inputs: same output coordinate set, same rows.
-    if (!TorchAvailable()) GTEST_SKIP() << "no /usr/bin/python3 torch or tools/train/sparse.py";
+    if (!TorchAvailable()) return RecordProperty("torch_peer", "absent");
     const std::string dir = RunTorch("conv",
                                      {{"coords", {in.data(), in.size() * 16}},
                                       {"feats", {x.data(), x.size() * 4}},
@@ -151,7 +151,7 @@ TEST_P(SparseConvTest, StorageReadsMatchReference) {
 // 5e-3 of the fp32 reference (~2e-3 seen).
 TEST_P(SparseConvTest, Bf16TilesMatchReferenceOnRoundedInputs) {
   const auto bf16 = NativeBf16Context();
-  if (!bf16) GTEST_SKIP() << "this CPU has no AMX-BF16 tiles";
+  if (!bf16) POMONA_SKIP_LACKING("AMX-BF16 tiles (this CPU)");
   const ConvCase c = GetParam();
   ConvRun r;
   RunCase(bf16, c, r);

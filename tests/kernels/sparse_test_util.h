@@ -48,14 +48,17 @@ inline std::unique_ptr<Buffer> Counts(const std::shared_ptr<Context>& ctx, std::
   return UploadVec(ctx, c);
 }
 
-// /usr/bin/python3 with PyTorch and the project's tools/train/sparse.py, if both exist.
+// /usr/bin/python3 with PyTorch and the project's tools/train/sparse.py, if both exist. Where
+// they do not (a gpu-check pack) a test leaves the PyTorch comparison out after its reference
+// check, unless $POMONA_REQUIRE_PEERS (ctest) makes that a failure.
 inline bool TorchAvailable() {
   static int ok = -1;
   if (ok < 0) {
-    const std::string src = POMONA_SOURCE_DIR;
-    ok = std::filesystem::exists(src + "/tools/train/sparse.py") &&
+    const auto src = SourceDir();
+    ok = src && std::filesystem::exists(*src + "/tools/train/sparse.py") &&
          std::system("/usr/bin/python3 -c 'import torch' > /dev/null 2>&1") == 0;
   }
+  if (!ok && PeersRequired()) ADD_FAILURE() << "POMONA_REQUIRE_PEERS: no /usr/bin/python3 torch or tools/train/sparse.py";
   return ok == 1;
 }
 
@@ -71,7 +74,7 @@ inline std::string RunTorch(const std::string& op, const std::map<std::string, s
     std::ofstream f(dir + "/" + name, std::ios::binary);
     f.write(static_cast<const char*>(a.first), a.second);
   }
-  const std::string src = POMONA_SOURCE_DIR;
+  const std::string src = SourceDir().value_or(".");
   const std::string cmd = "/usr/bin/python3 " + src + "/tests/kernels/sparse_torch_ref.py " + op + " " + dir + " " +
                           args + " > " + dir + "/log.txt 2>&1";
   if (std::system(cmd.c_str()) != 0) {

@@ -4,6 +4,8 @@
 // on stderr that names the spoiled file, and leave no output behind. Odd but legal input (no
 // masks, NaN and Inf disparity pixels) must work.
 #include <gtest/gtest.h>
+
+#include "pipeline/matcher/model_path.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -200,7 +202,7 @@ TEST_F(CliBadInput, EveryCommandRefusesBadInputInOneLineAndLeavesNothing) {
        "growth {C} {C2} --csv {O}", "out.csv"},
       {"model_garbage", "/model.safetensors", garbage, "eval {D} --split all --model {D}/model.safetensors", ""},
       {"model_truncated", "/model.safetensors",
-       [](const std::string&) { return Read(fs::path(POMONA_SOURCE_DIR) / "models/pomona_assoc.safetensors").substr(0, 4000); },
+       [](const std::string&) { return Read(FindModelFile("pomona_assoc.safetensors").value()).substr(0, 4000); },
        "associate {C} {C2} --out {O} --model {D}/model.safetensors", "out.json"},
       {"synth_params_wrong_type", "/params.json", [](const std::string&) { return std::string("{\"clusters\": \"many\"}"); },
        "synth --out {O} --params {D}/params.json", "synth_out"},

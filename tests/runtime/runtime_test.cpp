@@ -24,7 +24,12 @@ TEST(Context, ListsDevicesAndSelectsOne) {
 }
 
 TEST(Context, PrefersGpusThenNativeCpuThenLavapipe) {
+  // The default pick, whatever $POMONA_DEVICE forces for the rest of the suite.
+  const char* forced = std::getenv("POMONA_DEVICE");
+  const std::string saved = forced ? forced : "";
+  ::unsetenv("POMONA_DEVICE");
   auto l = Context::ListDevices().value();
+  if (forced) ::setenv("POMONA_DEVICE", saved.c_str(), 1);
   auto rank = [](DeviceType t) {
     switch (t) {
       case DeviceType::kDiscrete: return 5;
@@ -35,7 +40,6 @@ TEST(Context, PrefersGpusThenNativeCpuThenLavapipe) {
       default: return 0;
     }
   };
-  if (std::getenv("POMONA_DEVICE")) GTEST_SKIP() << "POMONA_DEVICE forces a device";
   for (const auto& c : l.devices) EXPECT_LE(rank(c.type), rank(l.devices[l.selected].type));
 }
 
@@ -201,7 +205,7 @@ TEST_F(DeviceTest, TexelBindingsAreChecked) {
 }
 
 TEST_F(DeviceTest, TimestampsGiveEachLabelledDispatch) {
-  if (!ctx->caps().timestamps) GTEST_SKIP() << "device has no timestamps";
+  if (!ctx->caps().timestamps) POMONA_SKIP_LACKING("timestamps");
   auto op = Add::Create(ctx).value();
   const uint64_t n = 1 << 16;
   auto a = Upload(ctx, Random(n, FreshSeed())), out = PoisonedBuffer(ctx, n);

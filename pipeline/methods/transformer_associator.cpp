@@ -7,6 +7,7 @@
 
 #include "pipeline/matcher/matcher.h"
 #include "pipeline/matcher/model_path.h"
+#include "pipeline/methods/transformer_associator.h"
 
 namespace pomona {
 namespace {

@@ -1,0 +1,133 @@
+// The matcher's golden files (models/*.golden.safetensors, written by tools/train/export.py and
+// tests/pipeline/matcher_golden.py): reading them and checking a Matcher against them.
+#pragma once
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "pipeline/matcher/matcher.h"
+#include "pipeline/matcher/model_path.h"
+#include "runtime/weights.h"
+#include "tests/harness.h"
+
+namespace pomona::test {
+
+struct Golden {
+  std::vector<ClusterPair> pairs;
+  std::vector<Cloud> clouds;
+  std::vector<float> desc, log_assign, m0, m1;
+  uint32_t G = 0, T = 0;
+};
+
+inline Golden ReadGolden(const std::string& path) {
+  auto w = Weights::Open(path).value();
+  Golden g;
+  auto pts = w->Get("points").value();
+  auto pshape = w->Info("points").value()->shape;
+  auto pc = w->Get("point_counts").value();
+  auto idx = w->Get("token_index").value();
+  auto cnt = w->Get("counts").value();
+  g.G = uint32_t(cnt.size() / 2);
+  g.T = uint32_t(w->Info("matches0").value()->shape[1]);
+  g.pairs.resize(g.G);
+  // points: packed [sum of point_counts, 3] (tools/train/export.py now) or zero-padded [F, Pmax, 3].
+  const size_t F = pc.size();
+  const bool padded = pshape.size() == 3;
+  size_t row = 0;
+  for (size_t f = 0; f < F; ++f) {
+    Cloud c(static_cast<size_t>(pc[f]));
+    if (padded) row = f * size_t(pshape[1]);
+    for (size_t i = 0; i < c.size(); ++i, ++row)
+      for (int a = 0; a < 3; ++a) c[i][a] = pts[row * 3 + a];
+    const int gi = int(idx[f * 3]), side = int(idx[f * 3 + 1]), t = int(idx[f * 3 + 2]);
+    auto& v = side ? g.pairs[gi].b : g.pairs[gi].a;
+    if (v.size() <= size_t(t)) v.resize(t + 1);
+    v[t] = c;
+    g.clouds.push_back(c);
+  }
+  g.desc = w->Get("shape_descriptors").value();
+  g.log_assign = w->Get("log_assignment").value();
+  g.m0 = w->Get("matches0").value();
+  g.m1 = w->Get("matches1").value();
+  return g;
+}
+
+// `tol`: 1e-4 for fp32; the bf16 tiles are held to the 1e-3 the speed issue sets, matches identical.
+// The golden pairs also run `copies` times in one batch (at least twice), so that a batch of
+// many pairs (many rows per encoder and transformer dispatch) is checked too.
+inline void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, const std::string& golden,
+                 double tol = 1e-4, int copies = 2) {
+  auto m = Matcher::Load(ctx, model);
+  ASSERT_TRUE(m.ok()) << m.error();
+  Golden g = ReadGolden(golden);
+  auto desc = (*m)->ShapeDescriptors(g.clouds);
+  ASSERT_TRUE(desc.ok()) << desc.error();
+  const double de = RelError(*desc, g.desc);
+  ::testing::Test::RecordProperty("shape_descriptor_rel_error", std::to_string(de));
+  EXPECT_TRUE(ErrorWithin(de, tol)) << "shape descriptors";
+  MatcherRunOptions o;
+  o.log_assign = true;
+  auto r = (*m)->Run(g.pairs, o);
+  ASSERT_TRUE(r.ok()) << r.error();
+  std::vector<float> la;
+  for (const auto& p : *r) la.insert(la.end(), p.log_assign.begin(), p.log_assign.end());
+  const double le = RelError(la, g.log_assign);
+  ::testing::Test::RecordProperty("log_assignment_rel_error", std::to_string(le));
+  std::printf("parity %s: shape descriptors rel err %.3g, log assignment rel err %.3g\n", model.c_str(), de, le);
+  EXPECT_TRUE(ErrorWithin(le, tol)) << "log assignment";
+  int matches = 0;
+  for (uint32_t p = 0; p < g.G; ++p) {
+    for (size_t i = 0; i < (*r)[p].m0.size(); ++i) {
+      EXPECT_EQ((*r)[p].m0[i], int(g.m0[p * g.T + i])) << "pair " << p << " A " << i;
+      matches += (*r)[p].m0[i] >= 0;
+    }
+    for (size_t j = 0; j < (*r)[p].m1.size(); ++j) EXPECT_EQ((*r)[p].m1[j], int(g.m1[p * g.T + j])) << "pair " << p;
+  }
+  ::testing::Test::RecordProperty("matches", matches);
+
+  // Every cloud `copies` times in one batch (as a capture recurs in all its pairs), every other
+  // copy reversed: each distinct cloud is encoded once and copied to its rows, and no copy's
+  // result may change.
+  std::vector<ClusterPair> many;
+  for (int c = 0; c < std::max(2, copies); ++c)
+    if (c % 2) many.insert(many.end(), g.pairs.rbegin(), g.pairs.rend());
+    else many.insert(many.end(), g.pairs.begin(), g.pairs.end());
+  auto r2 = (*m)->Run(many, o);
+  ASSERT_TRUE(r2.ok()) << r2.error();
+  for (int c = 0; c < std::max(2, copies); ++c) {
+    std::vector<float> copy;
+    for (uint32_t p = 0; p < g.G; ++p) {
+      const auto& q = (*r2)[c * g.G + (c % 2 ? g.G - 1 - p : p)];
+      copy.insert(copy.end(), q.log_assign.begin(), q.log_assign.end());
+      EXPECT_EQ(q.m0, (*r)[p].m0) << "copy " << c << " pair " << p;
+    }
+    EXPECT_TRUE(WithinRel(copy, g.log_assign, tol)) << "repeated clouds, copy " << c;
+  }
+}
+
+// The folder the shipped models are found in at run time (model_path.h), or "" where none is.
+inline std::string ShippedModelsDir() {
+  auto p = FindModelFile("pomona_assoc.safetensors");
+  return p.ok() ? std::filesystem::path(*p).parent_path().string() : std::string();
+}
+
+// `check(model, golden)` for every shipped model with a golden file.
+inline void CheckShippedGoldens(const std::function<void(const std::string&, const std::string&)>& check) {
+  const std::string models = ShippedModelsDir();
+  int n = 0;
+  if (!models.empty() && std::filesystem::exists(models))
+    for (const auto& e : std::filesystem::directory_iterator(models)) {
+      const std::string p = e.path().string();
+      const std::string suffix = ".golden.safetensors";
+      if (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0) {
+        const std::string model = p.substr(0, p.size() - suffix.size()) + ".safetensors";
+        if (!std::filesystem::exists(model)) continue;
+        check(model, p);
+        ++n;
+      }
+    }
+  ASSERT_GT(n, 0) << "no *.golden.safetensors beside the shipped models in " << models;
+}
+
+}  // namespace pomona::test

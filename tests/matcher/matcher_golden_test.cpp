@@ -1,0 +1,169 @@
+// The matcher against the shipped fruitlet model's golden pairs (PyTorch's outputs, exported with
+// the model) on every backend, the model card's parsing and where models are found. Part of the
+// lean core's tests: it travels in tools/gpu-check.sh's pack with the fruitlet model.
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <unistd.h>
+
+#include "pipeline/matcher/host_assignment.h"
+#include "pipeline/matcher/matcher.h"
+#include "pipeline/matcher/model_path.h"
+#include "runtime/weights.h"
+#include "tests/harness.h"
+#include "tests/matcher/golden.h"
+
+namespace pomona::test {
+
+TEST_F(DeviceTest, MatcherMatchesShippedGolden) {
+  ForEachBackend([&] {
+    CheckShippedGoldens([&](const std::string& model, const std::string& golden) { CheckParity(ctx, model, golden); });
+  });
+}
+
+// The native backend's bf16 sparse convolutions (AMX CPUs) keep every shipped model's golden
+// pairs within 1e-3 and their matches identical.
+TEST_F(DeviceTest, MatcherMatchesShippedGoldenInBf16) {
+  const auto bf16 = NativeBf16Context();
+  if (!bf16) POMONA_SKIP_LACKING("AMX-BF16 tiles (this CPU)");
+  CheckShippedGoldens(
+      [&](const std::string& model, const std::string& golden) { CheckParity(bf16, model, golden, 1e-3, 32); });
+}
+
+// Every model file in models/ (the shared shape encoder file aside) loads and checks out
+// against its config, ablations included (they have no golden file).
+TEST_F(DeviceTest, MatcherLoadsEveryShippedModel) {
+  const std::string models = ShippedModelsDir();
+  ASSERT_FALSE(models.empty()) << FindModelFile("pomona_assoc.safetensors").error();
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(models)) {
+    const std::string p = e.path().string();
+    if (e.path().extension() != ".safetensors" || p.find(".golden.") != std::string::npos) continue;
+    auto w = Weights::Open(p);
+    ASSERT_TRUE(w.ok()) << w.error();
+    if (!(*w)->metadata().count("model_card")) continue;  // the shared encoder file
+    auto m = Matcher::Load(ctx, p);
+    ASSERT_TRUE(m.ok()) << m.error();
+    ++n;
+  }
+  EXPECT_GT(n, 0);
+}
+
+// A model that takes its encoder from the shared file, copied alone, fails naming both files.
+TEST_F(DeviceTest, MatcherNamesMissingSharedEncoder) {
+  const auto found = FindModelFile("pomona_assoc.safetensors");
+  ASSERT_TRUE(found.ok()) << found.error();
+  const std::string src = *found;
+  auto w = Weights::Open(src);
+  ASSERT_TRUE(w.ok()) << w.error();
+  if ((*w)->shape_encoder_path().empty()) GTEST_SKIP() << "the shipped model holds its own encoder";
+  const auto dir = std::filesystem::temp_directory_path() / ("pomona_lone_model_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string lone = (dir / "pomona_assoc.safetensors").string();
+  std::filesystem::copy_file(src, lone, std::filesystem::copy_options::overwrite_existing);
+  auto m = Matcher::Load(ctx, lone);
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.error().find(lone), std::string::npos) << m.error();
+  EXPECT_NE(m.error().find((dir / std::filesystem::path((*w)->shape_encoder_path()).filename()).string()),
+            std::string::npos) << m.error();
+  EXPECT_EQ(m.error().find('\n'), std::string::npos) << m.error();
+  std::filesystem::remove_all(dir);
+}
+
+// Scans default to the plant model, stereo captures to the fruitlet one; an ablation names its
+// own. The files are looked for in $POMONA_MODELS first (a scratch folder here).
+TEST(ModelPath, ScansDefaultToThePlantModel) {
+  const auto saved = [](const char* k) { const char* v = std::getenv(k); return v ? std::optional<std::string>(v) : std::nullopt; };
+  const auto model = saved("POMONA_MODEL"), models = saved("POMONA_MODELS");
+  ::unsetenv("POMONA_MODEL");
+  const auto dir = std::filesystem::temp_directory_path() / ("pomona_model_path_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  for (const char* f : {"pomona_assoc.safetensors", "pomona_plants.safetensors", "pomona_assoc_no-pos.safetensors"})
+    std::ofstream(dir / f) << "x";
+  ::setenv("POMONA_MODELS", dir.c_str(), 1);
+  const auto name = [](bool scans, const std::string& ablation) {
+    auto r = ResolveModelPath("", ablation, scans);
+    return r.ok() ? std::filesystem::path(*r).filename().string() : r.error();
+  };
+  EXPECT_EQ(name(true, ""), "pomona_plants.safetensors");
+  EXPECT_EQ(name(false, ""), "pomona_assoc.safetensors");
+  EXPECT_EQ(name(true, "no-pos"), "pomona_assoc_no-pos.safetensors");
+  EXPECT_EQ(*ResolveModelPath("given.safetensors", "", true), "given.safetensors");
+  // A missing one is one line naming every folder looked in, POMONA_MODELS first.
+  auto missing = ResolveModelPath("", "no-such", false);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().find(dir.string()), std::string::npos) << missing.error();
+  EXPECT_EQ(missing.error().find('\n'), std::string::npos) << missing.error();
+  std::filesystem::remove_all(dir);
+  if (model) ::setenv("POMONA_MODEL", model->c_str(), 1);
+  if (models) ::setenv("POMONA_MODELS", models->c_str(), 1);
+  else ::unsetenv("POMONA_MODELS");
+}
+
+
+// The model card's assignment rule: "optimal" matches are the Hungarian assignment of the
+// pair's own log assignment (valid block), kept above the threshold; "mutual" is the default.
+TEST(MatcherCard, ReadsTheAssignmentRule) {
+  auto mutual = ConfigFromModelCard(R"({"threshold": 0.2, "config": {}})");
+  ASSERT_TRUE(mutual.ok()) << mutual.error();
+  EXPECT_FALSE(mutual->optimal_assignment);
+  auto optimal = ConfigFromModelCard(R"({"config": {"assignment": "optimal"}})");
+  ASSERT_TRUE(optimal.ok()) << optimal.error();
+  EXPECT_TRUE(optimal->optimal_assignment);
+  auto bad = ConfigFromModelCard(R"({"config": {"assignment": "greedy"}})");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("assignment greedy"), std::string::npos) << bad.error();
+}
+
+// config.view_rotations_deg: absent is one view; a list of angles is read; anything else fails
+// naming the key.
+TEST(MatcherCard, ReadsTheViews) {
+  auto none = ConfigFromModelCard(R"({"config": {}})");
+  ASSERT_TRUE(none.ok()) << none.error();
+  EXPECT_TRUE(none->view_rotations_deg.empty());
+  auto three = ConfigFromModelCard(R"({"config": {"view_rotations_deg": [-10, 0, 7.5]}})");
+  ASSERT_TRUE(three.ok()) << three.error();
+  EXPECT_EQ(three->view_rotations_deg, (std::vector<double>{-10.0, 0.0, 7.5}));
+  for (const char* bad : {R"({"config": {"view_rotations_deg": []}})", R"({"config": {"view_rotations_deg": 10}})",
+                          R"({"config": {"view_rotations_deg": [0, "ten"]}})"}) {
+    auto r = ConfigFromModelCard(bad);
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.error().find("view_rotations_deg"), std::string::npos) << r.error();
+  }
+}
+
+// The host's mutual argmax (what a model with views runs on its mean) gives the device's
+// matches and scores from the same log assignment: the fruitlet model on its golden pairs.
+TEST_F(DeviceTest, HostMutualMatchesAreTheDevices) {
+  const auto found = FindModelFile("pomona_assoc.safetensors"), found_golden = FindModelFile("pomona_assoc.golden.safetensors");
+  ASSERT_TRUE(found.ok() && found_golden.ok()) << (found.ok() ? found_golden.error() : found.error());
+  const std::string model = *found, golden = *found_golden;
+  const Golden g = ReadGolden(golden);
+  ForEachBackend([&] {
+    auto m = Matcher::Load(ctx, model);
+    ASSERT_TRUE(m.ok()) << m.error();
+    ASSERT_FALSE((*m)->config().optimal_assignment);
+    MatcherRunOptions o;
+    o.log_assign = true;
+    auto r = (*m)->Run(g.pairs, o);
+    ASSERT_TRUE(r.ok()) << r.error();
+    size_t matched = 0;
+    for (size_t p = 0; p < r->size(); ++p) {
+      PairMatches host = (*r)[p];
+      std::fill(host.m0.begin(), host.m0.end(), 7);  // poisoned
+      std::fill(host.scores0.begin(), host.scores0.end(), -1.f);
+      MutualMatches(host, g.T, (*m)->config().threshold);
+      EXPECT_EQ(host.m0, (*r)[p].m0) << "pair " << p;
+      EXPECT_EQ(host.m1, (*r)[p].m1) << "pair " << p;
+      for (size_t i = 0; i < host.m0.size(); ++i) {
+        EXPECT_NEAR(host.scores0[i], (*r)[p].scores0[i], 1e-5f) << "pair " << p << " A " << i;
+        matched += host.m0[i] >= 0;
+      }
+    }
+    EXPECT_GT(matched, 0u);
+  });
+}
+
+}  // namespace pomona::test
