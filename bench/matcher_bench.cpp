@@ -130,6 +130,12 @@ void RunMatcher(benchmark::State& state, const std::shared_ptr<Context>& ctx, co
   }
   state.counters["pairs/s"] = benchmark::Counter(double(pairs.size()), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["device_ms"] = dev / iters;
+  // The device work per pair: dispatches and barriers (every batch encodes its fruitlets anew).
+  const auto st = (*m)->stats();
+  state.counters["dispatches/pair"] = double(st.dispatches) / double(st.pairs);
+  state.counters["barriers/pair"] = double(st.barriers) / double(st.pairs);
+  // What a barrier before every command after the first of each stream would have been.
+  state.counters["serial_barriers/pair"] = double(st.commands - st.submits) / double(st.pairs);
   for (const auto& [k, ms] : per) state.counters["us_" + k] = ms * 1e3 / iters;
 }
 

@@ -55,7 +55,7 @@ std::string Join(const std::vector<std::string>& v) {
 
 // The spec against what the shader declares: a binding the spec does not provide, or a push
 // block of another size or field order, would read garbage on the device.
-Status CheckInterface(const KernelSpec& spec, std::span<const uint32_t> words) {
+Result<ShaderInterface> CheckInterface(const KernelSpec& spec, std::span<const uint32_t> words) {
   POMONA_ASSIGN(auto iface, ReflectShader(words));
   for (uint32_t b : iface.bindings)
     if (b >= spec.bindings)
@@ -67,7 +67,7 @@ Status CheckInterface(const KernelSpec& spec, std::span<const uint32_t> words) {
   if (!spec.push_fields.empty() && !iface.push_fields.empty() && spec.push_fields != iface.push_fields)
     return Fail(spec.shader + ": push constant fields '" + Join(iface.push_fields) + "' in the shader, '" +
                 Join(spec.push_fields) + "' in the op");
-  return {};
+  return iface;
 }
 
 }  // namespace
@@ -85,11 +85,13 @@ Result<std::shared_ptr<Kernel>> Kernel::Create(std::shared_ptr<Context> ctx, con
   std::lock_guard<std::mutex> lock(ctx->kernels_mutex_);
   if (auto hit = ctx->kernels_[key].lock()) return hit;
   POMONA_ASSIGN(auto words, EmbeddedShader(spec.shader));
-  POMONA_TRY(CheckInterface(spec, words));
+  POMONA_ASSIGN(auto iface, CheckInterface(spec, words));
   std::shared_ptr<Kernel> k(new Kernel());
   ctx->kernels_[key] = k;
   k->ctx_ = ctx;
   k->spec_ = spec;
+  k->access_.assign(spec.bindings, 0);  // a binding the shader does not declare is not accessed
+  for (size_t i = 0; i < iface.bindings.size(); ++i) k->access_[iface.bindings[i]] = iface.access[i];
   if (ctx->native()) return k;  // no pipeline: ops record host tasks instead (Stream::Host)
   VkDevice dev = ctx->device();
 

@@ -83,11 +83,15 @@ class Kernel {
   VkPipeline pipeline() const { return pipeline_; }
   VkPipelineLayout layout() const { return layout_; }
   VkDescriptorSetLayout set_layout() const { return set_layout_; }
+  // How the shader accesses binding i (BindingAccess bits of runtime/spirv_reflect.h: a
+  // `readonly` buffer or sampled texel buffer reads, a `writeonly` one writes, others both).
+  uint8_t access(uint32_t binding) const { return binding < access_.size() ? access_[binding] : 3; }
 
  private:
   Kernel() = default;
   std::shared_ptr<Context> ctx_;
   KernelSpec spec_;
+  std::vector<uint8_t> access_;
   VkShaderModule module_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cstring>
 
+#include "runtime/spirv_reflect.h"
+
 namespace pomona {
 
 namespace {
@@ -58,8 +60,9 @@ Status Stream::Begin() {
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   POMONA_VK(vkBeginCommandBuffer(cmd_, &bi), "vkBeginCommandBuffer");
   recording_ = true;
-  pending_barrier_ = false;
-  dispatches_ = 0;
+  reads_.clear();
+  writes_.clear();
+  dispatches_ = barriers_ = copies_ = fills_ = 0;
   stamps_ = 0;
   stamp_labels_.clear();
   timings_.clear();
@@ -76,7 +79,7 @@ Status Stream::Reset() {
     tasks_.clear();
     timings_.clear();
     problem_.clear();
-    dispatches_ = 0;
+    dispatches_ = barriers_ = copies_ = fills_ = 0;
     recording_ = true;
     submitted_ = false;
     return {};
@@ -123,17 +126,31 @@ VkDescriptorSet Stream::AllocateSet(VkDescriptorSetLayout layout) {
   }
 }
 
-void Stream::Barrier() {
-  if (!pending_barrier_) return;
-  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT |
-                     VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT;
-  const VkPipelineStageFlags stages = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
-  // Indirect dispatches read their sizes at DRAW_INDIRECT: after earlier writes, before later ones.
-  const VkPipelineStageFlags all = stages | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT;
-  vkCmdPipelineBarrier(cmd_, all, all, 0, 1, &mb, 0, nullptr, 0, nullptr);
-  pending_barrier_ = false;
+void Stream::Order(const std::vector<Range>& reads, const std::vector<Range>& writes) {
+  const auto meets = [](const std::vector<Range>& seen, const Range& r) {
+    return std::any_of(seen.begin(), seen.end(),
+                       [&](const Range& x) { return x.buffer == r.buffer && x.lo < r.hi && r.lo < x.hi; });
+  };
+  bool hazard = false;
+  for (const auto& r : reads) hazard = hazard || meets(writes_, r);
+  for (const auto& w : writes) hazard = hazard || meets(writes_, w) || meets(reads_, w);
+  if (hazard) {
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    // Writes made visible to later reads and writes; a write after a read needs only the
+    // execution dependency.
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT |
+                       VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT;
+    // Indirect dispatches read their sizes at DRAW_INDIRECT: after earlier writes, before later ones.
+    const VkPipelineStageFlags all =
+        VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT;
+    vkCmdPipelineBarrier(cmd_, all, all, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    ++barriers_;
+    reads_.clear();
+    writes_.clear();
+  }
+  reads_.insert(reads_.end(), reads.begin(), reads.end());
+  writes_.insert(writes_.end(), writes.begin(), writes.end());
 }
 
 void Stream::Stamp(const char* label) {
@@ -153,7 +170,6 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
   if (gx == 0 || gy == 0 || gz == 0) return;  // nothing to do
   if (!Bind(k, bindings, push, push_bytes)) return;
   vkCmdDispatch(cmd_, gx, gy, gz);
-  pending_barrier_ = true;
   ++dispatches_;
   Stamp(label ? label : spec.shader.c_str());
 }
@@ -164,14 +180,15 @@ void Stream::DispatchIndirect(const Kernel& k, std::initializer_list<BufferView>
   const auto& spec = k.spec();
   if (offset % 4 || offset + 12 > args.bytes())
     return Note(spec.shader + ": indirect arguments at byte " + std::to_string(offset) + " are outside their buffer");
-  if (!Bind(k, bindings, push, push_bytes)) return;
+  const Range sizes{args.handle(), offset, offset + 12};
+  if (!Bind(k, bindings, push, push_bytes, &sizes)) return;
   vkCmdDispatchIndirect(cmd_, args.handle(), offset);
-  pending_barrier_ = true;
   ++dispatches_;
   Stamp(label ? label : spec.shader.c_str());
 }
 
-bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push, uint32_t push_bytes) {
+bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push, uint32_t push_bytes,
+                  const Range* also_reads) {
   const auto& spec = k.spec();
   auto fail = [&](std::string problem) {
     Note(std::move(problem));
@@ -190,6 +207,13 @@ bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, c
   std::vector<VkDescriptorBufferInfo> infos;
   std::vector<VkBufferView> views(bindings.size(), VK_NULL_HANDLE);
   infos.reserve(bindings.size());
+  std::vector<Range> read_ranges, write_ranges;
+  if (also_reads) read_ranges.push_back(*also_reads);
+  const auto note_access = [&](uint32_t i, uint64_t lo, uint64_t bytes) {
+    const Range r{bindings.begin()[i].buffer->handle(), lo, lo + bytes};
+    if (k.access(i) & kAccessRead) read_ranges.push_back(r);
+    if (k.access(i) & kAccessWrite) write_ranges.push_back(r);
+  };
   for (const auto& b : bindings) {
     if (!b.buffer) return fail(spec.shader + ": null buffer binding");
     uint64_t range = b.range == VK_WHOLE_SIZE ? b.buffer->bytes() - b.offset : b.range;
@@ -214,6 +238,7 @@ bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, c
         return fail(spec.shader + ": vkCreateBufferView failed");
       views_.push_back(views[i]);
       infos.push_back({});
+      note_access(i, b.offset, elements * texel);
       continue;
     }
     const uint64_t align = std::max<uint64_t>(caps.min_storage_buffer_offset_alignment, 1);
@@ -225,6 +250,7 @@ bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, c
                   std::to_string(ctx_->storage_range()) + "); the kernel must split it");
     if (b.offset + range > b.buffer->bytes()) return fail(spec.shader + ": binding overruns its buffer");
     infos.push_back({b.buffer->handle(), b.offset, std::max<uint64_t>(range, 4)});
+    note_access(i, b.offset, std::max<uint64_t>(range, 4));
   }
   std::vector<VkWriteDescriptorSet> writes(infos.size());
   for (uint32_t i = 0; i < infos.size(); ++i) {
@@ -242,7 +268,7 @@ bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, c
   }
   vkUpdateDescriptorSets(ctx_->device(), static_cast<uint32_t>(writes.size()), writes.data(), 0, nullptr);
 
-  Barrier();
+  Order(read_ranges, write_ranges);
   vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.pipeline());
   vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.layout(), 0, 1, &set, 0, nullptr);
   if (push_bytes) vkCmdPushConstants(cmd_, k.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes, push);
@@ -279,9 +305,14 @@ void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>&
                       nullptr});
     return;
   }
-  Barrier();
+  std::vector<Range> reads, writes;
+  for (const auto& x : r) {
+    reads.push_back({src.handle(), x.srcOffset, x.srcOffset + x.size});
+    writes.push_back({dst.handle(), x.dstOffset, x.dstOffset + x.size});
+  }
+  Order(reads, writes);
   vkCmdCopyBuffer(cmd_, src.handle(), dst.handle(), static_cast<uint32_t>(r.size()), r.data());
-  pending_barrier_ = true;
+  ++copies_;
   Stamp(nullptr);  // keep copy time out of the next dispatch's timing
 }
 
@@ -297,9 +328,9 @@ void Stream::Fill(Buffer& dst, uint32_t word, uint64_t bytes) {
                       nullptr});
     return;
   }
-  Barrier();
+  Order({}, {{dst.handle(), 0, whole ? dst.bytes() : bytes}});
   vkCmdFillBuffer(cmd_, dst.handle(), 0, whole ? VK_WHOLE_SIZE : bytes, word);
-  pending_barrier_ = true;
+  ++fills_;
   Stamp(nullptr);
 }
 

@@ -10,13 +10,17 @@
 // and returned by Submit()/Run().
 //
 // The barrier rule every multi-dispatch op relies on: each Dispatch/Copy/Fill is ordered after
-// everything recorded before it in the stream by one compute+transfer memory barrier (writes
-// made visible to later reads and writes; WAR covered by the execution dependency), and Wait()
-// makes all writes visible to the host. So an op may hand data from one dispatch to the next
-// through any buffer, but within one dispatch workgroups never read what other workgroups write,
-// except through atomics (coord_hash inserts, voxel bounds). Lavapipe runs dispatches in order
-// on one thread and cannot show a violation; synchronization validation (on with
-// POMONA_VALIDATION) checks the barriers, and a GPU checks the rest.
+// every command recorded before it in the stream whose accesses meet its own: one
+// compute+transfer memory barrier goes before a command that reads or writes a byte range an
+// earlier, not yet barriered command wrote, or writes a range one read. The accesses come from
+// the bindings (each binding's range, read or written as the shader declares it: `readonly`,
+// `writeonly`, sampled texel buffers; runtime/spirv_reflect.h), a copy's source and destination,
+// a fill's destination and an indirect dispatch's arguments. Wait() makes all writes visible to
+// the host. So an op may hand data from one dispatch to the next through any buffer, but within
+// one dispatch workgroups never read what other workgroups write, except through atomics
+// (coord_hash inserts, voxel bounds). Synchronization validation (on with POMONA_VALIDATION)
+// checks the barriers on any device; lavapipe runs dispatches in order and cannot show a
+// missing one by itself.
 #pragma once
 #include <vulkan/vulkan.h>
 
@@ -100,16 +104,30 @@ class Stream {
   Status Reset();
 
   uint32_t dispatches() const { return dispatches_; }
+  // What was recorded since the last Reset: dispatches, barriers, copies and fills.
+  struct Counters {
+    uint32_t dispatches = 0, barriers = 0, copies = 0, fills = 0;
+  };
+  Counters counters() const { return {dispatches_, barriers_, copies_, fills_}; }
   // After Wait(): device time of each labelled dispatch, in recording order.
   std::vector<KernelTiming> timings() const { return timings_; }
 
  private:
   Stream() = default;
   Status Begin();
-  // Checks and binds a dispatch's pipeline, descriptor set and push constants (after the barrier).
-  bool Bind(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push, uint32_t push_bytes);
+  // A byte range of one buffer that a recorded command reads or writes.
+  struct Range {
+    VkBuffer buffer;
+    uint64_t lo, hi;
+  };
+  // Checks and binds a dispatch's pipeline, descriptor set and push constants, after a barrier
+  // where its accesses (and `also_reads`, an indirect dispatch's arguments) need one.
+  bool Bind(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push, uint32_t push_bytes,
+            const Range* also_reads = nullptr);
   VkDescriptorSet AllocateSet(VkDescriptorSetLayout layout);
-  void Barrier();
+  // Puts a barrier before the next command where it reads or writes what an earlier command
+  // since the last barrier wrote, or writes what one read; then notes its accesses.
+  void Order(const std::vector<Range>& reads, const std::vector<Range>& writes);
   void Stamp(const char* label);
   void DestroyViews();
   void Note(std::string problem) {
@@ -125,8 +143,9 @@ class Stream {
   std::vector<VkDescriptorPool> set_pools_;
   std::vector<VkBufferView> views_;  // texel bindings' views, kept until the stream is reset
   size_t set_pool_in_use_ = 0;
-  bool recording_ = false, submitted_ = false, pending_barrier_ = false;
-  uint32_t dispatches_ = 0;
+  bool recording_ = false, submitted_ = false;
+  std::vector<Range> reads_, writes_;  // accesses since the last barrier
+  uint32_t dispatches_ = 0, barriers_ = 0, copies_ = 0, fills_ = 0;
   uint32_t stamps_ = 0;
   std::vector<std::string> stamp_labels_;  // label of the dispatch ending at stamp i (i >= 1)
   std::vector<KernelTiming> timings_;

@@ -229,10 +229,19 @@ struct Matcher::FruitletMatcher {
     POMONA_ASSIGN(auto desc, Tensor::Create(ctx, DType::kF32, {clouds.size(), cfg.shape_dim}));
     POMONA_ASSIGN(auto s, Stream::Create(ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
     POMONA_TRY(shape_encoder->Record(*s, clouds, rows, desc.buffer(), o.chunk_points, keep));
+    CountStream(*s);
     POMONA_TRY(s->Run());
     POMONA_TRY(shape_encoder->CheckStatus());
     for (const auto& t : s->timings()) timings.push_back(t);
     return desc.Read<float>();
+  }
+
+  void CountStream(const Stream& s) {
+    const auto c = s.counters();
+    stats.submits += 1;
+    stats.dispatches += c.dispatches;
+    stats.barriers += c.barriers;
+    stats.commands += c.dispatches + c.copies + c.fills;
   }
 
   // model.py FruitletMatcher.tokens: shape_proj(d_i) + p_i.
@@ -427,6 +436,7 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
                                            matches.Rows(ch.match0, np * 2 * N), scores.Rows(ch.score0, np * N), np,
                                            N, M));
   }
+  fm.CountStream(*s);
   POMONA_TRY(s->Run());
   for (const auto& t : s->timings()) timings_.push_back(t);
   const bool optimal = cfg_.optimal_assignment;

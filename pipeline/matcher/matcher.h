@@ -76,6 +76,11 @@ struct MatcherRunOptions {
 struct MatcherStats {
   double host_ms = 0, encoder_ms = 0, transformer_ms = 0;
   uint64_t fruitlets_encoded = 0, fruitlets_reused = 0, pairs = 0;
+  // The device work of the encoder's and the transformer's streams: submissions (each one host
+  // wait), dispatches (host tasks on the native backend) and barriers (runtime/stream.h's rule).
+  // commands: dispatches, copies and fills (a stream that ordered every command after the one
+  // before would put commands - submits barriers).
+  uint64_t submits = 0, dispatches = 0, barriers = 0, commands = 0;
 };
 
 class Matcher {

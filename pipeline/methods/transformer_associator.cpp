@@ -71,7 +71,9 @@ class TransformerAssociator : public Associator {
     return {{"inputs", prepare_ms_ + s.host_ms, "fruitlet clouds and box corners"},
             {"encoder", s.encoder_ms,
              std::to_string(s.fruitlets_encoded) + " fruitlets encoded, " + std::to_string(s.fruitlets_reused) + " reused"},
-            {"transformer", s.transformer_ms, std::to_string(s.pairs) + " pairs"}};
+            {"transformer", s.transformer_ms,
+             std::to_string(s.pairs) + " pairs; device: " + std::to_string(s.submits) + " submits, " +
+                 std::to_string(s.dispatches) + " dispatches, " + std::to_string(s.barriers) + " barriers"}};
   }
 
  private:

@@ -20,9 +20,12 @@ uint strided_index(uint k, uint per) {
 bool finite_bits(float v) { return (floatBitsToUint(v) & 0x7f800000u) != 0x7f800000u; }
 bool valid_disparity(float v) { return finite_bits(v) && v > 0.0; }
 
-float gelu(float x) {  // tanh approximation, as torch.nn.GELU(approximate="tanh")
+// tanh approximation, as torch.nn.GELU(approximate="tanh"). The argument is clamped to +-10:
+// drivers that build tanh from exponentials give inf / inf = NaN past |u| ~ 44, and for |u| > 9.1
+// tanh(u) is +-1 in fp32 anyway, so the clamp changes no result.
+float gelu(float x) {
   const float c = 0.7978845608028654;  // sqrt(2/pi)
-  return 0.5 * x * (1.0 + tanh(c * (x + 0.044715 * x * x * x)));
+  return 0.5 * x * (1.0 + tanh(clamp(c * (x + 0.044715 * x * x * x), -10.0, 10.0)));
 }
 
 #endif

@@ -7,17 +7,6 @@
 #include "tests/kernels/stereo_test_util.h"
 
 namespace pomona::test {
-namespace {
-
-// Max |a - b| over pixels where `use` is set.
-double MaxDiff(const std::vector<float>& a, const std::vector<float>& b, const std::vector<bool>& use) {
-  double m = 0;
-  for (size_t i = 0; i < a.size(); ++i)
-    if (use[i]) m = std::max(m, std::isfinite(a[i]) && std::isfinite(b[i]) ? std::abs(double(a[i]) - b[i]) : 1e30);
-  return m;
-}
-
-}  // namespace
 
 class BilateralOpenCvTest : public ::testing::TestWithParam<std::pair<int, int>> {};
 

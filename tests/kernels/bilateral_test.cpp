@@ -21,14 +21,6 @@ std::vector<float> RunGpu(const std::shared_ptr<Context>& ctx, const std::vector
   return Download(*dst, imgs.size());
 }
 
-// Max |a - b| over pixels where `use` is set.
-double MaxDiff(const std::vector<float>& a, const std::vector<float>& b, const std::vector<bool>& use) {
-  double m = 0;
-  for (size_t i = 0; i < a.size(); ++i)
-    if (use[i]) m = std::max(m, std::isfinite(a[i]) && std::isfinite(b[i]) ? std::abs(double(a[i]) - b[i]) : 1e30);
-  return m;
-}
-
 }  // namespace
 
 class BilateralTest : public DeviceTest, public ::testing::WithParamInterface<std::pair<int, int>> {};

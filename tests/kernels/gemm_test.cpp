@@ -18,8 +18,9 @@ void PrintTo(const GemmCase& c, std::ostream* os) {
       << (c.tiled == 2 ? " outer" : c.tiled ? " tiled" : " direct");
 }
 
-double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t seed, uint32_t* dispatches = nullptr) {
-  auto x = Random(c.M * c.K, seed), w = Random(uint64_t{c.N} * c.K, seed + 1), b = Random(c.N, seed + 2);
+double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t seed, uint32_t* dispatches = nullptr,
+               float x_range = 1.f) {
+  auto x = Random(c.M * c.K, seed, -x_range, x_range), w = Random(uint64_t{c.N} * c.K, seed + 1), b = Random(c.N, seed + 2);
   std::vector<float> ref(c.M * c.N);
   Gemm::Reference(x.data(), w.data(), c.bias ? b.data() : nullptr, ref.data(), c.M, c.N, c.K, c.act);
   GemmOptions o;
@@ -100,6 +101,18 @@ TEST_F(DeviceTest, GemmBeyondMaxStorageBufferRange) {
   uint32_t dispatches = 0;
   EXPECT_TRUE(ErrorWithin(RunGemm(c, {M, 8, K, Activation::kNone, true, -1}, FreshSeed(), &dispatches), 1e-5));
   EXPECT_GE(dispatches, 2u);
+}
+
+// GELU of sums in the hundreds (tanh's argument ~1e6): +-x and 0 as the host's, never NaN (a
+// driver's tanh made of exponentials overflows there; the shader clamps its argument).
+TEST_F(DeviceTest, GemmGeluOfLargeSums) {
+  ForEachBackend([&] {
+    for (int tiled : {0, 1, 2}) {
+      const uint64_t seed = FreshSeed();
+      EXPECT_TRUE(ErrorWithin(RunGemm(ctx, {67, 40, 64, Activation::kGelu, true, tiled}, seed, nullptr, 300.f), 1e-5))
+          << "seed " << seed << " tiled " << tiled;
+    }
+  });
 }
 
 TEST_F(DeviceTest, GemmRejectsBadShape) {

@@ -1,6 +1,7 @@
 // Synthetic disparity images for the stereo kernel tests: piecewise planes (two depth layers
 // with a step edge), sub-pixel noise, and optional invalid pixels of every kind.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -27,6 +28,14 @@ inline std::vector<float> SyntheticDisparity(int w, int h, uint64_t seed, float 
       d[size_t(y) * w + x] = v;
     }
   return d;
+}
+
+// Max |a - b| over pixels where `use` is set (1e30 where either is not finite).
+inline double MaxDiff(const std::vector<float>& a, const std::vector<float>& b, const std::vector<bool>& use) {
+  double m = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (use[i]) m = std::max(m, std::isfinite(a[i]) && std::isfinite(b[i]) ? std::abs(double(a[i]) - b[i]) : 1e30);
+  return m;
 }
 
 }  // namespace pomona::test

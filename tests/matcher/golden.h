@@ -1,6 +1,7 @@
 // The matcher's golden files (models/*.golden.safetensors, written by tools/train/export.py and
 // tests/pipeline/matcher_golden.py): reading them and checking a Matcher against them.
 #pragma once
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -53,6 +54,28 @@ inline Golden ReadGolden(const std::string& path) {
   return g;
 }
 
+// A mutual-argmax decision that a change of the log assignment within the parity tolerance could
+// flip: the best two entries of row `k` (is_row) or column `k` over the valid block lie within
+// kTieMargin of each other, or exp of the best lies within kTieMargin (relative) of the
+// threshold. With the log assignment held to 1e-4 relative (a few 1e-4 absolute on entries of
+// magnitude 1-10), 1e-3 leaves a factor of a few.
+constexpr double kTieMargin = 1e-3;
+inline bool NearTie(const float* la, size_t T1, size_t na, size_t nb, size_t k, bool is_row, float threshold) {
+  const size_t n = is_row ? nb : na;
+  double best = -INFINITY, second = -INFINITY;
+  for (size_t x = 0; x < n; ++x) {
+    const double v = is_row ? la[k * T1 + x] : la[x * T1 + k];
+    if (v > best) {
+      second = best;
+      best = v;
+    } else if (v > second) {
+      second = v;
+    }
+  }
+  if (n == 0) return false;
+  return best - second < kTieMargin || std::fabs(std::exp(best) - threshold) < kTieMargin * threshold;
+}
+
 // `tol`: 1e-4 for fp32; the bf16 tiles are held to the 1e-3 the speed issue sets, matches identical.
 // The golden pairs also run `copies` times in one batch (at least twice), so that a batch of
 // many pairs (many rows per encoder and transformer dispatch) is checked too.
@@ -76,15 +99,37 @@ inline void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& 
   ::testing::Test::RecordProperty("log_assignment_rel_error", std::to_string(le));
   std::printf("parity %s: shape descriptors rel err %.3g, log assignment rel err %.3g\n", model.c_str(), de, le);
   EXPECT_TRUE(ErrorWithin(le, tol)) << "log assignment";
-  int matches = 0;
+  // The matches are PyTorch's, but where PyTorch's own log assignment holds a near-tie that a
+  // difference within the tolerance could flip (kTieMargin below); those are counted, and
+  // must stay few.
+  int matches = 0, ties = 0, rows = 0;
+  const float threshold = (*m)->config().threshold;
+  const size_t T1 = g.T + 1;
   for (uint32_t p = 0; p < g.G; ++p) {
-    for (size_t i = 0; i < (*r)[p].m0.size(); ++i) {
-      EXPECT_EQ((*r)[p].m0[i], int(g.m0[p * g.T + i])) << "pair " << p << " A " << i;
+    const float* gl = g.log_assign.data() + p * T1 * T1;
+    const size_t na = (*r)[p].m0.size(), nb = (*r)[p].m1.size();
+    std::vector<bool> tie_a(na), tie_b(nb);
+    for (size_t i = 0; i < na; ++i) tie_a[i] = NearTie(gl, T1, na, nb, i, true, threshold);
+    for (size_t j = 0; j < nb; ++j) tie_b[j] = NearTie(gl, T1, na, nb, j, false, threshold);
+    for (size_t i = 0; i < na; ++i) {
+      ++rows;
+      const int want = int(g.m0[p * g.T + i]);
+      if (tie_a[i] || (want >= 0 && tie_b[size_t(want)])) {
+        ++ties;
+        continue;
+      }
+      EXPECT_EQ((*r)[p].m0[i], want) << "pair " << p << " A " << i;
       matches += (*r)[p].m0[i] >= 0;
     }
-    for (size_t j = 0; j < (*r)[p].m1.size(); ++j) EXPECT_EQ((*r)[p].m1[j], int(g.m1[p * g.T + j])) << "pair " << p;
+    for (size_t j = 0; j < nb; ++j) {
+      const int want = int(g.m1[p * g.T + j]);
+      if (tie_b[j] || (want >= 0 && tie_a[size_t(want)])) continue;
+      EXPECT_EQ((*r)[p].m1[j], want) << "pair " << p << " B " << j;
+    }
   }
   ::testing::Test::RecordProperty("matches", matches);
+  ::testing::Test::RecordProperty("near_ties", ties);
+  EXPECT_LE(ties * 20, rows) << ties << " of " << rows << " fruitlets are near-ties: the golden pairs check little";
 
   // Every cloud `copies` times in one batch (as a capture recurs in all its pairs), every other
   // copy reversed: each distinct cloud is encoded once and copied to its rows, and no copy's

@@ -85,8 +85,17 @@ TEST(ShaderInterface, EveryShaderReflects) {
   EXPECT_EQ(add.bindings, (std::vector<uint32_t>{0, 1, 2}));
   EXPECT_EQ(add.push_bytes, 4u);
   EXPECT_EQ(add.push_fields, (std::vector<std::string>{"n"}));
+  // readonly buffers are read, writeonly ones written.
+  EXPECT_EQ(add.access, (std::vector<uint8_t>{kAccessRead, kAccessRead, kAccessWrite}));
   auto gemm = ReflectShader(EmbeddedShader("gemm").value()).value();
   EXPECT_EQ(gemm.push_fields, (std::vector<std::string>{"M", "N", "K"}));
+  // Sampled texel buffers (the direct schedule's x4 and w4 at bindings 1 and 3) are read only.
+  ASSERT_EQ(gemm.bindings.size(), gemm.access.size());
+  for (size_t i = 0; i < gemm.bindings.size(); ++i)
+    EXPECT_EQ(gemm.access[i], gemm.bindings[i] == 5 ? kAccessWrite : kAccessRead) << "binding " << gemm.bindings[i];
+  // A read-write buffer (the sparse convolution's pair-list counts, atomics) is both.
+  auto pairs = ReflectShader(EmbeddedShader("sparse_conv_pairs").value()).value();
+  EXPECT_EQ(pairs.access.back(), kAccessReadWrite);
   EXPECT_FALSE(ReflectShader(std::vector<uint32_t>{1, 2, 3, 4, 5, 6}).ok());
 }
 
@@ -241,6 +250,45 @@ TEST_F(DeviceTest, StreamFillsRangesAndKeepsBuffers) {
     for (int i = 0; i < 16; ++i) EXPECT_EQ(got[i], i < 8 ? 2.f : v[i]) << i;
     ASSERT_TRUE(s->Reset().ok());  // drops the kept buffer
   });
+}
+
+// The stream orders a command after earlier ones only where their accesses meet: independent
+// dispatches run without a barrier between them; reading what one wrote (RAW), writing what one
+// wrote (WAW) or read (WAR) puts one barrier first. Results are right and synchronization
+// validation (the fixture) stays silent.
+TEST_F(DeviceTest, StreamBarriersOnlyWhereAccessesMeet) {
+  if (ctx->native()) return;
+  const uint64_t n = 4096;
+  auto op = Add::Create(ctx).value();
+  const auto a = Random(n, FreshSeed()), b = Random(n, FreshSeed() + 1);
+  auto A = Upload(ctx, a), B = Upload(ctx, b);
+  auto X = PoisonedBuffer(ctx, n), Y = PoisonedBuffer(ctx, n), Z = PoisonedBuffer(ctx, n);
+  auto s = Stream::Create(ctx).value();
+  ASSERT_TRUE(op.Record(*s, *A, *B, *X, n).ok());  // X = a + b
+  ASSERT_TRUE(op.Record(*s, *A, *A, *Y, n).ok());  // Y = 2a: reads only what X's dispatch read
+  EXPECT_EQ(s->counters().barriers, 0u);
+  ASSERT_TRUE(op.Record(*s, *X, *Y, *Z, n).ok());  // Z = X + Y: reads both writes (RAW)
+  EXPECT_EQ(s->counters().barriers, 1u);
+  ASSERT_TRUE(op.Record(*s, *B, *B, *X, n).ok());  // X = 2b: writes what Z's dispatch read (WAR)
+  EXPECT_EQ(s->counters().barriers, 2u);
+  // Disjoint halves of one buffer: no hazard between them.
+  ASSERT_TRUE(op.Record(*s, BufferView(*A).Sub(0, n * 2), BufferView(*B).Sub(0, n * 2), BufferView(*Y).Sub(0, n * 2), n / 2).ok());
+  ASSERT_TRUE(op.Record(*s, BufferView(*A).Sub(n * 2, n * 2), BufferView(*B).Sub(n * 2, n * 2), BufferView(*Y).Sub(n * 2, n * 2), n / 2).ok());
+  EXPECT_EQ(s->counters().barriers, 2u);  // Y's last writer is behind the last barrier
+  s->Fill(*Y, FloatBits(1.f), n * 2);      // WAW on the first half of Y
+  EXPECT_EQ(s->counters().barriers, 3u);
+  EXPECT_EQ(s->counters().dispatches, 6u);
+  EXPECT_EQ(s->counters().fills, 1u);
+  ASSERT_TRUE(s->Run().ok());
+  std::vector<float> x(n), y(n), z(n);
+  for (uint64_t i = 0; i < n; ++i) {
+    x[i] = b[i] + b[i];
+    y[i] = i < n / 2 ? 1.f : a[i] + b[i];
+    z[i] = (a[i] + b[i]) + (a[i] + a[i]);
+  }
+  EXPECT_TRUE(WithinRel(Download(*X, n), x, 1e-7));
+  EXPECT_TRUE(WithinRel(Download(*Y, n), y, 1e-7));
+  EXPECT_TRUE(WithinRel(Download(*Z, n), z, 1e-7));
 }
 
 TEST_F(DeviceTest, BufferRoundTripAndBoundsChecks) {
