@@ -135,7 +135,7 @@ void RunMatcher(benchmark::State& state, const std::shared_ptr<Context>& ctx, co
   state.counters["dispatches/pair"] = double(st.dispatches) / double(st.pairs);
   state.counters["barriers/pair"] = double(st.barriers) / double(st.pairs);
   // What a barrier before every command after the first of each stream would have been.
-  state.counters["serial_barriers/pair"] = double(st.commands - st.submits) / double(st.pairs);
+  state.counters["serial_barriers/pair"] = double(st.commands - st.streams) / double(st.pairs);
   for (const auto& [k, ms] : per) state.counters["us_" + k] = ms * 1e3 / iters;
 }
 

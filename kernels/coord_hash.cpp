@@ -61,6 +61,10 @@ Result<std::unique_ptr<Buffer>> CoordHash::CreateStatus(std::shared_ptr<Context>
 
 Status CoordHash::CheckStatus(const Buffer& status) {
   POMONA_ASSIGN(auto w, status.Read<uint32_t>(4));
+  return CheckStatusWords(w.data());
+}
+
+Status CoordHash::CheckStatusWords(const uint32_t* w) {
   if (w[0] & 1u)
     return Fail("coordinate hash table overflow: more than " + std::to_string(kMaxProbes) +
                 " probes (table too small for the voxels)");

@@ -75,6 +75,8 @@ class CoordHash {
   // Status buffer (4 words, zeroed) and its check after the run.
   static Result<std::unique_ptr<Buffer>> CreateStatus(std::shared_ptr<Context> ctx);
   static Status CheckStatus(const Buffer& status);
+  // The same on the status words read back in a stream (Stream::Download of its 16 bytes).
+  static Status CheckStatusWords(const uint32_t* words);
 
   // CPU reference: index of the first occurrence of each query in coords, or kEmpty.
   static std::vector<uint32_t> ReferenceLookup(const std::vector<Coord>& coords, const std::vector<Coord>& queries);

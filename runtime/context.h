@@ -3,6 +3,7 @@
 #pragma once
 #include <vulkan/vulkan.h>
 
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -130,6 +131,11 @@ class Context {
   VkMemoryPropertyFlags memory_type_flags(int type) const { return memory_.memoryTypes[type].propertyFlags; }
   uint64_t memory_heap_bytes(int type) const { return memory_.memoryHeaps[memory_.memoryTypes[type].heapIndex].size; }
 
+  // Queue submissions and host waits on them since the context was made, every stream's
+  // (Buffer's own transfers included): what a batch costs in round trips to the device.
+  uint64_t submits() const { return submits_.load(); }
+  uint64_t host_waits() const { return host_waits_.load(); }
+
   // Validation messages seen so far (warnings and errors); tests assert this stays empty.
   std::vector<std::string> validation_messages() const;
   void clear_validation_messages();
@@ -161,6 +167,8 @@ class Context {
   // Kernel::Create's pipelines by spec: ops of one shape (a model's Linear layers) share one
   // pipeline instead of each compiling its own (lavapipe takes ~10 ms a pipeline).
   std::mutex kernels_mutex_;
+  friend class Stream;  // counts its submits and waits
+  std::atomic<uint64_t> submits_{0}, host_waits_{0};
   std::map<std::string, std::weak_ptr<Kernel>> kernels_;
 };
 

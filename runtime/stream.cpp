@@ -63,6 +63,10 @@ Status Stream::Begin() {
   reads_.clear();
   writes_.clear();
   dispatches_ = barriers_ = copies_ = fills_ = 0;
+  staged_bytes_ = 0;
+  uploads_.block = readbacks_.block = 0;
+  uploads_.used = readbacks_.used = 0;
+  pending_reads_.clear();
   stamps_ = 0;
   stamp_labels_.clear();
   timings_.clear();
@@ -80,6 +84,10 @@ Status Stream::Reset() {
     timings_.clear();
     problem_.clear();
     dispatches_ = barriers_ = copies_ = fills_ = 0;
+  staged_bytes_ = 0;
+  uploads_.block = readbacks_.block = 0;
+  uploads_.used = readbacks_.used = 0;
+  pending_reads_.clear();
     recording_ = true;
     submitted_ = false;
     return {};
@@ -334,6 +342,67 @@ void Stream::Fill(Buffer& dst, uint32_t word, uint64_t bytes) {
   Stamp(nullptr);
 }
 
+Buffer* Stream::Stage(StagingArea& area, MemoryUse use, uint64_t bytes, uint64_t* offset) {
+  constexpr uint64_t kMinBlock = 1 << 20;
+  area.used = (area.used + 15) & ~uint64_t{15};
+  while (area.block < area.blocks.size() && area.used + bytes > area.blocks[area.block]->bytes()) {
+    ++area.block;
+    area.used = 0;
+  }
+  if (area.block == area.blocks.size()) {
+    const uint64_t last = area.blocks.empty() ? 0 : area.blocks.back()->bytes();
+    auto b = Buffer::Create(ctx_, std::max({bytes, kMinBlock, 2 * last}), use);
+    if (!b.ok()) {
+      Note("Stream staging: " + b.error());
+      return nullptr;
+    }
+    area.blocks.push_back(std::move(*b));
+    area.used = 0;
+  }
+  *offset = area.used;
+  area.used += bytes;
+  return area.blocks[area.block].get();
+}
+
+void Stream::Upload(const void* src, uint64_t bytes, Buffer& dst, uint64_t offset) {
+  if (!recording_) return Note("Stream::Upload after Submit without Reset");
+  if (offset > dst.bytes() || bytes > dst.bytes() - offset)
+    return Note("Stream::Upload of " + std::to_string(bytes) + " bytes at " + std::to_string(offset) +
+                " overruns a buffer of " + std::to_string(dst.bytes()));
+  if (bytes == 0) return;
+  staged_bytes_ += bytes;
+  if (ctx_->native()) {  // in order with the other tasks: the bytes are kept until then
+    auto copy = std::make_shared<std::vector<char>>(static_cast<const char*>(src), static_cast<const char*>(src) + bytes);
+    tasks_.push_back({[copy, &dst, offset] { std::memcpy(static_cast<char*>(dst.host()) + offset, copy->data(), copy->size()); },
+                      nullptr});
+    return;
+  }
+  uint64_t at = 0;
+  Buffer* block = Stage(uploads_, MemoryUse::kUpload, bytes, &at);
+  if (!block) return;
+  std::memcpy(static_cast<char*>(block->host()) + at, src, bytes);
+  Copy(*block, at, dst, offset, bytes);
+}
+
+void Stream::Download(const Buffer& src, uint64_t offset, uint64_t bytes, void* dst) {
+  if (!recording_) return Note("Stream::Download after Submit without Reset");
+  if (offset > src.bytes() || bytes > src.bytes() - offset)
+    return Note("Stream::Download of " + std::to_string(bytes) + " bytes at " + std::to_string(offset) +
+                " overruns a buffer of " + std::to_string(src.bytes()));
+  if (bytes == 0) return;
+  staged_bytes_ += bytes;
+  if (ctx_->native()) {
+    tasks_.push_back({[&src, offset, bytes, dst] { std::memcpy(dst, static_cast<const char*>(src.host()) + offset, bytes); },
+                      nullptr});
+    return;
+  }
+  uint64_t at = 0;
+  Buffer* block = Stage(readbacks_, MemoryUse::kReadback, bytes, &at);
+  if (!block) return;
+  Copy(src, offset, *block, at, bytes);
+  pending_reads_.push_back({block, at, bytes, dst});
+}
+
 Status Stream::Submit() {
   if (!problem_.empty()) return Fail(problem_);
   if (!recording_) return Fail("Stream::Submit: nothing recorded (call Reset first)");
@@ -362,6 +431,7 @@ Status Stream::Submit() {
   POMONA_VK(vkResetFences(ctx_->device(), 1, &fence_), "vkResetFences");
   POMONA_VK(vkQueueSubmit(ctx_->queue(), 1, &si, fence_), "vkQueueSubmit");
   submitted_ = true;
+  ++ctx_->submits_;
   return {};
 }
 
@@ -369,6 +439,10 @@ Status Stream::Wait() {
   if (!submitted_ || ctx_->native()) return {};
   POMONA_VK(vkWaitForFences(ctx_->device(), 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
   submitted_ = false;
+  ++ctx_->host_waits_;
+  for (const auto& r : pending_reads_)
+    std::memcpy(r.dst, static_cast<const char*>(r.block->host()) + r.offset, r.bytes);
+  pending_reads_.clear();
   if (queries_ && stamps_ > 1) {
     std::vector<uint64_t> t(stamps_);
     POMONA_VK(vkGetQueryPoolResults(ctx_->device(), queries_, 0, stamps_, t.size() * 8, t.data(), 8,

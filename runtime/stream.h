@@ -89,6 +89,14 @@ class Stream {
   void Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>& regions);
   // The first `bytes` of dst (whole words; all of it by default) set to `word`.
   void Fill(Buffer& dst, uint32_t word, uint64_t bytes = UINT64_MAX);
+  // Transfers in the stream, so that a batch of work is one submit and one wait on any device:
+  // Upload copies `bytes` of `src` now, into the stream's staging area (host-visible blocks,
+  // grown on demand and kept across Reset), and records their copy into dst at `offset`;
+  // Download records the copy of src's bytes into the stream's readback area and writes them to
+  // `dst` (which must stay valid) at Wait. Both are ordered like any other command: a download
+  // after the dispatch that wrote its range, an upload before the one that reads it.
+  void Upload(const void* src, uint64_t bytes, Buffer& dst, uint64_t offset = 0);
+  void Download(const Buffer& src, uint64_t offset, uint64_t bytes, void* dst);
 
   // Keeps `p` (a buffer an op replaced by a larger one while recording, say) alive until the
   // stream is reset or destroyed, since recorded commands may still use it.
@@ -105,10 +113,12 @@ class Stream {
 
   uint32_t dispatches() const { return dispatches_; }
   // What was recorded since the last Reset: dispatches, barriers, copies and fills.
+  // staged_bytes: what Upload and Download moved through the staging area.
   struct Counters {
     uint32_t dispatches = 0, barriers = 0, copies = 0, fills = 0;
+    uint64_t staged_bytes = 0;
   };
-  Counters counters() const { return {dispatches_, barriers_, copies_, fills_}; }
+  Counters counters() const { return {dispatches_, barriers_, copies_, fills_, staged_bytes_}; }
   // After Wait(): device time of each labelled dispatch, in recording order.
   std::vector<KernelTiming> timings() const { return timings_; }
 
@@ -146,6 +156,22 @@ class Stream {
   bool recording_ = false, submitted_ = false;
   std::vector<Range> reads_, writes_;  // accesses since the last barrier
   uint32_t dispatches_ = 0, barriers_ = 0, copies_ = 0, fills_ = 0;
+  uint64_t staged_bytes_ = 0;
+  // Staging: blocks of one use, filled from the front, all reused after Reset.
+  struct StagingArea {
+    std::vector<std::unique_ptr<Buffer>> blocks;
+    size_t block = 0;   // the block being filled
+    uint64_t used = 0;  // bytes of it taken
+  };
+  // `bytes` of the area (16-byte aligned): the block and the offset in it, or null on failure.
+  Buffer* Stage(StagingArea& area, MemoryUse use, uint64_t bytes, uint64_t* offset);
+  StagingArea uploads_, readbacks_;
+  struct PendingRead {
+    const Buffer* block;
+    uint64_t offset, bytes;
+    void* dst;
+  };
+  std::vector<PendingRead> pending_reads_;  // filled at Wait
   uint32_t stamps_ = 0;
   std::vector<std::string> stamp_labels_;  // label of the dispatch ending at stamp i (i >= 1)
   std::vector<KernelTiming> timings_;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "runtime/buffer.h"
+#include "runtime/stream.h"
 
 namespace pomona {
 
@@ -66,6 +67,22 @@ class Tensor {
   Status Upload(const std::vector<T>& v) {
     if (v.size() != numel()) return Fail("Tensor::Upload: " + std::to_string(v.size()) + " values for shape " + ShapeString());
     return buffer_->Upload(v.data(), v.size() * sizeof(T), offset_);
+  }
+  // The same, recorded in a stream (Stream::Upload / Download): ordered with its dispatches,
+  // one submit and one wait for the whole batch. Download fills `out` at the stream's Wait.
+  template <typename T>
+  Status Upload(Stream& s, const std::vector<T>& v) {
+    if (v.size() != numel() || DTypeOf<T>() != dtype_)
+      return Fail("Tensor::Upload: " + std::to_string(v.size()) + " values for " + DTypeName(dtype_) + " " + ShapeString());
+    s.Upload(v.data(), v.size() * sizeof(T), *buffer_, offset_);
+    return {};
+  }
+  template <typename T>
+  Status Download(Stream& s, std::vector<T>& out) const {
+    if (DTypeOf<T>() != dtype_) return Fail(std::string("Tensor::Download: tensor is ") + DTypeName(dtype_));
+    out.resize(numel());
+    s.Download(*buffer_, offset_, bytes(), out.data());
+    return {};
   }
 
  private:

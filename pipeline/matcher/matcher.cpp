@@ -120,15 +120,11 @@ Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout&
 
 // The one readback: per pair, the valid tokens' matches and scores, and the log assignment
 // (widened to the model's (T+1)^2 layout, invalid entries 0) when asked for.
-Result<std::vector<PairMatches>> ReadMatches(const std::vector<ClusterPair>& pairs, const Layout& L,
-                                             const Tensor& matches, const Tensor& scores, const Tensor* log_assign,
-                                             uint64_t T) {
-  POMONA_ASSIGN(auto m, matches.Read<int32_t>());
-  POMONA_ASSIGN(auto sc, scores.Read<float>());
-  std::vector<float> la;
-  if (log_assign) {
-    POMONA_ASSIGN(la, log_assign->Read<float>());
-  }
+// The pairs' matches, scores and (with_log_assign) log assignments from the chunks' outputs,
+// read back by the transformer's stream.
+std::vector<PairMatches> ReadMatches(const std::vector<ClusterPair>& pairs, const Layout& L,
+                                     const std::vector<int32_t>& m, const std::vector<float>& sc,
+                                     const std::vector<float>& la, bool with_log_assign, uint64_t T) {
   const uint64_t T1 = T + 1;
   std::vector<PairMatches> out(pairs.size());
   for (const Chunk& ch : L.chunks)
@@ -141,7 +137,7 @@ Result<std::vector<PairMatches>> ReadMatches(const std::vector<ClusterPair>& pai
       r.m0.assign(m0, m0 + na);
       r.m1.assign(m1, m1 + nb);
       r.scores0.assign(s0, s0 + na);
-      if (!log_assign) continue;
+      if (!with_log_assign) continue;
       r.log_assign.assign(T1 * T1, 0.f);
       const float* P = la.data() + ch.assign0 + q * N1 * N1;
       for (uint64_t i = 0; i <= N; ++i)
@@ -229,19 +225,22 @@ struct Matcher::FruitletMatcher {
     POMONA_ASSIGN(auto desc, Tensor::Create(ctx, DType::kF32, {clouds.size(), cfg.shape_dim}));
     POMONA_ASSIGN(auto s, Stream::Create(ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
     POMONA_TRY(shape_encoder->Record(*s, clouds, rows, desc.buffer(), o.chunk_points, keep));
+    std::vector<float> out;
+    POMONA_TRY(desc.Download(*s, out));
     CountStream(*s);
     POMONA_TRY(s->Run());
     POMONA_TRY(shape_encoder->CheckStatus());
     for (const auto& t : s->timings()) timings.push_back(t);
-    return desc.Read<float>();
+    return out;
   }
 
   void CountStream(const Stream& s) {
     const auto c = s.counters();
-    stats.submits += 1;
+    stats.streams += 1;
     stats.dispatches += c.dispatches;
     stats.barriers += c.barriers;
     stats.commands += c.dispatches + c.copies + c.fills;
+    stats.staged_bytes += c.staged_bytes;
   }
 
   // model.py FruitletMatcher.tokens: shape_proj(d_i) + p_i.
@@ -256,7 +255,12 @@ struct Matcher::FruitletMatcher {
 
 Matcher::~Matcher() = default;
 
-MatcherStats Matcher::stats() const { return model_->stats; }
+MatcherStats Matcher::stats() const {
+  MatcherStats s = model_->stats;
+  s.context_submits = model_->ctx->submits();
+  s.context_waits = model_->ctx->host_waits();
+  return s;
+}
 void Matcher::ClearCache() { model_->cache.Clear(); }
 
 Result<MatcherConfig> ConfigFromModelCard(const std::string& text) {
@@ -416,11 +420,15 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   }
   fm.stats.encoder_ms += ms_since(t_enc);
   const auto t_tf = Clock::now();
+  // One stream: the inputs' uploads, every chunk's layers and the outputs' readback, one submit
+  // and one wait.
   POMONA_ASSIGN(auto s, Stream::Create(fm.ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
-  POMONA_ASSIGN(auto desc, fm.shape_encoder ? Tensor::FromHost(fm.ctx, shape, {L.rows, cfg_.shape_dim})
-                                            : Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.shape_dim}));
-  POMONA_ASSIGN(auto corners, Tensor::FromHost(fm.ctx, in.corners, {L.rows, cfg_.corner_values()}));
-  POMONA_ASSIGN(auto counts, Tensor::FromHost(fm.ctx, in.counts));
+  POMONA_ASSIGN(auto desc, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.shape_dim}));
+  if (fm.shape_encoder) POMONA_TRY(desc.Upload(*s, shape));
+  POMONA_ASSIGN(auto corners, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.corner_values()}));
+  POMONA_TRY(corners.Upload(*s, in.corners));
+  POMONA_ASSIGN(auto counts, Tensor::Create(fm.ctx, DType::kU32, {in.counts.size()}));
+  POMONA_TRY(counts.Upload(*s, in.counts));
   POMONA_ASSIGN(auto log_assign, Tensor::Create(fm.ctx, DType::kF32, {L.assign}));
   POMONA_ASSIGN(auto matches, Tensor::Create(fm.ctx, DType::kI32, {L.matches}));
   POMONA_ASSIGN(auto scores, Tensor::Create(fm.ctx, DType::kF32, {L.scores}));
@@ -436,13 +444,18 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
                                            matches.Rows(ch.match0, np * 2 * N), scores.Rows(ch.score0, np * N), np,
                                            N, M));
   }
+  const bool optimal = cfg_.optimal_assignment, with_log_assign = o.log_assign || optimal;
+  std::vector<int32_t> m;
+  std::vector<float> sc, la;
+  POMONA_TRY(matches.Download(*s, m));
+  POMONA_TRY(scores.Download(*s, sc));
+  if (with_log_assign) POMONA_TRY(log_assign.Download(*s, la));
   fm.CountStream(*s);
   POMONA_TRY(s->Run());
   for (const auto& t : s->timings()) timings_.push_back(t);
-  const bool optimal = cfg_.optimal_assignment;
-  auto out = ReadMatches(pairs, L, matches, scores, o.log_assign || optimal ? &log_assign : nullptr, T);
-  if (out.ok() && optimal)
-    for (auto& r : *out) {
+  auto out = ReadMatches(pairs, L, m, sc, la, with_log_assign, T);
+  if (optimal)
+    for (auto& r : out) {
       OptimalMatches(r, T, cfg_.threshold);
       if (!o.log_assign) r.log_assign.clear();
     }

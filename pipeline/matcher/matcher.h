@@ -76,11 +76,13 @@ struct MatcherRunOptions {
 struct MatcherStats {
   double host_ms = 0, encoder_ms = 0, transformer_ms = 0;
   uint64_t fruitlets_encoded = 0, fruitlets_reused = 0, pairs = 0;
-  // The device work of the encoder's and the transformer's streams: submissions (each one host
-  // wait), dispatches (host tasks on the native backend) and barriers (runtime/stream.h's rule).
-  // commands: dispatches, copies and fills (a stream that ordered every command after the one
-  // before would put commands - submits barriers).
-  uint64_t submits = 0, dispatches = 0, barriers = 0, commands = 0;
+  // The device work of the encoder's and the transformer's streams: their submissions,
+  // dispatches (host tasks on the native backend), barriers (runtime/stream.h's rule), commands
+  // (dispatches, copies and fills: a stream that ordered every command after the one before
+  // would put commands - streams barriers) and bytes through the staging area.
+  uint64_t streams = 0, dispatches = 0, barriers = 0, commands = 0, staged_bytes = 0;
+  // The context's queue submissions and host waits (every transfer's included) since it was made.
+  uint64_t context_submits = 0, context_waits = 0;
 };
 
 class Matcher {

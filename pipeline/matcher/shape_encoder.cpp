@@ -149,25 +149,31 @@ Status ShapeEncoder::RecordChunk(Stream& s, const EncoderChunk& ch, const Tensor
 
 Status ShapeEncoder::Record(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows,
                             Buffer& desc, uint64_t chunk_points, std::vector<Tensor>& keep) {
-  POMONA_TRY(status_->Fill(0));
+  s.Fill(*status_, 0);
   const auto chunks = Plan(clouds, rows, chunk_points);
   std::vector<uint64_t> caps(levels(), 1);
   for (const auto& ch : chunks)
     for (size_t l = 0; l < caps.size(); ++l) caps[l] = std::max(caps[l], ch.caps[l]);
   POMONA_TRY(Reserve(caps));
-  // Each chunk has its own uploads, so that one submission holds every chunk.
+  // Each chunk has its own inputs, uploaded in the stream, so that one submission holds every
+  // chunk and its transfers.
   for (const auto& ch : chunks) {
     const uint64_t n = ch.hi.size() / 4;
-    POMONA_ASSIGN(auto hi, Tensor::FromHost(ctx_, ch.hi, {n, 4}));
-    POMONA_ASSIGN(auto lo, Tensor::FromHost(ctx_, ch.lo, {n, 4}));
-    POMONA_ASSIGN(auto r, Tensor::FromHost(ctx_, ch.rows));
+    POMONA_ASSIGN(auto hi, Tensor::Create(ctx_, DType::kF32, {n, 4}));
+    POMONA_ASSIGN(auto lo, Tensor::Create(ctx_, DType::kF32, {n, 4}));
+    POMONA_ASSIGN(auto r, Tensor::Create(ctx_, DType::kU32, {ch.rows.size()}));
+    POMONA_TRY(hi.Upload(s, ch.hi));
+    POMONA_TRY(lo.Upload(s, ch.lo));
+    POMONA_TRY(r.Upload(s, ch.rows));
     s.Fill(counts_.buffer(), 0);
     POMONA_TRY(RecordChunk(s, ch, hi, lo, r, desc));
     keep.insert(keep.end(), {hi, lo, r});
   }
+  status_words_.fill(0);
+  s.Download(*status_, 0, sizeof(status_words_), status_words_.data());
   return {};
 }
 
-Status ShapeEncoder::CheckStatus() const { return CoordHash::CheckStatus(*status_); }
+Status ShapeEncoder::CheckStatus() const { return CoordHash::CheckStatusWords(status_words_.data()); }
 
 }  // namespace pomona

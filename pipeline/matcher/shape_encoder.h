@@ -5,6 +5,7 @@
 // Each conv gathers over a kernel map of the level's coordinates; coordinates, hash tables and
 // counts stay on the device, so a whole batch records into one stream.
 #pragma once
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -41,6 +42,7 @@ class ShapeEncoder {
   Status Record(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows, Buffer& desc,
                 uint64_t chunk_points, std::vector<Tensor>& keep);
   // The hash tables' overflow flag of the last recorded run (zeroed by Record).
+  // The hash tables' status, read back by the stream Record recorded into (after it ran).
   Status CheckStatus() const;
 
  private:
@@ -58,6 +60,7 @@ class ShapeEncoder {
   VoxelPool pool_;
   Tensor counts_;  // voxels per level (one slot each)
   std::shared_ptr<Buffer> status_;
+  std::array<uint32_t, 4> status_words_{};  // status_, downloaded at the end of Record's stream
   // Sized by Reserve.
   uint64_t points_cap_ = 0, feature_cap_ = 0;
   Voxelize voxelize_;

@@ -72,8 +72,9 @@ class TransformerAssociator : public Associator {
             {"encoder", s.encoder_ms,
              std::to_string(s.fruitlets_encoded) + " fruitlets encoded, " + std::to_string(s.fruitlets_reused) + " reused"},
             {"transformer", s.transformer_ms,
-             std::to_string(s.pairs) + " pairs; device: " + std::to_string(s.submits) + " submits, " +
-                 std::to_string(s.dispatches) + " dispatches, " + std::to_string(s.barriers) + " barriers"}};
+             std::to_string(s.pairs) + " pairs; the matcher on the device: " + std::to_string(s.context_submits) + " submits, " +
+                 std::to_string(s.context_waits) + " host waits, " + std::to_string(s.dispatches) + " dispatches, " +
+                 std::to_string(s.barriers) + " barriers, " + std::to_string(s.staged_bytes >> 10) + " KiB staged"}};
   }
 
  private:

@@ -1,5 +1,6 @@
 // Context, buffers, kernels and streams: device choice, capabilities, errors and timestamps.
 #include <cstdlib>
+#include <limits>
 
 #include "kernels/add.h"
 #include "runtime/kernel.h"
@@ -289,6 +290,36 @@ TEST_F(DeviceTest, StreamBarriersOnlyWhereAccessesMeet) {
   EXPECT_TRUE(WithinRel(Download(*X, n), x, 1e-7));
   EXPECT_TRUE(WithinRel(Download(*Y, n), y, 1e-7));
   EXPECT_TRUE(WithinRel(Download(*Z, n), z, 1e-7));
+}
+
+// Transfers recorded in the stream: inputs uploaded, a dispatch on them, the output read back,
+// all in one submit; the staging area grows past its first block and is reused after Reset.
+TEST_F(DeviceTest, StreamUploadsAndDownloadsInOneSubmit) {
+  ForEachBackend([&] {
+    auto op = Add::Create(ctx).value();
+    auto s = Stream::Create(ctx).value();
+    for (uint64_t n : {uint64_t{1000}, uint64_t{600000}}) {  // 2.4 MB: past a 1 MiB block
+      const auto a = Random(n, FreshSeed()), b = Random(n, FreshSeed() + 7);
+      auto A = PoisonedBuffer(ctx, n), B = PoisonedBuffer(ctx, n), Z = PoisonedBuffer(ctx, n);
+      std::vector<float> z(n, std::numeric_limits<float>::quiet_NaN()), ref(n);
+      s->Upload(a.data(), n * 4, *A);
+      s->Upload(b.data(), n * 4, *B);
+      ASSERT_TRUE(op.Record(*s, *A, *B, *Z, n).ok());
+      s->Download(*Z, 0, n * 4, z.data());
+      EXPECT_EQ(s->counters().staged_bytes, 3 * n * 4);
+      ASSERT_TRUE(s->Run().ok());
+      Add::Reference(a.data(), b.data(), ref.data(), n);
+      EXPECT_TRUE(WithinRel(z, ref, 1e-7)) << "n " << n;
+      ASSERT_TRUE(s->Reset().ok());
+    }
+    s->Upload(nullptr, 0, *PoisonedBuffer(ctx, 4));  // nothing to move
+    std::vector<float> big(8);
+    auto small = PoisonedBuffer(ctx, 4);
+    s->Upload(big.data(), 32, *small);  // overruns: the stream says so at Submit
+    auto st = s->Run();
+    ASSERT_FALSE(st.ok());
+    EXPECT_NE(st.error().find("overruns"), std::string::npos) << st.error();
+  });
 }
 
 TEST_F(DeviceTest, BufferRoundTripAndBoundsChecks) {
