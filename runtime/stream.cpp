@@ -60,17 +60,9 @@ Status Stream::Begin() {
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   POMONA_VK(vkBeginCommandBuffer(cmd_, &bi), "vkBeginCommandBuffer");
   recording_ = true;
-  reads_.clear();
-  writes_.clear();
-  dispatches_ = barriers_ = copies_ = fills_ = 0;
-  staged_bytes_ = 0;
-  uploads_.block = readbacks_.block = 0;
-  uploads_.used = readbacks_.used = 0;
-  pending_reads_.clear();
+  ClearRecorded();
   stamps_ = 0;
   stamp_labels_.clear();
-  timings_.clear();
-  problem_.clear();
   if (queries_) {
     vkCmdResetQueryPool(cmd_, queries_, 0, opts_.max_timestamps);
     Stamp(nullptr);
@@ -78,16 +70,22 @@ Status Stream::Begin() {
   return {};
 }
 
-Status Stream::Reset() {
-  if (ctx_->native()) {
-    tasks_.clear();
-    timings_.clear();
-    problem_.clear();
-    dispatches_ = barriers_ = copies_ = fills_ = 0;
+void Stream::ClearRecorded() {
+  reads_.clear();
+  writes_.clear();
+  dispatches_ = barriers_ = copies_ = fills_ = 0;
   staged_bytes_ = 0;
   uploads_.block = readbacks_.block = 0;
   uploads_.used = readbacks_.used = 0;
   pending_reads_.clear();
+  timings_.clear();
+  problem_.clear();
+}
+
+Status Stream::Reset() {
+  if (ctx_->native()) {
+    tasks_.clear();
+    ClearRecorded();
     recording_ = true;
     submitted_ = false;
     return {};

@@ -125,6 +125,8 @@ class Stream {
  private:
   Stream() = default;
   Status Begin();
+  // Forgets what was recorded: accesses, counters, staging offsets, timings, the problem noted.
+  void ClearRecorded();
   // A byte range of one buffer that a recorded command reads or writes.
   struct Range {
     VkBuffer buffer;
