@@ -159,7 +159,7 @@ static void BM_matcher_native(benchmark::State& state) {
   const auto pairs = SyntheticPairs(int(state.range(0)), 11);
   RunMatcher(state, ctx, pairs);
   const double torch = TorchPairsPerSecond(pairs, pairs.size() >= 1024 ? 1 : 3);
-  state.counters["torch_pairs/s"] = torch;
+  if (torch > 0) state.counters["torch_pairs/s"] = torch;  // absent without PyTorch (a pack)
   state.counters["threads"] = Threads();
 }
 BENCHMARK(BM_matcher_native)->Arg(1)->Arg(16)->Arg(256)->Arg(1024)->Unit(benchmark::kMillisecond)

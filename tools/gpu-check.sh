@@ -17,8 +17,8 @@
 #
 # The device is the best Vulkan one (discrete, integrated, virtual GPU): without a GPU it writes
 # the device list and exits 2, unless POMONA_DEVICE names a device (POMONA_DEVICE=llvmpipe: CI).
-# Validation is on where the layer loads (GPU_CHECK_VALIDATION=0|1 forces it); the JSON says
-# which. Exit 0 when every stage passed: no test failed, and no test was skipped but for a
+# Validation is on for the tests where the layer loads (GPU_CHECK_VALIDATION=0|1 forces it; the
+# JSON says which), off for the benches. Exit 0 when every stage passed: no test failed, and no test was skipped but for a
 # capability the device lacks.
 set -uo pipefail
 self=$(cd "$(dirname "$0")" && pwd)/$(basename "$0")
@@ -180,7 +180,8 @@ tail -3 "$tmp/tests.log" >&2
 default_bench='^BM_add(_cpu_loop)?/|^BM_gemm(/(vulkan_tiled|vulkan_direct|vulkan_outer|native)|_eigen)/pairs:(256|4096)/N:512'
 default_bench+='|^BM_softmax(_cpu)?/([a-z]+/)?pairs:4096|^BM_sparse_conv/(native|vulkan)/layer:[45]|^BM_sparse_conv_cpu/layer:5'
 default_bench+='|^BM_encoder/(vulkan|native)/|^BM_matcher_(vulkan|native)/(16|256)/'
-timeout "${GPU_CHECK_BENCH_TIMEOUT:-240}" "$bin_bench" \
+# Without validation: the layer's checks of every dispatch would be timed too.
+POMONA_VALIDATION=0 timeout "${GPU_CHECK_BENCH_TIMEOUT:-240}" "$bin_bench" \
   --benchmark_filter="${GPU_CHECK_BENCH:-$default_bench}" \
   --benchmark_min_time="${GPU_CHECK_BENCH_MIN_TIME:-0.05}" \
   --benchmark_out="$tmp/bench.json" --benchmark_out_format=json > "$tmp/bench.log" 2>&1
