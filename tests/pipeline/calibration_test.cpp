@@ -1,7 +1,7 @@
 // The synthetic orchard's difficulty calibration, kept as a test: with the default parameters,
 // ICP-Assoc (the paper's first baseline) must score near its figure on the paper's real
-// orchard, mean per-pair F1 89.5 +- 3. The full check is the default-size test split (README
-// "Calibration"); here a 5-cluster orchard runs the same path end to end (synth ->
+// orchard, mean per-pair F1 89.5 +- 3. The full check is the default-size test split (see
+// docs/calibration.md); here a 5-cluster orchard runs the same path end to end (synth ->
 // extract-dataset on the device -> eval), so the band is wider for the smaller sample. The old,
 // uncalibrated defaults (25 deg view changes, 5 % false detections) scored about 52 %.
 #include <unistd.h>

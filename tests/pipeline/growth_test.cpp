@@ -307,7 +307,7 @@ TEST_F(GrowthSynthetic, DiametersAndFateAgainstTruth) {
   EXPECT_NEAR(Median(err), t["median_abs_error_mm"].get<double>(), 0.15);
   ASSERT_GT(rated, 0);
   // With ICP association the first 30 clusters of the default orchard agree for 85.5 % of
-  // rated fruitlets (README "Growth and fruit set"; the transformer: 92.5 %). This 3-cluster
+  // rated fruitlets (docs/results.md "Growth and fruit set"; the transformer: 92.5 %). This 3-cluster
   // sample (seed 5, same bytes every run, built-in rig) gives 16 of 18; 0.75 leaves room for two
   // fruitlets fewer (14 of 18 = 0.78) and still fails a tracker that breaks one track in three.
   EXPECT_GE(static_cast<double>(agree) / rated, 0.75);
