@@ -96,13 +96,14 @@ Status InPieces(const std::shared_ptr<Context>& ctx, uint64_t n, MemoryUse use, 
   return {};
 }
 
+}  // namespace
+
 Status CheckRange(uint64_t off, uint64_t n, uint64_t size) {
   if (off > size || n > size - off)
     return Fail("buffer access of " + std::to_string(n) + " bytes at offset " + std::to_string(off) +
                 " overruns a buffer of " + std::to_string(size) + " bytes");
   return {};
 }
-}  // namespace
 
 Status Buffer::Upload(const void* src, uint64_t n, uint64_t offset) {
   POMONA_TRY(CheckRange(offset, n, bytes_));

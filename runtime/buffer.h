@@ -75,6 +75,9 @@ class Buffer {
   void* mapped_ = nullptr;
 };
 
+// `n` bytes at `off` inside a buffer of `size` bytes, or a one-line error saying how they overrun it.
+Status CheckRange(uint64_t off, uint64_t n, uint64_t size);
+
 // A sub-range of a buffer bound to one descriptor. Offsets must respect the device's
 // minStorageBufferOffsetAlignment and ranges its maxStorageBufferRange (see Split below).
 struct BufferView {

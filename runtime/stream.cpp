@@ -364,9 +364,7 @@ Buffer* Stream::Stage(StagingArea& area, MemoryUse use, uint64_t bytes, uint64_t
 
 void Stream::Upload(const void* src, uint64_t bytes, Buffer& dst, uint64_t offset) {
   if (!recording_) return Note("Stream::Upload after Submit without Reset");
-  if (offset > dst.bytes() || bytes > dst.bytes() - offset)
-    return Note("Stream::Upload of " + std::to_string(bytes) + " bytes at " + std::to_string(offset) +
-                " overruns a buffer of " + std::to_string(dst.bytes()));
+  if (auto st = CheckRange(offset, bytes, dst.bytes()); !st.ok()) return Note("Stream::Upload: " + st.error());
   if (bytes == 0) return;
   staged_bytes_ += bytes;
   if (ctx_->native()) {  // in order with the other tasks: the bytes are kept until then
@@ -384,9 +382,7 @@ void Stream::Upload(const void* src, uint64_t bytes, Buffer& dst, uint64_t offse
 
 void Stream::Download(const Buffer& src, uint64_t offset, uint64_t bytes, void* dst) {
   if (!recording_) return Note("Stream::Download after Submit without Reset");
-  if (offset > src.bytes() || bytes > src.bytes() - offset)
-    return Note("Stream::Download of " + std::to_string(bytes) + " bytes at " + std::to_string(offset) +
-                " overruns a buffer of " + std::to_string(src.bytes()));
+  if (auto st = CheckRange(offset, bytes, src.bytes()); !st.ok()) return Note("Stream::Download: " + st.error());
   if (bytes == 0) return;
   staged_bytes_ += bytes;
   if (ctx_->native()) {
