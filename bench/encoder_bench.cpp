@@ -13,10 +13,15 @@
 #include <fstream>
 #include <map>
 #include <thread>
+#include <tuple>
 #include <unistd.h>
 
 #include "bench/bench_util.h"
 #include "bench/bench_clouds.h"
+#include "kernels/downsample.h"
+#include "kernels/kernel_map.h"
+#include "kernels/sparse_conv.h"
+#include "kernels/voxelize.h"
 #include "pipeline/matcher/matcher.h"
 
 namespace pomona::bench {
@@ -45,6 +50,66 @@ void BM_encoder(benchmark::State& state, ContextFn make_ctx) {
   LabelBackend(state, *ctx);
 }
 BENCHMARK_CAPTURE(BM_encoder, vulkan, &BenchContext)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+// Executed over useful multiply-adds of each Vulkan sparse convolution schedule through the
+// shipped encoder's layers on the bench clouds (counters macs_<schedule>, and useful GMAC a
+// pass). The kernel maps are the host references' (kernels/*::Reference), the fruitlets chunked
+// as the encoder chunks them (MatcherRunOptions::chunk_points): the offset and gather schedules'
+// counts depend only on each list's length; the fused one's on the row order, here the host's
+// first-occurrence order rather than the device's.
+void BM_encoder_macs(benchmark::State& state) {
+  const auto& clouds = BenchClouds();
+  if (clouds.empty()) return state.SkipWithError("no clouds: set POMONA_BENCH_CLOUDS to a dataset with extracted clouds, or POMONA_MODELS");
+  auto ctx = BenchContext();
+  auto m = Matcher::Load(ctx, Model());
+  if (!m.ok()) return state.SkipWithError(m.error().c_str());
+  const MatcherConfig cfg = (*m)->config();
+  const auto& C = cfg.encoder_channels;
+  const uint64_t chunk_points = MatcherRunOptions{}.chunk_points;
+  const SparseConvSchedule schedules[] = {SparseConvSchedule::kFused, SparseConvSchedule::kOffsets, SparseConvSchedule::kGather};
+  std::map<std::tuple<uint32_t, uint32_t, uint32_t, int>, SparseConv> ops;
+  std::map<int, SparseConvMacs> total;
+  auto count = [&](uint32_t cin, uint32_t cout, uint32_t kv, const std::vector<uint32_t>& nbr, uint64_t n) {
+    for (const auto sched : schedules) {
+      const auto key = std::make_tuple(cin, cout, kv, int(sched));
+      if (!ops.count(key)) {
+        SparseConvTile tile;
+        tile.schedule = sched;
+        ops.emplace(key, SparseConv::Create(ctx, cin, cout, kv, true, tile).value());
+      }
+      const SparseConvMacs c = ops.at(key).CountMacs(nbr, n);
+      total[int(sched)].useful += c.useful;
+      total[int(sched)].executed += c.executed;
+    }
+  };
+  for (auto _ : state) {
+    total.clear();
+    for (size_t f = 0; f < clouds.size();) {
+      std::vector<std::array<double, 4>> pts;
+      for (const size_t f0 = f; f < clouds.size(); ++f) {
+        if (!pts.empty() && pts.size() + clouds[f].size() > chunk_points) break;
+        for (const auto& p : Matcher::ShapeNormalize(clouds[f])) pts.push_back({p[0], p[1], p[2], double(f - f0)});
+      }
+      std::vector<Coord> level = Voxelize::Reference(pts, cfg.voxel_size);
+      count(1, C[0], 27, KernelMap::Reference(level, level, 3, 1), level.size());
+      for (size_t i = 0; i + 1 < C.size(); ++i) {
+        const int32_t s_in = 1 << i, s_out = 2 << i;
+        std::vector<Coord> next = Downsample::Reference(level, s_out);
+        count(C[i], C[i + 1], 8, KernelMap::Reference(next, level, 2, s_in), next.size());
+        count(C[i + 1], C[i + 1], 27, KernelMap::Reference(next, next, 3, s_out), next.size());
+        level = std::move(next);
+      }
+    }
+  }
+  for (const auto sched : schedules) {
+    const SparseConvMacs& t = total[int(sched)];
+    state.counters[std::string("macs_") + ScheduleName(sched)] = double(t.executed) / double(std::max<uint64_t>(t.useful, 1));
+  }
+  state.counters["useful_GMAC"] = double(total[int(SparseConvSchedule::kGather)].useful) * 1e-9;
+  state.counters["clouds"] = double(clouds.size());
+  LabelBackend(state, *ctx);
+}
+BENCHMARK(BM_encoder_macs)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 // The Vulkan device with one context (device, queue, model) per worker, the clouds split
 // between them, as `pomona batch --workers` runs: a CPU driver (lavapipe) runs each device's

@@ -20,10 +20,15 @@ void Args(benchmark::internal::Benchmark* b) {
   b->ArgNames({"pairs", "N"})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 
-// One body for both backends; tiled picks the Vulkan shader variant (the native backend has one
-// implementation, Eigen blocks on its thread pool, and ignores it).
-void BM_gemm(benchmark::State& state, ContextFn make_ctx, int tiled) {
+// One body for both backends; the schedule picks the Vulkan shader variant (the native backend
+// has one implementation, Eigen blocks on its thread pool, and ignores it). The coop schedule
+// (tensor cores, fp16 products) is skipped where the device has no cooperative matrices.
+void BM_gemm(benchmark::State& state, ContextFn make_ctx, GemmSchedule sched) {
   auto ctx = make_ctx();
+  if (sched == GemmSchedule::kCoop && !ctx->caps().coop_matrix) {
+    state.SkipWithError("no VK_NV_cooperative_matrix on this device");
+    return;
+  }
   const uint64_t M = static_cast<uint64_t>(state.range(0)) * kTokensPerPair;
   const uint32_t N = static_cast<uint32_t>(state.range(1)), K = 256;
   auto x = Buffer::FromHost<float>(ctx, RandomVec(M * K, 1)).value();
@@ -31,7 +36,7 @@ void BM_gemm(benchmark::State& state, ContextFn make_ctx, int tiled) {
   auto b = Buffer::FromHost<float>(ctx, RandomVec(N, 3)).value();
   auto y = Buffer::Create(ctx, M * N * 4).value();
   GemmOptions o;
-  o.tiled = tiled;
+  o.schedule = sched;
   auto op = Gemm::Create(ctx, N, K, o).value();
   auto w = Buffer::FromHost<float>(ctx, op.PackWeights(W)).value();
   auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
@@ -47,10 +52,11 @@ void BM_gemm(benchmark::State& state, ContextFn make_ctx, int tiled) {
   LabelBackend(state, *ctx);
 }
 
-BENCHMARK_CAPTURE(BM_gemm, vulkan_direct, &BenchContext, 0)->Apply(Args);
-BENCHMARK_CAPTURE(BM_gemm, vulkan_tiled, &BenchContext, 1)->Apply(Args);
-BENCHMARK_CAPTURE(BM_gemm, vulkan_outer, &BenchContext, 2)->Apply(Args);
-BENCHMARK_CAPTURE(BM_gemm, native, &NativeBenchContext, -1)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, vulkan_direct, &BenchContext, GemmSchedule::kDirect)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, vulkan_tiled, &BenchContext, GemmSchedule::kTiled)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, vulkan_outer, &BenchContext, GemmSchedule::kOuter)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, vulkan_coop, &BenchContext, GemmSchedule::kCoop)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, native, &NativeBenchContext, GemmSchedule::kByDevice)->Apply(Args);
 
 void BM_gemm_eigen(benchmark::State& state) {
   const uint64_t M = static_cast<uint64_t>(state.range(0)) * kTokensPerPair;

@@ -31,12 +31,15 @@ double Flops(const Layer& l) { return 2.0 * kRows * l.kv * 0.3 * l.cin * l.cout;
 
 // range(0): layer of kEncoder; with tiles, range(1): rows per invocation, range(2): channel
 // groups per invocation (the Vulkan shader's tile; the native backend has none) and range(3):
-// the schedule (0 fused, 1 a dispatch per kernel offset over its pair list).
+// the schedule (1 fused, 2 offsets: a dispatch per kernel offset over its pair list, 3 gather: the
+// GPU schedule, whose tile is its own). Counters: executed / useful multiply-adds of the schedule
+// over this map ("macs_ratio").
 void BM_sparse_conv(benchmark::State& state, ContextFn make_ctx, bool tiles) {
   auto ctx = make_ctx();
   const Layer l = kEncoder[state.range(0)];
   const SparseConvTile tile =
-      tiles ? SparseConvTile{uint32_t(state.range(1)), uint32_t(state.range(2)), 64, int(state.range(3))} : SparseConvTile{};
+      tiles ? SparseConvTile{uint32_t(state.range(1)), uint32_t(state.range(2)), 64, SparseConvSchedule(state.range(3))}
+            : SparseConvTile{};
   auto x = Buffer::FromHost<float>(ctx, RandomVec(kRows * l.cin, 1)).value();
   auto nbr = Buffer::FromHost<uint32_t>(ctx, RandomMap(kRows, l.kv, 2)).value();
   const std::vector<uint32_t> count_words = {uint32_t(kRows), 0};
@@ -57,13 +60,15 @@ void BM_sparse_conv(benchmark::State& state, ContextFn make_ctx, bool tiles) {
     timer.Add(*s);
   }
   timer.Report(state, Flops(l), 0);
+  const SparseConvMacs macs = op.CountMacs(RandomMap(kRows, l.kv, 2), kRows);
+  state.counters["macs_ratio"] = double(macs.executed) / double(macs.useful);
   LabelBackend(state, *ctx);
 }
 BENCHMARK_CAPTURE(BM_sparse_conv, vulkan, &BenchContext, true)
-    ->ArgNames({"layer", "rows", "groups", "offsets"})
-    ->Args({4, 8, 2, 0})->Args({4, 8, 4, 0})->Args({4, 4, 4, 0})->Args({4, 8, 4, 1})->Args({4, 4, 4, 1})
-    ->Args({5, 8, 2, 0})->Args({5, 8, 4, 0})->Args({5, 4, 4, 0})->Args({5, 8, 4, 1})->Args({5, 4, 4, 1})
-    ->Args({3, 8, 4, 0})->Args({3, 8, 4, 1})->Args({2, 8, 4, 0})->Args({2, 8, 4, 1})
+    ->ArgNames({"layer", "rows", "groups", "schedule"})
+    ->Args({4, 8, 2, 1})->Args({4, 8, 4, 1})->Args({4, 4, 4, 1})->Args({4, 8, 4, 2})->Args({4, 4, 4, 2})->Args({4, 0, 0, 3})
+    ->Args({5, 8, 2, 1})->Args({5, 8, 4, 1})->Args({5, 4, 4, 1})->Args({5, 8, 4, 2})->Args({5, 4, 4, 2})->Args({5, 0, 0, 3})
+    ->Args({3, 8, 4, 1})->Args({3, 8, 4, 2})->Args({3, 0, 0, 3})->Args({2, 8, 4, 1})->Args({2, 8, 4, 2})->Args({2, 0, 0, 3})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_sparse_conv, native, &NativeBenchContext, false)
     ->ArgName("layer")->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -21,10 +21,28 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   g.k_ = K;
   g.bias_ = o.bias;
   g.act_ = o.act;
-  const bool cpu = ctx->caps().type == DeviceType::kCpu;
+  // The device type's schedule (Context::gpu_schedule: a GPU-type device, or POMONA_SCHEDULE=gpu,
+  // which runs the GPU schedules on lavapipe in CI).
+  const bool cpu = !ctx->gpu_schedule();
   const bool texel = ctx->texel_reads(16);  // gemm.comp, or gemm_storage.comp where texel buffers are small
-  g.outer_ = !ctx->native() && texel && K % 4 == 0 && N % 4 == 0 && (o.tiled == 2 || (o.tiled < 0 && cpu));
-  g.tiled_ = !g.outer_ && (o.tiled < 0 ? !cpu : o.tiled == 1);
+  const GemmSchedule sched = o.schedule;
+  if (sched == GemmSchedule::kCoop) {
+    // 64 x 64 tiles (shaders/nn/gemm_coop.comp): 20 KiB of shared memory, 128 invocations.
+    if (ctx->native() || !ctx->caps().coop_matrix)
+      return Fail("gemm: the coop schedule needs VK_NV_cooperative_matrix (16x16x16 fp16 into fp32), which " +
+                  ctx->caps().name + " lacks");
+    if (ctx->caps().shared_memory_bytes < 20480 || ctx->caps().max_workgroup_invocations < 128)
+      return Fail("gemm: the coop schedule needs 20 KiB of shared memory and 128 invocations a workgroup");
+    g.coop_ = true;
+    g.wg_ = 128;
+    g.bm_ = g.bn_ = 64;
+    POMONA_ASSIGN(g.kernel_, Kernel::Create(ctx, KernelSpec::For<GemmPush>(
+                                                     "gemm_coop", 4, {g.wg_, static_cast<uint32_t>(o.act), o.bias ? 1u : 0u})));
+    return g;
+  }
+  g.outer_ = !ctx->native() && texel && K % 4 == 0 && N % 4 == 0 &&
+             (sched == GemmSchedule::kOuter || (sched == GemmSchedule::kByDevice && cpu));
+  g.tiled_ = !g.outer_ && (sched == GemmSchedule::kByDevice ? !cpu : sched == GemmSchedule::kTiled);
   if (g.outer_) {
     // 8 rows x up to 4 groups of 4 columns per invocation, 64 to a workgroup: the sparse
     // convolutions' tile on CPU drivers (kernels/sparse_conv.cpp).
@@ -104,8 +122,12 @@ Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bia
     BufferView xc(*x.buffer, x.offset + m0 * k_ * 4, m * k_ * 4);
     BufferView yc(*y.buffer, y.offset + m0 * n_ * 4, m * n_ * 4);
     const GemmPush p{static_cast<uint32_t>(m), n_, k_};
+    if (coop_) {
+      s.Dispatch(*kernel_, {xc, w, b, yc}, p, static_cast<uint32_t>((m + bm_ - 1) / bm_), (n_ + bn_ - 1) / bn_, 1, "gemm_coop");
+      continue;
+    }
     if (outer_) {
-      s.Dispatch(*kernel_, {xc, w, w, w, b, yc}, p, GridFor((m + rm_ - 1) / rm_ * (n_ / 4 / rn_), wg_), "gemm");
+      s.Dispatch(*kernel_, {xc, w, w, w, b, yc}, p, GridFor((m + rm_ - 1) / rm_ * (n_ / 4 / rn_), wg_), "gemm_outer");
       continue;
     }
     const auto gx = static_cast<uint32_t>((m + bm_ - 1) / bm_);
@@ -114,7 +136,7 @@ Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bia
     // whole buffer stands in (a texel view of fewer than 16 bytes may not fit its buffer).
     const bool vec4 = k_ % 4 == 0;
     const BufferView whole(*w.buffer);
-    s.Dispatch(*kernel_, {xc, vec4 ? xc : whole, w, vec4 ? w : whole, b, yc}, p, gx, gy, 1, "gemm");
+    s.Dispatch(*kernel_, {xc, vec4 ? xc : whole, w, vec4 ? w : whole, b, yc}, p, gx, gy, 1, tiled_ ? "gemm_tiled" : "gemm");
   }
   return {};
 }

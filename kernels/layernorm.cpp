@@ -19,20 +19,26 @@ Result<LayerNorm> LayerNorm::Create(std::shared_ptr<Context> ctx, uint32_t D, fl
   op.ctx_ = ctx;
   op.d_ = D;
   op.eps_ = eps;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<LayerNormPush>("layernorm", 4, {op.wg_, D, FloatBits(eps)})));
+  op.row_wg_ = RowWorkgroup(*ctx, D);
+  if (op.row_wg_) op.wg_ = op.row_wg_;
+  // 1 / D from the host, on both backends alike (a device may round a division by 2.5 ulp).
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<LayerNormPush>(
+                                                    "layernorm", 4, {op.wg_, D, FloatBits(eps), op.row_wg_ ? 1u : 0u,
+                                                                     FloatBits(op.inv_d())})));
   return op;
 }
 
 Status LayerNorm::Record(Stream& s, BufferView x, BufferView gamma, BufferView beta, BufferView y,
                        uint64_t rows) const {
   if (s.native()) { RecordNative(s, x, gamma, beta, y, rows); return {}; }
-  const uint64_t max_rows = uint64_t{ctx_->caps().max_workgroup_count[0]} * wg_;
+  const uint64_t max_rows = uint64_t{ctx_->caps().max_workgroup_count[0]} * (row_wg_ ? 1 : wg_);
   ForEachRowChunk(*ctx_, rows, d_, max_rows, [&](uint64_t r0, uint64_t n) {
     const uint64_t off = r0 * d_ * 4, len = n * d_ * 4;
     const auto count = static_cast<uint32_t>(n);
     s.Dispatch(*kernel_, {BufferView(*x.buffer, x.offset + off, len), gamma, beta,
                           BufferView(*y.buffer, y.offset + off, len)},
-               LayerNormPush{count}, DispatchGroups(count, wg_), 1, 1, "layernorm");
+               LayerNormPush{count}, row_wg_ ? count : DispatchGroups(count, wg_), 1, 1,
+               row_wg_ ? "layernorm_rows" : "layernorm");
   });
   return {};
 }

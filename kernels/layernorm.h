@@ -4,6 +4,7 @@
 
 #include "runtime/buffer.h"
 #include "runtime/kernel.h"
+#include "runtime/schedule.h"
 #include "runtime/stream.h"
 
 namespace pomona {
@@ -18,9 +19,11 @@ class LayerNorm {
  private:
   void RecordNative(Stream& s, BufferView x, BufferView gamma, BufferView beta, BufferView y, uint64_t rows) const;
   float eps_ = 1e-5f;
+  float inv_d() const { return 1.f / float(d_); }  // the means' factor, on both backends
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t d_ = 0, wg_ = 64;
+  uint32_t row_wg_ = 0;  // GPU schedule: invocations of the workgroup per row (0: a row per invocation)
 };
 
 }  // namespace pomona

@@ -20,18 +20,22 @@ Result<Softmax> Softmax::Create(std::shared_ptr<Context> ctx, uint32_t D, bool l
   op.ctx_ = ctx;
   op.d_ = D;
   op.log_ = log;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<SoftmaxPush>("softmax", 2, {op.wg_, D, log ? 1u : 0u})));
+  op.row_wg_ = RowWorkgroup(*ctx, D);
+  if (op.row_wg_) op.wg_ = op.row_wg_;
+  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<SoftmaxPush>("softmax", 2, {op.wg_, D, log ? 1u : 0u,
+                                                                                        op.row_wg_ ? 1u : 0u})));
   return op;
 }
 
 Status Softmax::Record(Stream& s, BufferView x, BufferView y, uint64_t rows) const {
   if (s.native()) { RecordNative(s, x, y, rows); return {}; }
-  const uint64_t max_rows = uint64_t{ctx_->caps().max_workgroup_count[0]} * wg_;
+  const uint64_t max_rows = uint64_t{ctx_->caps().max_workgroup_count[0]} * (row_wg_ ? 1 : wg_);
   ForEachRowChunk(*ctx_, rows, d_, max_rows, [&](uint64_t r0, uint64_t n) {
     const uint64_t off = r0 * d_ * 4, len = n * d_ * 4;
     const auto count = static_cast<uint32_t>(n);
     s.Dispatch(*kernel_, {BufferView(*x.buffer, x.offset + off, len), BufferView(*y.buffer, y.offset + off, len)},
-               SoftmaxPush{count}, DispatchGroups(count, wg_), 1, 1, "softmax");
+               SoftmaxPush{count}, row_wg_ ? count : DispatchGroups(count, wg_), 1, 1,
+               row_wg_ ? "softmax_rows" : "softmax");
   });
   return {};
 }

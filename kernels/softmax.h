@@ -4,6 +4,7 @@
 
 #include "runtime/buffer.h"
 #include "runtime/kernel.h"
+#include "runtime/schedule.h"
 #include "runtime/stream.h"
 
 namespace pomona {
@@ -20,6 +21,7 @@ class Softmax {
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t d_ = 0, wg_ = 64;
+  uint32_t row_wg_ = 0;  // GPU schedule: invocations of the workgroup per row (0: a row per invocation)
 };
 
 }  // namespace pomona

@@ -19,8 +19,8 @@ struct InsertPush {
 };
 struct CompactPush {
   uint32_t nseg;
-  float inv;
-  static constexpr const char* kFields = "nseg inv";
+  float inv, leaf;
+  static constexpr const char* kFields = "nseg inv leaf";
 };
 }  // namespace
 
@@ -29,6 +29,7 @@ Result<VoxelGrid> VoxelGrid::Create(std::shared_ptr<Context> ctx, float leaf) {
   VoxelGrid op;
   op.ctx_ = ctx;
   op.inv_ = 1.0f / leaf;  // as Eigen::Array4f::Ones() / leaf_size_ in pcl::VoxelGrid
+  op.leaf_ = leaf;
   POMONA_ASSIGN(op.bounds_, Kernel::Create(ctx, KernelSpec::For<BoundsPush>("voxel_bounds", 4, {op.wg_, op.per_})));
   POMONA_ASSIGN(op.insert_, Kernel::Create(ctx, KernelSpec::For<InsertPush>("voxel_insert", 8, {op.wg_, op.per_})));
   POMONA_ASSIGN(op.compact_, Kernel::Create(ctx, KernelSpec::For<CompactPush>("voxel_compact", 9, {op.cwg_, op.cper_})));
@@ -69,7 +70,7 @@ Status VoxelGrid::Record(Stream& s, const CloudLayoutBuffers& L, VoxelWorkspace&
              {BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pts_in), BufferView(*ws.bmin), BufferView(*ws.bmax),
               BufferView(*ws.tkey), BufferView(*ws.tacc), BufferView(*ws.slot_of)},
              push, groups, 1, 1, "voxel_insert");
-  const CompactPush cpush{L.nsegs, inv_};
+  const CompactPush cpush{L.nsegs, inv_, leaf_};
   s.Dispatch(*compact_,
              {BufferView(*L.segs), BufferView(pts_in), BufferView(*ws.bmin), BufferView(*ws.bmax), BufferView(*ws.tkey),
               BufferView(*ws.tacc), BufferView(*ws.slot_of), BufferView(pts_out), BufferView(counts)},

@@ -1,9 +1,11 @@
 #include "runtime/context.h"
+#include "runtime/validation_count.h"
 
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <cstdlib>
+#include <atomic>
 #include <cstring>
 #include <thread>
 
@@ -130,7 +132,35 @@ int ComputeQueueFamily(VkPhysicalDevice pd) {
   return best;
 }
 
-Capabilities ReadCapabilities(VkPhysicalDevice pd, uint32_t index) {
+bool HasDeviceExtension(VkPhysicalDevice pd, const char* name) {
+  uint32_t n = 0;
+  if (vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, nullptr) != VK_SUCCESS) return false;
+  std::vector<VkExtensionProperties> e(n);
+  if (vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, e.data()) != VK_SUCCESS) return false;
+  for (const auto& x : e)
+    if (std::strcmp(x.extensionName, name) == 0) return true;
+  return false;
+}
+
+// VK_NV_cooperative_matrix lists 16x16x16 products of fp16 A and B into fp32 C and D at subgroup
+// scope: the shape shaders/nn/gemm_coop.comp uses.
+bool HasCoopMatrix16(VkInstance inst, VkPhysicalDevice pd) {
+  auto get = reinterpret_cast<PFN_vkGetPhysicalDeviceCooperativeMatrixPropertiesNV>(
+      vkGetInstanceProcAddr(inst, "vkGetPhysicalDeviceCooperativeMatrixPropertiesNV"));
+  if (!get) return false;
+  uint32_t n = 0;
+  if (get(pd, &n, nullptr) != VK_SUCCESS) return false;
+  std::vector<VkCooperativeMatrixPropertiesNV> props(n, {VK_STRUCTURE_TYPE_COOPERATIVE_MATRIX_PROPERTIES_NV});
+  if (get(pd, &n, props.data()) != VK_SUCCESS) return false;
+  for (const auto& q : props)
+    if (q.MSize == 16 && q.NSize == 16 && q.KSize == 16 && q.AType == VK_COMPONENT_TYPE_FLOAT16_NV &&
+        q.BType == VK_COMPONENT_TYPE_FLOAT16_NV && q.CType == VK_COMPONENT_TYPE_FLOAT32_NV &&
+        q.DType == VK_COMPONENT_TYPE_FLOAT32_NV && q.scope == VK_SCOPE_SUBGROUP_NV)
+      return true;
+  return false;
+}
+
+Capabilities ReadCapabilities(VkInstance inst, VkPhysicalDevice pd, uint32_t index) {
   Capabilities c;
   c.index = index;
   VkPhysicalDeviceProperties base{};
@@ -182,12 +212,17 @@ Capabilities ReadCapabilities(VkPhysicalDevice pd, uint32_t index) {
     VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
     VkPhysicalDeviceVulkan11Features f11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES};
     f12.pNext = &f11;
+    VkPhysicalDeviceCooperativeMatrixFeaturesNV coop{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_COOPERATIVE_MATRIX_FEATURES_NV};
+    const bool coop_ext = HasDeviceExtension(pd, VK_NV_COOPERATIVE_MATRIX_EXTENSION_NAME);
+    if (coop_ext) f11.pNext = &coop;
     VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
     f2.pNext = &f12;
     vkGetPhysicalDeviceFeatures2(pd, &f2);
     c.fp16 = f12.shaderFloat16;
     c.int8 = f12.shaderInt8;
     c.storage16 = f11.storageBuffer16BitAccess;
+    c.coop_matrix = coop_ext && coop.cooperativeMatrix && f12.shaderFloat16 && f12.vulkanMemoryModel &&
+                    HasCoopMatrix16(inst, pd);
   }
   VkPhysicalDeviceMemoryProperties mem{};
   vkGetPhysicalDeviceMemoryProperties(pd, &mem);
@@ -299,6 +334,12 @@ std::string WantedDevice(const ContextOptions& o) {
 
 }  // namespace
 
+namespace {
+std::atomic<uint64_t> g_validation_messages{0};
+}  // namespace
+
+uint64_t ProcessValidationMessages() { return g_validation_messages.load(); }
+
 VKAPI_ATTR VkBool32 VKAPI_CALL Context::OnMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                   VkDebugUtilsMessageTypeFlagsEXT,
                                                   const VkDebugUtilsMessengerCallbackDataEXT* data,
@@ -306,6 +347,7 @@ VKAPI_ATTR VkBool32 VKAPI_CALL Context::OnMessage(VkDebugUtilsMessageSeverityFla
   if (severity < VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) return VK_FALSE;
   std::string msg = data && data->pMessage ? data->pMessage : "(no message)";
   std::fprintf(stderr, "pomona: Vulkan validation: %s\n", msg.c_str());
+  g_validation_messages.fetch_add(1);
   if (auto* self = static_cast<Context*>(user)) {
     std::lock_guard<std::mutex> lock(self->messages_mutex_);
     self->messages_.push_back(std::move(msg));
@@ -320,7 +362,7 @@ Result<Context::Listing> Context::ListDevices(const ContextOptions& options) {
   auto b = MakeInstance(false, nullptr);
   if (!b.ok() && b.error() != kNoDriverHint) return Fail(b.error());
   if (b.ok()) {
-    for (uint32_t i = 0; i < b->devices.size(); ++i) out.devices.push_back(ReadCapabilities(b->devices[i], i));
+    for (uint32_t i = 0; i < b->devices.size(); ++i) out.devices.push_back(ReadCapabilities(b->instance, b->devices[i], i));
     vkDestroyInstance(b->instance, nullptr);
   }
   out.devices.push_back(NativeCapabilities(uint32_t(out.devices.size()), NativeThreads(options.threads)));
@@ -370,7 +412,7 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
   const uint32_t chosen = listing.selected;  // Vulkan devices come first in the listing
   if (chosen >= b.devices.size()) return Fail("the Vulkan devices changed while Pomona started");
   ctx->physical_ = b.devices[chosen];
-  ctx->caps_ = ReadCapabilities(b.devices[chosen], chosen);
+  ctx->caps_ = ReadCapabilities(b.instance, b.devices[chosen], chosen);
   if (options.texel_element_limit)
     ctx->caps_.max_texel_buffer_elements = std::min(ctx->caps_.max_texel_buffer_elements, options.texel_element_limit);
   ctx->range_limit_ = options.storage_range_limit;
@@ -405,6 +447,16 @@ Result<std::shared_ptr<Context>> Context::Create(const ContextOptions& options) 
     f12.pNext = &f11;
     f2.pNext = &f12;
     dci.pNext = &f2;
+  }
+  // The cooperative-matrix GEMM (shaders/nn/gemm_coop.comp) where the device has it.
+  VkPhysicalDeviceCooperativeMatrixFeaturesNV coop{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_COOPERATIVE_MATRIX_FEATURES_NV};
+  const char* coop_ext = VK_NV_COOPERATIVE_MATRIX_EXTENSION_NAME;
+  if (ctx->caps_.coop_matrix) {
+    coop.cooperativeMatrix = VK_TRUE;
+    f12.vulkanMemoryModel = VK_TRUE;
+    f11.pNext = &coop;
+    dci.enabledExtensionCount = 1;
+    dci.ppEnabledExtensionNames = &coop_ext;
   }
   POMONA_VK(vkCreateDevice(ctx->physical_, &dci, nullptr, &ctx->device_), "vkCreateDevice");
   vkGetDeviceQueue(ctx->device_, ctx->queue_family_, 0, &ctx->queue_);

@@ -21,6 +21,7 @@ std::string DevicesJson(const Context::Listing& listing, int indent) {
                    {"fp16", c.fp16},
                    {"int8", c.int8},
                    {"storage16", c.storage16},
+                   {"coop_matrix", c.coop_matrix},
                    {"bf16", c.bf16},
                    {"shared_memory_bytes", c.shared_memory_bytes},
                    {"max_workgroup_invocations", c.max_workgroup_invocations},

@@ -27,4 +27,19 @@ inline Launch LaunchFor(const Context& ctx, Launch cpu) {
   return {std::max(wg, 1u), std::max(1u, cpu.per / 4)};
 }
 
+// The workgroup-per-row schedule of row reductions (layernorm, softmax) on GPU-type devices: a
+// power of two of invocations, about one per 4 elements of a D-long row, 32 to 256 (within the
+// device's limits); 0 on CPU drivers, which take a row per invocation.
+inline uint32_t RowWorkgroup(const Context& ctx, uint32_t D) {
+  if (!ctx.gpu_schedule()) return 0;
+  const auto& c = ctx.caps();
+  uint32_t most = 256;
+  if (c.max_workgroup_invocations) most = std::min(most, c.max_workgroup_invocations);
+  if (c.max_workgroup_size[0]) most = std::min(most, c.max_workgroup_size[0]);
+  uint32_t wg = 32;
+  while (wg * 2 <= most && wg * 4 < D) wg *= 2;
+  while (wg > most) wg /= 2;
+  return std::max(wg, 1u);
+}
+
 }  // namespace pomona

@@ -89,10 +89,20 @@ std::vector<float> RoundToBf16(std::vector<float> x) {
   return x;
 }
 
+std::shared_ptr<Context> OtherScheduleContext() {
+  static std::shared_ptr<Context> ctx = [] {
+    ContextOptions o = VulkanOptions();
+    o.gpu_schedule = SharedContext()->gpu_schedule() ? 0 : 1;
+    return VulkanContextWith(o);
+  }();
+  return ctx;
+}
+
 void DeviceTest::ForEachBackend(const std::function<void()>& body) {
   const auto vulkan = ctx;
-  for (const auto& c : {vulkan, NativeContext()}) {
-    SCOPED_TRACE("backend: " + c->caps().name);
+  for (const auto& c : {vulkan, OtherScheduleContext(), NativeContext()}) {
+    SCOPED_TRACE("backend: " + c->caps().name +
+                 (c->native() ? std::string() : c->gpu_schedule() ? " (GPU schedules)" : " (CPU-driver schedules)"));
     ctx = c;
     body();
   }
@@ -102,11 +112,14 @@ void DeviceTest::ForEachBackend(const std::function<void()>& body) {
 void DeviceTest::SetUp() {
   ctx = SharedContext();
   ctx->clear_validation_messages();
+  OtherScheduleContext()->clear_validation_messages();
 }
 
 void DeviceTest::TearDown() {
-  auto msgs = ctx->validation_messages();
-  EXPECT_TRUE(msgs.empty()) << msgs.size() << " validation message(s); first: " << (msgs.empty() ? "" : msgs[0]);
+  for (const auto& c : {ctx, OtherScheduleContext()}) {
+    auto msgs = c->validation_messages();
+    EXPECT_TRUE(msgs.empty()) << msgs.size() << " validation message(s); first: " << (msgs.empty() ? "" : msgs[0]);
+  }
 }
 
 uint64_t FreshSeed() {

@@ -20,6 +20,10 @@
 
 namespace pomona::test {
 
+// The same Vulkan device with the other launch schedules (runtime/schedule.h): the GPU ones where
+// the shared context has the CPU-driver ones (lavapipe in CI), and the reverse on a GPU.
+std::shared_ptr<Context> OtherScheduleContext();
+
 // Options that pick the best Vulkan device (the shader side of every op test), unless
 // $POMONA_DEVICE names another.
 ContextOptions VulkanOptions();
@@ -47,8 +51,9 @@ class DeviceTest : public ::testing::Test {
  protected:
   void SetUp() override;
   void TearDown() override;
-  // Runs `body` once per backend with `ctx` set to it: the Vulkan device (lavapipe in CI), then
-  // the native CPU backend. Every op test with a native implementation goes through here.
+  // Runs `body` once per backend with `ctx` set to it: the Vulkan device (lavapipe in CI) with
+  // its device type's schedules, the same device with the other schedules (OtherScheduleContext),
+  // then the native CPU backend. Every op test with a native implementation goes through here.
   void ForEachBackend(const std::function<void()>& body);
   std::shared_ptr<Context> ctx;
 };

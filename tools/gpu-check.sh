@@ -177,9 +177,9 @@ tail -3 "$tmp/tests.log" >&2
 # them for the ratio. Written to a file of its own, so a cut-off run leaves valid JSON or none.
 # The sizes of a season batch (256 and 4096 pairs), the encoder's two widest layers, the whole
 # encoder and matcher: about 2 minutes on lavapipe, seconds on a GPU.
-default_bench='^BM_add(_cpu_loop)?/|^BM_gemm(/(vulkan_tiled|vulkan_direct|vulkan_outer|native)|_eigen)/pairs:(256|4096)/N:512'
+default_bench='^BM_add(_cpu_loop)?/|^BM_gemm(/(vulkan_tiled|vulkan_direct|vulkan_outer|vulkan_coop|native)|_eigen)/pairs:(256|4096)/N:512'
 default_bench+='|^BM_softmax(_cpu)?/([a-z]+/)?pairs:4096|^BM_sparse_conv/(native|vulkan)/layer:[45]|^BM_sparse_conv_cpu/layer:5'
-default_bench+='|^BM_encoder/(vulkan|native)/|^BM_matcher_(vulkan|native)/(16|256)/'
+default_bench+='|^BM_encoder/(vulkan|native)/|^BM_encoder_macs|^BM_matcher_(vulkan|native)/(16|256)/'
 # Without validation: the layer's checks of every dispatch would be timed too.
 POMONA_VALIDATION=0 timeout "${GPU_CHECK_BENCH_TIMEOUT:-240}" "$bin_bench" \
   --benchmark_filter="${GPU_CHECK_BENCH:-$default_bench}" \

@@ -12,7 +12,7 @@ void LayerNorm::RecordNative(Stream& s, BufferView x, BufferView gamma, BufferVi
   const float* Bt = HostPtr<const float>(beta);
   float* Y = HostPtr<float>(y);
   const uint32_t D = d_;
-  const float eps = eps_;
+  const float eps = eps_, rd = inv_d();
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
     pool.ParallelFor(rows, 64, [&](uint64_t r0, uint64_t r1) {
@@ -20,9 +20,9 @@ void LayerNorm::RecordNative(Stream& s, BufferView x, BufferView gamma, BufferVi
         const float* xr = X + r * D;
         float mean = 0.f, var = 0.f;
         for (uint32_t i = 0; i < D; ++i) mean += xr[i];
-        mean /= float(D);
+        mean *= rd;
         for (uint32_t i = 0; i < D; ++i) var += (xr[i] - mean) * (xr[i] - mean);
-        const float inv = 1.f / std::sqrt(var / float(D) + eps);
+        const float inv = 1.f / std::sqrt(var * rd + eps);
         float* yr = Y + r * D;
         for (uint32_t i = 0; i < D; ++i) yr[i] = (xr[i] - mean) * inv * G[i] + Bt[i];
       }

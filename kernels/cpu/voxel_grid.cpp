@@ -41,7 +41,7 @@ Status VoxelGrid::RecordNative(Stream& s, const CloudLayoutBuffers& L, VoxelWork
   auto U = [](const std::unique_ptr<Buffer>& b) { return HostPtr<uint32_t>(*b); };
   uint32_t *bmin = U(ws.bmin), *bmax = U(ws.bmax), *tkey = U(ws.tkey), *tacc = U(ws.tacc), *slot_of = U(ws.slot_of);
   const uint32_t nsegs = L.nsegs;
-  const float inv = inv_;
+  const float inv = inv_, leaf = leaf_;
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
     pool.ParallelFor(nsegs, 1, [&](uint64_t s0, uint64_t s1) {
@@ -111,7 +111,7 @@ Status VoxelGrid::RecordNative(Stream& s, const CloudLayoutBuffers& L, VoxelWork
           } else if (sl != kNone && tkey[2 * uint64_t(sl) + 1] == i) {
             const uint32_t* acc = tacc + 4 * uint64_t(sl);
             const float c = float(acc[0]);
-            for (int a = 0; a < 3; ++a) o[a] = (std::floor(q[a] * inv) + float(acc[1 + a]) / (c * kFix)) / inv;
+            for (int a = 0; a < 3; ++a) o[a] = (std::floor(q[a] * inv) + float(acc[1 + a]) * (1.0f / kFix) / c) * leaf;
             o[3] = 1.f, ++pos;
           }
         }

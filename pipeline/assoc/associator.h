@@ -30,6 +30,9 @@ class Associator {
   virtual std::string name() const = 0;
   virtual Result<std::vector<Association>> Run(const std::vector<CloudPair>& pairs) = 0;
   virtual std::vector<StageTime> StageTimes() const { return {}; }
+  // Named counts over the runs so far (the transformer's device work: submits, host waits,
+  // barriers, dispatches, staged bytes), for `batch --stats`; summed over workers.
+  virtual std::vector<std::pair<std::string, double>> Counters() const { return {}; }
 };
 
 }  // namespace pomona

@@ -66,6 +66,22 @@ class TransformerAssociator : public Associator {
     return out;
   }
 
+  std::vector<std::pair<std::string, double>> Counters() const override {
+    const MatcherStats s = m_->stats();
+    return {{"pairs", double(s.pairs)},
+            {"fruitlets_encoded", double(s.fruitlets_encoded)},
+            {"fruitlets_reused", double(s.fruitlets_reused)},
+            {"streams", double(s.streams)},
+            {"submits", double(s.context_submits)},
+            {"host_waits", double(s.context_waits)},
+            {"dispatches", double(s.dispatches)},
+            {"barriers", double(s.barriers)},
+            {"commands", double(s.commands)},
+            {"staged_bytes", double(s.staged_bytes)},
+            {"encoder_ms", s.encoder_ms},
+            {"transformer_ms", s.transformer_ms}};
+  }
+
   std::vector<StageTime> StageTimes() const override {
     const MatcherStats s = m_->stats();
     return {{"inputs", prepare_ms_ + s.host_ms, "fruitlet clouds and box corners"},

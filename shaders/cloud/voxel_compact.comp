@@ -2,7 +2,9 @@
 #extension GL_GOOGLE_include_directive : require
 // Voxel grid, pass 3: one workgroup per segment writes one centroid per voxel, in the order
 // of each voxel's leader (its lowest slot), to the segment's first slots of `outp`, and the
-// voxel count to counts[segment]. Centroid = (floor(p * inv) + mean fixed-point offset) / inv.
+// voxel count to counts[segment]. Centroid = (floor(p * inv) + mean fixed-point offset) * leaf:
+// the host's leaf size, not a division by inv (which Vulkan may round by 2.5 ulp); the mean
+// divides by the voxel's count, the one division left (kernels/cpu/voxel_grid.cpp does the same).
 // A segment whose index range overflows int32 is copied through unchanged, as PCL does.
 #include "common.glsl"
 #include "cloud.glsl"
@@ -19,7 +21,7 @@ layout(std430, binding = 5) readonly buffer TAcc { uint tacc[]; };
 layout(std430, binding = 6) readonly buffer SlotOf { uint slot_of[]; };
 layout(std430, binding = 7) writeonly buffer Out { vec4 outp[]; };
 layout(std430, binding = 8) writeonly buffer Counts { uint counts[]; };
-layout(push_constant) uniform P { uint nseg; float inv; } p;
+layout(push_constant) uniform P { uint nseg; float inv; float leaf; } p;
 
 shared uint scan[gl_WorkGroupSize.x];
 
@@ -72,7 +74,7 @@ void main() {
         float c = float(tacc[4u * sl]);
         vec3 f = floor(q.xyz * p.inv);
         precise vec3 sum = vec3(float(tacc[4u * sl + 1u]), float(tacc[4u * sl + 2u]), float(tacc[4u * sl + 3u]));
-        precise vec3 cen = (f + sum / (c * FIX)) / p.inv;
+        precise vec3 cen = (f + sum * (1.0 / FIX) / c) * p.leaf;  // 1 / FIX: a power of two, exact
         outp[start + pos++] = vec4(cen, 1.0);
       }
     }

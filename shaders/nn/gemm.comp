@@ -9,6 +9,7 @@
 //    loads a storage buffer with a branch and a scalar load per lane and component, a texel
 //    in one fetch per lane (the transformer of `pomona batch` 2x faster). Caches stand in for
 //    shared memory on a CPU.
-//  - tiled (TILED = true, for GPUs): a BM x BN output tile per workgroup, BK-deep slabs of X
-//    and W staged through shared memory, RM x RN register tile per invocation.
+//  - tiled (TILED = true, the GPU schedule): a BM x BN output tile per workgroup, BK-deep slabs
+//    of X and W staged through shared memory (rows padded against bank conflicts, read from
+//    memory 16 bytes at a time where K % 4 == 0), an RM x RN register tile per invocation.
 #include "gemm.glsl"

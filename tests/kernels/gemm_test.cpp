@@ -10,12 +10,22 @@ struct GemmCase {
   uint32_t N, K;
   Activation act;
   bool bias;
-  int tiled;
+  GemmSchedule schedule;
 };
+
+const char* Name(GemmSchedule s) {
+  switch (s) {
+    case GemmSchedule::kDirect: return "direct";
+    case GemmSchedule::kTiled: return "tiled";
+    case GemmSchedule::kOuter: return "outer";
+    case GemmSchedule::kCoop: return "coop";
+    default: return "by device";
+  }
+}
 
 void PrintTo(const GemmCase& c, std::ostream* os) {
   *os << c.M << "x" << c.N << "x" << c.K << " act" << static_cast<int>(c.act) << (c.bias ? " bias" : "")
-      << (c.tiled == 2 ? " outer" : c.tiled ? " tiled" : " direct");
+      << " " << Name(c.schedule);
 }
 
 double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t seed, uint32_t* dispatches = nullptr,
@@ -26,7 +36,7 @@ double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t 
   GemmOptions o;
   o.act = c.act;
   o.bias = c.bias;
-  o.tiled = c.tiled;
+  o.schedule = c.schedule;
   auto op = Gemm::Create(ctx, c.N, c.K, o);
   EXPECT_TRUE(op.ok()) << (op.ok() ? "" : op.error());
   if (!op.ok()) return INFINITY;
@@ -39,6 +49,9 @@ double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t 
   if (dispatches) *dispatches = s->dispatches();
   return RelError(Download(*dy, c.M * c.N), ref);
 }
+
+// The fp32 schedules (the coop one has its own test below).
+constexpr GemmSchedule kSchedules[] = {GemmSchedule::kDirect, GemmSchedule::kTiled, GemmSchedule::kOuter};
 
 class GemmTest : public DeviceTest, public ::testing::WithParamInterface<GemmCase> {};
 
@@ -53,12 +66,12 @@ std::vector<GemmCase> Cases() {
   std::vector<GemmCase> v;
   const Activation acts[] = {Activation::kNone, Activation::kRelu, Activation::kGelu};
   int i = 0;
-  for (int tiled : {0, 1, 2}) {
+  for (auto sched : kSchedules) {
     // Shapes of the matcher, and sizes that are no multiple of any tile or of 4.
     for (auto [M, N, K] : std::vector<std::tuple<uint64_t, uint32_t, uint32_t>>{
              {1, 1, 1}, {7, 5, 3}, {13, 257, 255}, {96, 256, 256}, {65, 512, 256}, {33, 256, 512},
              {200, 12, 256}, {129, 1, 256}, {64, 256, 12}, {1000, 31, 17}}) {
-      v.push_back({M, N, K, acts[i % 3], i % 4 != 3, tiled});
+      v.push_back({M, N, K, acts[i % 3], i % 4 != 3, sched});
       ++i;
     }
   }
@@ -70,12 +83,12 @@ INSTANTIATE_TEST_SUITE_P(Shapes, GemmTest, ::testing::ValuesIn(Cases()));
 TEST_F(DeviceTest, GemmSplitsRowsAcrossBindings) {
   // A 16 KiB binding cap splits 300 rows of K=100 (400 B each) into several dispatches.
   auto small = SmallRangeContext(16 * 1024);
-  for (int tiled : {0, 1, 2}) {
+  for (auto sched : kSchedules) {
     uint32_t dispatches = 0;
-    EXPECT_TRUE(ErrorWithin(RunGemm(small, {300, 24, 100, Activation::kRelu, true, tiled}, FreshSeed(), &dispatches), 1e-5));
+    EXPECT_TRUE(ErrorWithin(RunGemm(small, {300, 24, 100, Activation::kRelu, true, sched}, FreshSeed(), &dispatches), 1e-5));
     EXPECT_GE(dispatches, 8u);
     // K = 3: 512-row chunks (Y bounds them), the last one row of 12 bytes, under one texel.
-    EXPECT_TRUE(ErrorWithin(RunGemm(small, {4097, 8, 3, Activation::kNone, true, tiled}, FreshSeed(), &dispatches), 1e-5));
+    EXPECT_TRUE(ErrorWithin(RunGemm(small, {4097, 8, 3, Activation::kNone, true, sched}, FreshSeed(), &dispatches), 1e-5));
     EXPECT_GE(dispatches, 9u);
   }
   EXPECT_TRUE(small->validation_messages().empty());
@@ -85,10 +98,10 @@ TEST_F(DeviceTest, GemmSplitsRowsAcrossBindings) {
 TEST_F(DeviceTest, GemmStorageReads) {
   auto storage = StorageReadsContext();
   ASSERT_FALSE(storage->texel_reads(16));
-  for (int tiled : {0, 1})
+  for (auto sched : {GemmSchedule::kDirect, GemmSchedule::kTiled})
     for (uint32_t K : {256u, 17u})
-      EXPECT_TRUE(ErrorWithin(RunGemm(storage, {70, 40, K, Activation::kRelu, true, tiled}, FreshSeed()), 1e-5))
-          << "K " << K << " tiled " << tiled;
+      EXPECT_TRUE(ErrorWithin(RunGemm(storage, {70, 40, K, Activation::kRelu, true, sched}, FreshSeed()), 1e-5))
+          << "K " << K << " " << Name(sched);
   EXPECT_TRUE(storage->validation_messages().empty());
 }
 
@@ -99,7 +112,7 @@ TEST_F(DeviceTest, GemmBeyondMaxStorageBufferRange) {
   // A device that binds more (desktop GPUs: 4 GiB) is given lavapipe's limit through the test hook.
   const auto c = M * K * 4 <= ctx->storage_range() ? SmallRangeContext(128ull << 20) : ctx;
   uint32_t dispatches = 0;
-  EXPECT_TRUE(ErrorWithin(RunGemm(c, {M, 8, K, Activation::kNone, true, -1}, FreshSeed(), &dispatches), 1e-5));
+  EXPECT_TRUE(ErrorWithin(RunGemm(c, {M, 8, K, Activation::kNone, true, GemmSchedule::kByDevice}, FreshSeed(), &dispatches), 1e-5));
   EXPECT_GE(dispatches, 2u);
 }
 
@@ -107,12 +120,37 @@ TEST_F(DeviceTest, GemmBeyondMaxStorageBufferRange) {
 // driver's tanh made of exponentials overflows there; the shader clamps its argument).
 TEST_F(DeviceTest, GemmGeluOfLargeSums) {
   ForEachBackend([&] {
-    for (int tiled : {0, 1, 2}) {
+    for (auto sched : kSchedules) {
       const uint64_t seed = FreshSeed();
-      EXPECT_TRUE(ErrorWithin(RunGemm(ctx, {67, 40, 64, Activation::kGelu, true, tiled}, seed, nullptr, 300.f), 1e-5))
-          << "seed " << seed << " tiled " << tiled;
+      EXPECT_TRUE(ErrorWithin(RunGemm(ctx, {67, 40, 64, Activation::kGelu, true, sched}, seed, nullptr, 300.f), 1e-5))
+          << "seed " << seed << " " << Name(sched);
     }
   });
+}
+
+// Cooperative matrices (tensor cores) where the device has them: fp16 inputs (11 significant
+// bits: each rounded by up to 2^-11 relative) and fp32 sums. A product of two rounded factors is
+// off by up to ~1e-3 relative; over K random-signed terms the errors add like a random walk as
+// the sum does, so ||Y - ref|| / ||ref|| stays near 5e-4: 2e-3 is the bound. Edges (M, N, K no
+// multiple of 16 or 64) and the activations as the fp32 schedules.
+TEST_F(DeviceTest, GemmCoopMatchesEigenToFp16) {
+  if (!ctx->caps().coop_matrix) POMONA_SKIP_LACKING("VK_NV_cooperative_matrix (16x16x16 fp16 into fp32)");
+  const Activation acts[] = {Activation::kNone, Activation::kRelu, Activation::kGelu};
+  int i = 0;
+  for (auto [M, N, K] : std::vector<std::tuple<uint64_t, uint32_t, uint32_t>>{
+           {1, 1, 1}, {13, 257, 255}, {96, 256, 256}, {65, 512, 256}, {200, 12, 256}, {1000, 31, 17}}) {
+    const uint64_t seed = FreshSeed();
+    EXPECT_TRUE(ErrorWithin(RunGemm(ctx, {M, N, K, acts[i % 3], i % 2 == 0, GemmSchedule::kCoop}, seed), 2e-3))
+        << M << "x" << N << "x" << K << " seed " << seed;
+    ++i;
+  }
+}
+
+TEST_F(DeviceTest, GemmCoopRefusedWithoutCooperativeMatrices) {
+  GemmOptions o;
+  o.schedule = GemmSchedule::kCoop;
+  for (const auto& c : {ctx, NativeContext()})
+    if (!c->caps().coop_matrix) EXPECT_FALSE(Gemm::Create(c, 64, 64, o).ok());
 }
 
 TEST_F(DeviceTest, GemmRejectsBadShape) {

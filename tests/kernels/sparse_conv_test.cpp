@@ -118,16 +118,29 @@ TEST_P(SparseConvTest, MatchesReferenceAndTorch) {
   });
 }
 
-// Both Vulkan schedules (fused, and a dispatch per kernel offset over its pair list, whose last
-// pass adds the bias and the ReLU) with the ReLU, where the device would pick either.
-TEST_P(SparseConvTest, BothSchedulesMatchReference) {
+// Every Vulkan schedule (fused; offsets and gather, a dispatch per kernel offset over its pair
+// list whose last pass adds the bias and the ReLU) with the ReLU, whichever the device would pick;
+// and each schedule's multiply-add count over the map: at least the useful ones, at most a
+// whole tile more per list (and the centre's pass over every row).
+TEST_P(SparseConvTest, EveryScheduleMatchesReference) {
   if (ctx->native()) GTEST_SKIP() << "the schedules are the Vulkan shaders'";
   const ConvCase c = GetParam();
-  for (const int offsets : {0, 1}) {
+  for (const auto sched : {SparseConvSchedule::kFused, SparseConvSchedule::kOffsets, SparseConvSchedule::kGather}) {
     ConvRun r;
-    RunCase(ctx, c, r, SparseConvTile{0, 0, 0, offsets}, true);
+    SparseConvTile tile;
+    tile.schedule = sched;
+    RunCase(ctx, c, r, tile, true);
     if (HasFatalFailure()) return;
-    EXPECT_TRUE(WithinRel(r.of, r.Reference(c, r.x, r.W), 1e-5)) << "offsets " << offsets << ", seed " << r.seed;
+    EXPECT_TRUE(WithinRel(r.of, r.Reference(c, r.x, r.W), 1e-5)) << ScheduleName(sched) << ", seed " << r.seed;
+    auto op = SparseConv::Create(ctx, c.cin, c.cout, r.kv, true, tile).value();
+    EXPECT_EQ(op.schedule(), sched);
+    const SparseConvMacs m = op.CountMacs(r.nbr, r.oc.size());
+    uint64_t present = 0;
+    for (uint32_t v : r.nbr) present += v != kEmpty;
+    EXPECT_EQ(m.useful, present * c.cin * c.cout);
+    EXPECT_GE(m.executed, m.useful);
+    if (sched != SparseConvSchedule::kFused)
+      EXPECT_LE(m.executed, m.useful + (r.kv * 32 + r.oc.size()) * uint64_t{c.cin} * c.cout) << ScheduleName(sched);
   }
 }
 
@@ -137,11 +150,13 @@ TEST_P(SparseConvTest, StorageReadsMatchReference) {
   auto storage = StorageReadsContext();
   ASSERT_FALSE(storage->texel_reads(4));
   const ConvCase c = GetParam();
-  for (const int offsets : {0, 1}) {
+  for (const auto sched : {SparseConvSchedule::kFused, SparseConvSchedule::kOffsets}) {
     ConvRun r;
-    RunCase(storage, c, r, SparseConvTile{0, 0, 0, offsets}, offsets == 1);
+    SparseConvTile tile;
+    tile.schedule = sched;
+    RunCase(storage, c, r, tile, sched == SparseConvSchedule::kOffsets);
     if (HasFatalFailure()) return;
-    EXPECT_TRUE(WithinRel(r.of, r.Reference(c, r.x, r.W), 1e-5)) << "offsets " << offsets << ", seed " << r.seed;
+    EXPECT_TRUE(WithinRel(r.of, r.Reference(c, r.x, r.W), 1e-5)) << ScheduleName(sched) << ", seed " << r.seed;
   }
   EXPECT_TRUE(storage->validation_messages().empty());
 }

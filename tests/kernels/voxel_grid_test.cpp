@@ -1,5 +1,8 @@
 #include "kernels/voxel_grid.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "tests/harness.h"
 #include "tests/kernels/cloud_test_util.h"
 #include "tests/kernels/voxel_match.h"
@@ -55,7 +58,12 @@ TEST_F(DeviceTest, VoxelGridNativeMatchesVulkanSlotForSlot) {
     ASSERT_EQ(cnt[1][j], cnt[0][j]) << "segment " << j << " seed " << seed;
     for (uint32_t k = 0; k < 4 * cnt[0][j]; ++k) {
       const size_t i = 4 * size_t(L.segs[j].start) + k;
-      ASSERT_NEAR(out[1][i], out[0][i], 1e-7f) << "segment " << j << " voxel " << k / 4 << " seed " << seed;
+      // Both backends compute (floor(p * inv) + offset) * leaf with the same operations; the one
+      // division, the offset's by the voxel's count, may differ by 2.5 ulp on a Vulkan driver
+      // (its stated precision), which the sum with the cell index can turn into one ulp of the
+      // sum: so two ulps of the centroid, and 1e-7 m near zero.
+      const float tol = std::max(1e-7f, 2.f * (std::nextafter(std::fabs(out[0][i]), INFINITY) - std::fabs(out[0][i])));
+      ASSERT_NEAR(out[1][i], out[0][i], tol) << "segment " << j << " voxel " << k / 4 << " seed " << seed;
     }
   }
 }

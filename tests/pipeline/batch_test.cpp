@@ -236,6 +236,27 @@ TEST(Batch, WorkersWriteTheFileOneWorkerWrites) {
   fs::remove_all(ds);
 }
 
+// --stats: one JSON line on stderr with the transformer's device counters, consistent with
+// the run (every pair counted, at least one submit and wait, per-pair figures their ratios).
+TEST(Batch, StatsLineCountsTheDeviceWork) {
+  const std::string ds = MakeScanDataset(FreshSeed() + 3);
+  const std::string cli = POMONA_CLI;
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --batch-size 8 --workers 1 --stats --out " + ds + "/s.jsonl 2> " + ds + "/err.txt"), 0);
+  std::istringstream err(Slurp(ds + "/err.txt"));
+  std::string line, stats;
+  while (std::getline(err, line))
+    if (line.rfind("{\"stats\"", 0) == 0) stats = line;
+  ASSERT_FALSE(stats.empty()) << Slurp(ds + "/err.txt");
+  const auto j = nlohmann::json::parse(stats)["stats"];
+  EXPECT_EQ(j["method"], "transformer");
+  EXPECT_EQ(j["pairs"].get<double>(), 24);
+  EXPECT_EQ(j["pairs_written"], 24);
+  for (const char* k : {"submits", "host_waits", "dispatches", "barriers", "streams"}) EXPECT_GE(j[k].get<double>(), 1) << k;
+  EXPECT_NEAR(j["barriers_per_pair"].get<double>(), j["barriers"].get<double>() / 24, 1e-9);
+  EXPECT_LE(j["barriers"].get<double>(), j["commands"].get<double>());
+  fs::remove_all(ds);
+}
+
 TEST(Eval, ScoresIcpOnScanDataset) {
   const std::string ds = MakeScanDataset(FreshSeed() + 2);
   const std::string png = ds + "/pr.png";

@@ -42,11 +42,13 @@ namespace {
 const char* kUsage =
     "usage: pomona batch DATASET --out results.jsonl [--pairs pairs.json] [--shard i/N] [--resume]\n"
     "                    [--method transformer|icp|desc] [--ablation A] [--model F] [--params F]\n"
-    "                    [--batch-size N] [--threads N] [--workers N]\n"
+    "                    [--batch-size N] [--threads N] [--workers N] [--stats]\n"
     "  --shard i/N   run the i-th (0-based) of N disjoint contiguous slices of the pairs\n"
     "  --batch-size N  pairs per device submission (256; a batch runs on to its cluster's end, up to 1.5 N)\n"
     "  --workers N   batches in flight at once, each on its own device context (default: the\n"
-    "                cores on a Vulkan CPU driver such as lavapipe, else 1)\n";
+    "                cores on a Vulkan CPU driver such as lavapipe, else 1)\n"
+    "  --stats       one JSON line on stderr at the end: the method's device counters (submits,\n"
+    "                host waits, dispatches, barriers, staged bytes; summed over workers) and per pair\n";
 
 std::string Key(const std::string& a, const std::string& b) { return a + "\n" + b; }
 
@@ -159,7 +161,7 @@ struct StopOnSignals {
 int Batch(const std::vector<std::string>& argv) {
   Args args(argv, {"--out", "--pairs", "--shard", "--method", "--ablation", "--model", "--params", "--batch-size", "--threads",
              "--workers"},
-            {"--resume"});
+            {"--resume", "--stats"});
   if (args.has("--help")) return std::printf("%s", kUsage), 0;
   if (!args.ok() || args.positional().size() != 1 || !args.has("--out")) {
     std::fprintf(stderr, "pomona batch: %s\n%s", args.ok() ? "expected DATASET and --out" : args.error().c_str(), kUsage);
@@ -327,6 +329,18 @@ int Batch(const std::vector<std::string>& argv) {
   for (const auto& st : stages)
     std::fprintf(stderr, ", %s %.2f s%s", st.stage.c_str(), st.ms / 1e3, st.note.empty() ? "" : (" (" + st.note + ")").c_str());
   std::fprintf(stderr, methods.size() > 1 ? " (summed over %zu workers)\n" : "\n", methods.size());
+  if (args.has("--stats")) {
+    std::map<std::string, double> sum;
+    for (const auto& m : methods)
+      for (const auto& [k, v] : m->Counters()) sum[k] += v;
+    nlohmann::json j = {{"method", methods.front()->name()}, {"workers", methods.size()}, {"pairs_written", todo.size()},
+                        {"seconds", total_s}};
+    for (const auto& [k, v] : sum) j[k] = v;
+    if (sum.count("pairs") && sum["pairs"] > 0)
+      for (const char* k : {"barriers", "dispatches", "submits", "host_waits"})
+        if (sum.count(k)) j[std::string(k) + "_per_pair"] = sum[k] / sum["pairs"];
+    std::fprintf(stderr, "%s\n", nlohmann::json({{"stats", j}}).dump().c_str());
+  }
   return kExitOk;
 }
 

@@ -25,6 +25,7 @@ constexpr int kExitOk = 0;
 constexpr int kExitError = 1;     // bad input, failed run: one line on stderr names file and problem
 constexpr int kExitNoDevice = 2;  // no usable Vulkan device
 constexpr int kExitUsage = 64;    // bad command line
+constexpr int kExitValidation = 70;  // the run caused Vulkan validation messages (POMONA_VALIDATION on): a defect
 
 // kExitNoDevice for the runtime's "no Vulkan device found" error, kExitError otherwise.
 inline int ExitCodeFor(const std::string& error) {

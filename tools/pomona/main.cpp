@@ -4,6 +4,7 @@
 #include <cstring>
 #include <exception>
 
+#include "runtime/validation_count.h"
 #include "tools/pomona/command.h"
 
 namespace pomona::cli {
@@ -41,12 +42,19 @@ int main(int argc, char** argv) {
   for (const auto& c : pomona::cli::Registry()) {
     if (std::strcmp(c.name, argv[1]) != 0) continue;
     std::vector<std::string> args(argv + 2, argv + argc);
+    int rc;
     try {
-      return c.run(args);
+      rc = c.run(args);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "pomona %s: %s\n", c.name, e.what());
-      return pomona::cli::kExitError;
+      rc = pomona::cli::kExitError;
     }
+    if (const uint64_t n = pomona::ProcessValidationMessages()) {
+      std::fprintf(stderr, "pomona %s: %llu Vulkan validation message(s) above: a defect in Pomona (exit %d)\n", c.name,
+                   static_cast<unsigned long long>(n), pomona::cli::kExitValidation);
+      rc = pomona::cli::kExitValidation;
+    }
+    return rc;
   }
   std::fprintf(stderr, "pomona: unknown command '%s' (see pomona --help)\n", argv[1]);
   return pomona::cli::kExitUsage;
