@@ -18,6 +18,7 @@ struct Golden {
   std::vector<ClusterPair> pairs;
   std::vector<Cloud> clouds;
   std::vector<float> desc, log_assign, m0, m1;
+  std::vector<uint32_t> pair_of;  // each cloud's pair
   uint32_t G = 0, T = 0;
 };
 
@@ -46,12 +47,34 @@ inline Golden ReadGolden(const std::string& path) {
     if (v.size() <= size_t(t)) v.resize(t + 1);
     v[t] = c;
     g.clouds.push_back(c);
+    g.pair_of.push_back(uint32_t(gi));
   }
   g.desc = w->Get("shape_descriptors").value();
   g.log_assign = w->Get("log_assignment").value();
   g.m0 = w->Get("matches0").value();
   g.m1 = w->Get("matches1").value();
   return g;
+}
+
+// The first `pairs` golden pairs alone, with their clouds, descriptors, log assignments and matches.
+inline Golden FirstPairs(const Golden& g, uint32_t pairs) {
+  if (pairs >= g.G) return g;
+  Golden s;
+  s.G = pairs;
+  s.T = g.T;
+  s.pairs.assign(g.pairs.begin(), g.pairs.begin() + pairs);
+  const size_t dim = g.clouds.empty() ? 0 : g.desc.size() / g.clouds.size();
+  for (size_t f = 0; f < g.clouds.size(); ++f)
+    if (g.pair_of[f] < pairs) {
+      s.clouds.push_back(g.clouds[f]);
+      s.pair_of.push_back(g.pair_of[f]);
+      s.desc.insert(s.desc.end(), g.desc.begin() + f * dim, g.desc.begin() + (f + 1) * dim);
+    }
+  const size_t T1 = g.T + 1;
+  s.log_assign.assign(g.log_assign.begin(), g.log_assign.begin() + pairs * T1 * T1);
+  s.m0.assign(g.m0.begin(), g.m0.begin() + pairs * g.T);
+  s.m1.assign(g.m1.begin(), g.m1.begin() + pairs * g.T);
+  return s;
 }
 
 // A mutual-argmax decision that a change of the log assignment within the parity tolerance could
@@ -78,12 +101,14 @@ inline bool NearTie(const float* la, size_t T1, size_t na, size_t nb, size_t k, 
 
 // `tol`: 1e-4 for fp32; the bf16 tiles are held to the 1e-3 the speed issue sets, matches identical.
 // The golden pairs also run `copies` times in one batch (at least twice), so that a batch of
-// many pairs (many rows per encoder and transformer dispatch) is checked too.
+// many pairs (many rows per encoder and transformer dispatch) is checked too. `max_pairs` (0: all)
+// checks the first pairs only.
 inline void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& model, const std::string& golden,
-                 double tol = 1e-4, int copies = 2) {
+                 double tol = 1e-4, int copies = 2, uint32_t max_pairs = 0) {
   auto m = Matcher::Load(ctx, model);
   ASSERT_TRUE(m.ok()) << m.error();
   Golden g = ReadGolden(golden);
+  if (max_pairs) g = FirstPairs(g, max_pairs);
   auto desc = (*m)->ShapeDescriptors(g.clouds);
   ASSERT_TRUE(desc.ok()) << desc.error();
   const double de = RelError(*desc, g.desc);

@@ -19,7 +19,13 @@ namespace pomona::test {
 
 TEST_F(DeviceTest, MatcherMatchesShippedGolden) {
   ForEachBackend([&] {
-    CheckShippedGoldens([&](const std::string& model, const std::string& golden) { CheckParity(ctx, model, golden); });
+    // The GPU schedules on a CPU driver (lavapipe runs shared memory and barriers as loops over
+    // the invocations: the gathered sparse convolution ~30x slower than its own schedules) check
+    // the first quarter of the pairs; on a GPU they are the device's own and check every pair.
+    const bool slow = !ctx->native() && ctx->gpu_schedule() && ctx->caps().type == DeviceType::kCpu;
+    CheckShippedGoldens([&](const std::string& model, const std::string& golden) {
+      CheckParity(ctx, model, golden, 1e-4, 2, slow ? ReadGolden(golden).G / 4 : 0);
+    });
   });
 }
 
