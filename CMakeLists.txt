@@ -17,7 +17,8 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(POMONA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(POMONA_BUILD_BENCH "Build the Google Benchmark suite" ON)
-# The native CPU backend (kernels/cpu/) is vectorised for this instruction set; the whole build
+option(POMONA_BUILD_PYTHON "Build the Python module (pybind11) where pybind11 is found" ON)
+# The native CPU backend (kernels/*/*_native.cpp, kernels/cpu/) is vectorised for this instruction set; the whole build
 # uses it so that Eigen's templates are compiled one way only. x86-64-v3 = AVX2 + FMA (every
 # x86 server and laptop since ~2015); "native" adds AVX-512 where the build machine has it.
 # fp-contract off keeps the plain references and the orchard generator bit-identical to before.
@@ -162,6 +163,30 @@ add_executable(pomona_cli ${POMONA_CLI_SOURCES})
 set_target_properties(pomona_cli PROPERTIES OUTPUT_NAME pomona)
 target_link_libraries(pomona_cli PRIVATE pomona nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_include_directories(pomona_cli PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+# --- the Python module `pomona` (tools/python): import pomona, numpy arrays in and out ---
+# Installed under POMONA_PYTHON_DIR (Debian's system site: lib/python3/dist-packages), finding
+# libpomona by a path relative to itself.
+if(POMONA_BUILD_PYTHON)
+  # The system's Python (its numpy and pytest), not one earlier on PATH.
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(POMONA_BUILD_PYTHON AND pybind11_FOUND)
+  set(POMONA_PYTHON_DIR "lib/python3/dist-packages" CACHE STRING "where the Python package is installed, under the prefix")
+  pybind11_add_module(pomona_python MODULE tools/python/pomona_module.cpp)
+  file(RELATIVE_PATH POMONA_PY_TO_LIB "/p/${POMONA_PYTHON_DIR}/pomona" "/p/${CMAKE_INSTALL_LIBDIR}")
+  set_target_properties(pomona_python PROPERTIES OUTPUT_NAME _pomona
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/pomona
+    INSTALL_RPATH "$ORIGIN/${POMONA_PY_TO_LIB}")
+  target_link_libraries(pomona_python PRIVATE pomona nlohmann_json::nlohmann_json)
+  configure_file(tools/python/pomona/__init__.py ${CMAKE_BINARY_DIR}/python/pomona/__init__.py COPYONLY)
+  install(TARGETS pomona_python LIBRARY DESTINATION ${POMONA_PYTHON_DIR}/pomona)
+  install(FILES tools/python/pomona/__init__.py DESTINATION ${POMONA_PYTHON_DIR}/pomona)
+endif()
 
 if(POMONA_BUILD_TESTS)
   enable_testing()

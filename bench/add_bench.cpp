@@ -3,7 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "bench/bench_util.h"
-#include "kernels/add.h"
+#include "kernels/nn/add.h"
 
 namespace pomona::bench {
 

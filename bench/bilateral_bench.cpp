@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "bench/bench_util.h"
-#include "kernels/bilateral.h"
+#include "kernels/stereo/bilateral.h"
 
 namespace pomona::bench {
 

@@ -10,8 +10,8 @@
 #include <random>
 
 #include "bench/bench_util.h"
-#include "kernels/radius_outlier.h"
-#include "kernels/voxel_grid.h"
+#include "kernels/cloud/radius_outlier.h"
+#include "kernels/cloud/voxel_grid.h"
 
 namespace pomona::bench {
 namespace {

@@ -18,10 +18,10 @@
 
 #include "bench/bench_util.h"
 #include "bench/bench_clouds.h"
-#include "kernels/downsample.h"
-#include "kernels/kernel_map.h"
-#include "kernels/sparse_conv.h"
-#include "kernels/voxelize.h"
+#include "kernels/sparse/downsample.h"
+#include "kernels/sparse/kernel_map.h"
+#include "kernels/sparse/sparse_conv.h"
+#include "kernels/sparse/voxelize.h"
 #include "pipeline/matcher/matcher.h"
 
 namespace pomona::bench {

@@ -7,7 +7,7 @@
 #include <algorithm>
 
 #include "bench/bench_util.h"
-#include "kernels/gemm.h"
+#include "kernels/nn/gemm.h"
 
 namespace pomona::bench {
 namespace {

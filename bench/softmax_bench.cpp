@@ -1,7 +1,7 @@
 // Row softmax over the matcher's score rows (pairs x 12 rows of 12) on both backends (Vulkan
 // device, native CPU) beside the CPU reference on the same data, same run.
 #include "bench/bench_util.h"
-#include "kernels/softmax.h"
+#include "kernels/nn/softmax.h"
 
 namespace pomona::bench {
 namespace {

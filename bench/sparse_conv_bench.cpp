@@ -3,8 +3,8 @@
 // native CPU backend on every encoder layer (bf16 tiles where the CPU has them, and fp32), beside the plain CPU reference.
 // A random kernel map with 30 % of the neighbours present, as on the encoder's voxel shells.
 #include "bench/bench_util.h"
-#include "kernels/coord_hash.h"
-#include "kernels/sparse_conv.h"
+#include "kernels/sparse/coord_hash.h"
+#include "kernels/sparse/sparse_conv.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona::bench {

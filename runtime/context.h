@@ -32,7 +32,7 @@ struct Capabilities {
   uint32_t min_subgroup_size = 0, max_subgroup_size = 0;
   bool fp16 = false, int8 = false, storage16 = false;
   // VK_NV_cooperative_matrix with 16x16x16 fp16 products into fp32 sums at subgroup scope (and the
-  // shaderFloat16 and vulkanMemoryModel its shader needs): the GEMM's coop schedule (kernels/gemm.h).
+  // shaderFloat16 and vulkanMemoryModel its shader needs): the GEMM's coop schedule (kernels/nn/gemm.h).
   bool coop_matrix = false;
   bool bf16 = false;             // bf16 products in hardware (native: AMX-BF16 tiles)
   uint32_t shared_memory_bytes = 0;

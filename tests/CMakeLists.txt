@@ -92,11 +92,8 @@ if(POMONA_PYTHON)
   set_tests_properties(Train.PythonUnitTests PROPERTIES TIMEOUT 600)
 endif()
 
-# The GPU launch shapes (runtime/schedule.h) on whatever device runs the suite: the element-wise
-# kernels give the same results with 256-wide workgroups and fewer elements per invocation, the
-# sparse convolution with its GPU tile (4 rows x 2 channel groups, 128 per workgroup).
-add_test(NAME Schedule.GpuShapesGiveTheSameResults COMMAND pomona_core_tests
-  "--gtest_filter=DeviceTest.Add*:DeviceTest.Backproject*:DeviceTest.Bilateral*:DeviceTest.Discontinuity*:DeviceTest.LrCheck*:DeviceTest.RadiusOutlier*:DeviceTest.CoordHash*:DeviceTest.KernelMap*:Sizes/DiscontinuityTest.*:Cases/SparseConvTest.MatchesReference*")
+# The op tests run every Vulkan op under both schedules themselves (DeviceTest::ForEachBackend);
+# here the whole extraction under the GPU schedules gives the native backend's clouds.
 add_test(NAME Schedule.GpuShapesExtractAsNative COMMAND pomona_tests "--gtest_filter=DeviceTest.ExtractionNativeMatchesVulkan")
-set_tests_properties(Schedule.GpuShapesGiveTheSameResults Schedule.GpuShapesExtractAsNative PROPERTIES
+set_tests_properties(Schedule.GpuShapesExtractAsNative PROPERTIES
   ENVIRONMENT "POMONA_VALIDATION=1;POMONA_SCHEDULE=gpu" TIMEOUT 600)

@@ -98,9 +98,11 @@ std::shared_ptr<Context> OtherScheduleContext() {
   return ctx;
 }
 
-void DeviceTest::ForEachBackend(const std::function<void()>& body) {
+void DeviceTest::ForEachBackend(const std::function<void()>& body, bool other_schedules) {
   const auto vulkan = ctx;
-  for (const auto& c : {vulkan, OtherScheduleContext(), NativeContext()}) {
+  std::vector<std::shared_ptr<Context>> backends = {vulkan, NativeContext()};
+  if (other_schedules) backends.insert(backends.begin() + 1, OtherScheduleContext());
+  for (const auto& c : backends) {
     SCOPED_TRACE("backend: " + c->caps().name +
                  (c->native() ? std::string() : c->gpu_schedule() ? " (GPU schedules)" : " (CPU-driver schedules)"));
     ctx = c;

@@ -54,7 +54,9 @@ class DeviceTest : public ::testing::Test {
   // Runs `body` once per backend with `ctx` set to it: the Vulkan device (lavapipe in CI) with
   // its device type's schedules, the same device with the other schedules (OtherScheduleContext),
   // then the native CPU backend. Every op test with a native implementation goes through here.
-  void ForEachBackend(const std::function<void()>& body);
+  // other_schedules = false leaves the second pass out (whole-model tests, whose GPU schedules on
+  // a CPU driver MatcherMatchesShippedGolden covers).
+  void ForEachBackend(const std::function<void()>& body, bool other_schedules = true);
   std::shared_ptr<Context> ctx;
 };
 

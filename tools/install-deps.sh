@@ -11,4 +11,5 @@ $SUDO apt-get install -y --no-install-recommends \
   libeigen3-dev nlohmann-json3-dev libyaml-cpp-dev libopencv-dev libapriltag-dev libpcl-dev \
   libgtest-dev libbenchmark-dev clang libclang-rt-14-dev \
   python3 python3-numpy python3-torch libopenblas0-pthread libopenblas-dev libsqlite3-dev \
+  pybind11-dev python3-pybind11 python3-pytest \
   mmdebstrap

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "kernels/activation.h"
+#include "kernels/nn/activation.h"
 
 namespace pomona {
 

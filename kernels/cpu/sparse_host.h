@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <unordered_map>
 
-#include "kernels/coord_hash.h"
+#include "kernels/sparse/coord_hash.h"
 
 namespace pomona::cpu {
 

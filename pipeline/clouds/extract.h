@@ -7,11 +7,11 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "kernels/backproject.h"
-#include "kernels/centre.h"
-#include "kernels/median_filter.h"
-#include "kernels/radius_outlier.h"
-#include "kernels/voxel_grid.h"
+#include "kernels/cloud/backproject.h"
+#include "kernels/cloud/centre.h"
+#include "kernels/cloud/median_filter.h"
+#include "kernels/cloud/radius_outlier.h"
+#include "kernels/cloud/voxel_grid.h"
 
 namespace pomona {
 

@@ -5,7 +5,7 @@
 #include <utility>
 #include <vector>
 
-#include "kernels/gemm.h"
+#include "kernels/nn/gemm.h"
 #include "runtime/tensor.h"
 #include "runtime/weights.h"
 

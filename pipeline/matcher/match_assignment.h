@@ -4,7 +4,7 @@
 #pragma once
 #include <string>
 
-#include "kernels/dual_softmax.h"
+#include "kernels/match/dual_softmax.h"
 #include "pipeline/matcher/linear.h"
 #include "pipeline/matcher/matcher.h"
 

@@ -1,5 +1,8 @@
 #include "pipeline/matcher/model_path.h"
 
+#include <dlfcn.h>
+
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -16,6 +19,18 @@ std::vector<std::string> ModelSearchDirs() {
     const fs::path bin = exe.parent_path();
     dirs.push_back((bin / "share" / "pomona" / "models").string());
     dirs.push_back((bin.parent_path() / "share" / "pomona" / "models").string());
+  }
+  // Beside the library itself, for a process that is not Pomona's (the Python module in
+  // python3, a robot's own binary): PREFIX/lib[/<multiarch>]/libpomona_core.so finds
+  // PREFIX/share/pomona/models.
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<const void*>(&ModelSearchDirs), &info) && info.dli_fname) {
+    const fs::path lib = fs::absolute(fs::path(info.dli_fname), ec).parent_path();
+    for (fs::path up = lib; !up.empty() && up != up.root_path(); up = up.parent_path()) {
+      const std::string d = (up / "share" / "pomona" / "models").string();
+      if (std::find(dirs.begin(), dirs.end(), d) == dirs.end()) dirs.push_back(d);
+      if (up == lib.parent_path().parent_path()) break;  // the library's folder and two above
+    }
   }
   return dirs;
 }

@@ -9,11 +9,11 @@
 #include <memory>
 #include <vector>
 
-#include "kernels/downsample.h"
-#include "kernels/kernel_map.h"
-#include "kernels/sparse_conv.h"
-#include "kernels/voxel_pool.h"
-#include "kernels/voxelize.h"
+#include "kernels/sparse/downsample.h"
+#include "kernels/sparse/kernel_map.h"
+#include "kernels/sparse/sparse_conv.h"
+#include "kernels/sparse/voxel_pool.h"
+#include "kernels/sparse/voxelize.h"
 #include "pipeline/matcher/matcher.h"
 #include "runtime/tensor.h"
 

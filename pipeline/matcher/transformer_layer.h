@@ -6,9 +6,9 @@
 #include <memory>
 #include <string>
 
-#include "kernels/add.h"
-#include "kernels/attention.h"
-#include "kernels/layernorm.h"
+#include "kernels/nn/add.h"
+#include "kernels/match/attention.h"
+#include "kernels/nn/layernorm.h"
 #include "pipeline/matcher/linear.h"
 #include "pipeline/matcher/matcher.h"
 

@@ -6,9 +6,9 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "kernels/bilateral.h"
-#include "kernels/discontinuity.h"
-#include "kernels/lr_check.h"
+#include "kernels/stereo/bilateral.h"
+#include "kernels/stereo/discontinuity.h"
+#include "kernels/stereo/lr_check.h"
 #include "runtime/stream.h"
 
 namespace pomona {

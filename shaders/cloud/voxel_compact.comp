@@ -4,7 +4,7 @@
 // of each voxel's leader (its lowest slot), to the segment's first slots of `outp`, and the
 // voxel count to counts[segment]. Centroid = (floor(p * inv) + mean fixed-point offset) * leaf:
 // the host's leaf size, not a division by inv (which Vulkan may round by 2.5 ulp); the mean
-// divides by the voxel's count, the one division left (kernels/cpu/voxel_grid.cpp does the same).
+// divides by the voxel's count, the one division left (kernels/cloud/voxel_grid_native.cpp does the same).
 // A segment whose index range overflows int32 is copied through unchanged, as PCL does.
 #include "common.glsl"
 #include "cloud.glsl"

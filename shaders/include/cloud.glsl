@@ -1,4 +1,4 @@
-// Shared layout of the cloud kernels (kernels/cloud_layout.h mirrors it): images, segments
+// Shared layout of the cloud kernels (kernels/cloud/cloud_layout.h mirrors it): images, segments
 // (one per fruitlet, holding `capacity` consecutive slots from `start`), and helpers.
 #ifndef POMONA_CLOUD_GLSL
 #define POMONA_CLOUD_GLSL

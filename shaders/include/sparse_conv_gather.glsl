@@ -6,7 +6,7 @@
 // gathered into shared memory in BK-channel slabs (consecutive invocations read consecutive
 // 16-byte pieces of a row), W_k's slab beside them (coalesced rows of W), each invocation RM
 // rows x one vec4 of output channels; the tile is then added to its output rows (scatter-add).
-// Only present neighbours are multiplied, up to the last tile of each list (kernels/sparse_conv.h,
+// Only present neighbours are multiplied, up to the last tile of each list (kernels/sparse/sparse_conv.h,
 // CountMacs). An output appears once in a list, so no two invocations write one row, and the
 // offsets' dispatches accumulate in order, so the sums do not depend on a list's order. The last
 // dispatch (p.final != 0) takes every output row (its offset is the centre; a missing neighbour

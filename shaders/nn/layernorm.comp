@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // LayerNorm over the last dimension: y = (x - mean) / sqrt(var + eps) * gamma + beta, with the
-// biased variance as torch.nn.LayerNorm. Two schedules by device type (kernels/layernorm.cpp):
+// biased variance as torch.nn.LayerNorm. Two schedules by device type (kernels/nn/layernorm.cpp):
 // a row per invocation (CPU drivers: a workgroup is one thread's SIMD lanes, rows are many and
 // short), or a workgroup per row (GPUs: the row's elements strided over the invocations, so
 // loads coalesce; the sums by a shared-memory tree). Means multiply by the host's 1 / D.

@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Row softmax over the last dimension (max-subtracted, so large logits do not overflow). Two
-// schedules by device type (kernels/softmax.cpp): a row per invocation (CPU drivers), or a
+// schedules by device type (kernels/nn/softmax.cpp): a row per invocation (CPU drivers), or a
 // workgroup per row (GPUs: elements strided over the invocations, max and sum by a
 // shared-memory tree).
 #include "common.glsl"

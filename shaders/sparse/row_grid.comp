@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// RowGrid (kernels/row_grid.h): the workgroup counts of dispatches over rows only the device
+// RowGrid (kernels/sparse/row_grid.h): the workgroup counts of dispatches over rows only the device
 // counts. Entry i: rows = min(counts[p.slot0 + i], p.max_rows), threads = ceil(rows * mul / div)
 // * tiles, groups = ceil(threads / per_group), written as VkDispatchIndirectCommand (x, y, 1)
 // at args[p.entry0 + i], split as SplitGroups does (x at most 65535; sp_group() flattens it).

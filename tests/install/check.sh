@@ -21,4 +21,10 @@ if [[ -x "$tmp/prefix/bin/pomona-bench" ]]; then  # absent when built with POMON
     --benchmark_format=json > "$tmp/bench.json"
   grep -q '"name": "BM_add/native' "$tmp/bench.json"
 fi
+# The Python module against the installed tree (absent when pybind11 was not found).
+site="$tmp/prefix/lib/python3/dist-packages"
+if [[ -d "$site/pomona" ]]; then
+  PYTHONPATH="$site" POMONA_CLI="$tmp/prefix/bin/pomona" POMONA_MODELS="" \
+    /usr/bin/python3 -m pytest -q -p no:cacheprovider "$src/tests/python"
+fi
 echo "installed package works"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "kernels/add.h"
+#include "kernels/nn/add.h"
 #include "pipeline/matcher/matcher.h"
 #include "pipeline/track/tracker.h"
 

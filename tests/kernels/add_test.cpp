@@ -1,4 +1,4 @@
-#include "kernels/add.h"
+#include "kernels/nn/add.h"
 
 #include "tests/harness.h"
 

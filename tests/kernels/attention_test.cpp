@@ -1,4 +1,4 @@
-#include "kernels/attention.h"
+#include "kernels/match/attention.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"

@@ -1,4 +1,4 @@
-#include "kernels/backproject.h"
+#include "kernels/cloud/backproject.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/cloud_test_util.h"

@@ -1,4 +1,4 @@
-#include "kernels/bilateral.h"
+#include "kernels/stereo/bilateral.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/stereo_test_util.h"

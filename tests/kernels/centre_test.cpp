@@ -1,4 +1,4 @@
-#include "kernels/centre.h"
+#include "kernels/cloud/centre.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/cloud_test_util.h"

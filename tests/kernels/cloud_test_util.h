@@ -5,7 +5,7 @@
 #include <random>
 #include <vector>
 
-#include "kernels/cloud_layout.h"
+#include "kernels/cloud/cloud_layout.h"
 #include "runtime/stream.h"
 
 namespace pomona::test {

@@ -1,4 +1,4 @@
-#include "kernels/compact.h"
+#include "kernels/sparse/compact.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"

@@ -1,4 +1,4 @@
-#include "kernels/conv_transpose.h"
+#include "kernels/sparse/conv_transpose.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"

@@ -1,4 +1,4 @@
-#include "kernels/coord_hash.h"
+#include "kernels/sparse/coord_hash.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"

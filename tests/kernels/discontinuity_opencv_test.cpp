@@ -2,7 +2,7 @@
 // held to the reference in discontinuity_test.cpp, which travels with the lean core).
 #include <opencv2/imgproc.hpp>
 
-#include "kernels/discontinuity.h"
+#include "kernels/stereo/discontinuity.h"
 #include "tests/harness.h"
 #include "tests/kernels/stereo_test_util.h"
 

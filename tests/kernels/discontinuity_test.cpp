@@ -1,4 +1,4 @@
-#include "kernels/discontinuity.h"
+#include "kernels/stereo/discontinuity.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/stereo_test_util.h"

@@ -1,4 +1,4 @@
-#include "kernels/downsample.h"
+#include "kernels/sparse/downsample.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"

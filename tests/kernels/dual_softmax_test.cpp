@@ -1,4 +1,4 @@
-#include "kernels/dual_softmax.h"
+#include "kernels/match/dual_softmax.h"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "kernels/gemm.h"
+#include "kernels/nn/gemm.h"
 
 #include "tests/harness.h"
 

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <random>
 
-#include "kernels/gemm.h"
-#include "kernels/layernorm.h"
-#include "kernels/sparse_conv.h"
+#include "kernels/nn/gemm.h"
+#include "kernels/nn/layernorm.h"
+#include "kernels/sparse/sparse_conv.h"
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"
 

@@ -1,8 +1,8 @@
-#include "kernels/kernel_map.h"
+#include "kernels/sparse/kernel_map.h"
 
 #include <algorithm>
 
-#include "kernels/downsample.h"
+#include "kernels/sparse/downsample.h"
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"
 
@@ -53,7 +53,7 @@ TEST_F(DeviceTest, KernelMapStorageReadsMatchReference) {
 
 // The encoder bounds each level's rows on the host (up to ~3x the voxels): the map covers the
 // device's count and leaves the rows past it as they were (Vulkan sizes its passes by that count,
-// kernels/row_grid.h).
+// kernels/sparse/row_grid.h).
 TEST_F(DeviceTest, KernelMapStopsAtTheDeviceCount) {
   ForEachBackend([&] {
     const uint64_t seed = FreshSeed();

@@ -1,4 +1,4 @@
-#include "kernels/layernorm.h"
+#include "kernels/nn/layernorm.h"
 
 #include "tests/harness.h"
 

@@ -1,4 +1,4 @@
-#include "kernels/lr_check.h"
+#include "kernels/stereo/lr_check.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/stereo_test_util.h"

@@ -1,4 +1,4 @@
-#include "kernels/median_filter.h"
+#include "kernels/cloud/median_filter.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/cloud_test_util.h"

@@ -1,4 +1,4 @@
-#include "kernels/prune.h"
+#include "kernels/sparse/prune.h"
 
 #include <algorithm>
 

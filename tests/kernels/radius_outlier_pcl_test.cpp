@@ -2,7 +2,7 @@
 #include <pcl/filters/radius_outlier_removal.h>
 #include <pcl/point_types.h>
 
-#include "kernels/radius_outlier.h"
+#include "kernels/cloud/radius_outlier.h"
 #include "tests/harness.h"
 #include "tests/kernels/cloud_test_util.h"
 

@@ -1,4 +1,4 @@
-#include "kernels/radius_outlier.h"
+#include "kernels/cloud/radius_outlier.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/cloud_test_util.h"

@@ -1,4 +1,4 @@
-#include "kernels/row_grid.h"
+#include "kernels/sparse/row_grid.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"

@@ -1,7 +1,7 @@
-#include "kernels/sparse_conv.h"
+#include "kernels/sparse/sparse_conv.h"
 
-#include "kernels/downsample.h"
-#include "kernels/kernel_map.h"
+#include "kernels/sparse/downsample.h"
+#include "kernels/sparse/kernel_map.h"
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"
 
@@ -172,7 +172,7 @@ TEST_P(SparseConvTest, Bf16TilesMatchReferenceOnRoundedInputs) {
   RunCase(bf16, c, r);
   if (HasFatalFailure()) return;
   const auto ref = r.Reference(c, r.x, r.W);
-  if (c.cin < 32) {  // below one tile's depth the layer stays fp32 (kernels/cpu/sparse_conv.cpp)
+  if (c.cin < 32) {  // below one tile's depth the layer stays fp32 (kernels/sparse/sparse_conv_native.cpp)
     EXPECT_TRUE(WithinRel(r.of, ref, 1e-5)) << "seed " << r.seed;
     return;
   }

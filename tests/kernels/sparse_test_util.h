@@ -13,7 +13,7 @@
 #include <unistd.h>
 #include <vector>
 
-#include "kernels/coord_hash.h"
+#include "kernels/sparse/coord_hash.h"
 #include "tests/harness.h"
 
 namespace pomona::test {

@@ -2,7 +2,7 @@
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_types.h>
 
-#include "kernels/voxel_grid.h"
+#include "kernels/cloud/voxel_grid.h"
 #include "tests/harness.h"
 #include "tests/kernels/cloud_test_util.h"
 #include "tests/kernels/voxel_match.h"

@@ -1,4 +1,4 @@
-#include "kernels/voxel_grid.h"
+#include "kernels/cloud/voxel_grid.h"
 
 #include <algorithm>
 #include <cmath>

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <vector>
 
-#include "kernels/voxel_grid.h"
+#include "kernels/cloud/voxel_grid.h"
 
 namespace pomona::test {
 

@@ -1,4 +1,4 @@
-#include "kernels/voxel_pool.h"
+#include "kernels/sparse/voxel_pool.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"

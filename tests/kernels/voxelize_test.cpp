@@ -1,4 +1,4 @@
-#include "kernels/voxelize.h"
+#include "kernels/sparse/voxelize.h"
 
 #include "tests/harness.h"
 #include "tests/kernels/sparse_test_util.h"

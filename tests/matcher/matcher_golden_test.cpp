@@ -169,7 +169,7 @@ TEST_F(DeviceTest, HostMutualMatchesAreTheDevices) {
       }
     }
     EXPECT_GT(matched, 0u);
-  });
+  }, /*other_schedules=*/false);  // the matcher under the other schedules: MatcherMatchesShippedGolden
 }
 
 }  // namespace pomona::test

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "kernels/backproject.h"
+#include "kernels/cloud/backproject.h"
 #include "pipeline/clouds/capture_clouds.h"
 #include "tests/harness.h"
 

@@ -40,7 +40,7 @@ TEST_F(DeviceTest, MatcherOptimalAssignmentIsHungarianOnItsLogAssignment) {
     auto r = (*m)->Run(g.pairs, o);
     ASSERT_TRUE(r.ok()) << r.error();
     for (size_t p = 0; p < g.pairs.size(); ++p) ExpectOptimalMatches((*r)[p], g.T, (*m)->config().threshold, p);
-  });
+  }, /*other_schedules=*/false);  // the matcher under the other schedules: MatcherMatchesShippedGolden
 }
 
 // Views: Run's log assignment is the mean of the one-view model's log assignments of the pairs
@@ -94,7 +94,7 @@ TEST_F(DeviceTest, MatcherViewsAverageTheTurnedPairs) {
         ASSERT_NEAR(q.log_assign[k], mean[p][k] / 3.f, 1e-5f * (1.f + std::fabs(mean[p][k] / 3.f))) << "pair " << p;
       ExpectOptimalMatches(q, g.T, views.threshold, p);
     }
-  });
+  }, /*other_schedules=*/false);  // the matcher under the other schedules: MatcherMatchesShippedGolden
 }
 
 }  // namespace pomona::test

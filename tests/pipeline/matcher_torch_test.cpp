@@ -38,7 +38,7 @@ TEST_F(DeviceTest, MatcherMatchesPyTorchRandomModel) {
     const std::string d = RandomModelDir();
     ASSERT_FALSE(d.empty()) << "matcher_golden.py failed";
     CheckParity(ctx, d + "/random.safetensors", d + "/random.golden.safetensors");
-  });
+  }, /*other_schedules=*/false);  // the matcher under the other schedules: MatcherMatchesShippedGolden
 }
 
 TEST_F(DeviceTest, MatcherRejectsMisfitTensorByName) {

@@ -2,7 +2,7 @@
 // through host-visible staging buffers. CI also runs the whole suite with POMONA_STAGED=1.
 #include <cstring>
 
-#include "kernels/add.h"
+#include "kernels/nn/add.h"
 #include "tests/harness.h"
 
 namespace pomona::test {

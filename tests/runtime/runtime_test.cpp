@@ -2,7 +2,7 @@
 #include <cstdlib>
 #include <limits>
 
-#include "kernels/add.h"
+#include "kernels/nn/add.h"
 #include "runtime/kernel.h"
 #include "runtime/spirv_reflect.h"
 #include "runtime/tensor.h"

@@ -32,6 +32,7 @@
 #include "pipeline/assoc/dataset_clouds.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
+#include "pipeline/methods/evaluate.h"
 #include "tools/pomona/extract_missing.h"
 #include "tools/pomona/ordered_workers.h"
 #include "tools/pomona/progress.h"

@@ -8,8 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "pipeline/methods/evaluate.h"
 #include "pipeline/methods/methods.h"
-#include "pipeline/assoc/dataset_clouds.h"
 #include "pipeline/capture/file_util.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
@@ -52,12 +52,6 @@ Status Plot(const std::string& path, const std::map<int, ScoreSummary>& by_gap, 
   return WriteFileAtomic(path, std::string(png.begin(), png.end()));
 }
 
-nlohmann::json SummaryJson(const ScoreSummary& s) {
-  return {{"pairs", s.pairs},         {"precision", s.precision},         {"recall", s.recall},
-          {"f1", s.f1},               {"micro_precision", s.micro_precision}, {"micro_recall", s.micro_recall},
-          {"micro_f1", s.micro_f1}};
-}
-
 int Eval(const std::vector<std::string>& argv) {
   Args args(argv, {"--method", "--split", "--ablation", "--model", "--params", "--threads", "--plot"}, {"--json"});
   if (args.has("--help")) return std::printf("%s", kUsage), 0;
@@ -68,11 +62,9 @@ int Eval(const std::vector<std::string>& argv) {
   auto ds = Dataset::Load(args.positional()[0]);
   if (!ds.ok()) return std::fprintf(stderr, "pomona eval: %s\n", ds.error().c_str()), kExitError;
   const std::string split = args.get("--split", "test");
-  std::vector<Pair> pairs = split == "all" ? ds->pairs : ds->PairsOfSplit(split);
-  if (pairs.empty()) {
-    std::fprintf(stderr, "pomona eval: %s/pairs.json: no pairs in split '%s'\n", ds->dir.c_str(), split.c_str());
-    return kExitError;
-  }
+  auto pairs_r = SplitPairs(*ds, split);
+  if (!pairs_r.ok()) return std::fprintf(stderr, "pomona eval: %s\n", pairs_r.error().c_str()), kExitError;
+  const std::vector<Pair>& pairs = *pairs_r;
   AssociatorOptions o = MethodOptions(args);
   o.scans = ScanPairs(*ds, pairs);
   std::shared_ptr<Context> ctx;  // one per process, made here and handed to the method
@@ -86,45 +78,14 @@ int Eval(const std::vector<std::string>& argv) {
   // Captures of these pairs without extracted clouds are extracted first (DATASET/clouds/).
   if (const std::string err = ExtractMissingForPairs(*ds, pairs, ctx, "eval"); !err.empty())
     return std::fprintf(stderr, "\npomona eval: %s\n", err.c_str()), ExitCodeFor(err);
-
-  std::map<std::string, ClusterCloud> clouds;
-  std::map<std::string, std::map<int, int>> labels;
-  for (const auto& p : pairs)
-    for (const auto& name : {p.a, p.b}) {
-      if (clouds.count(name)) continue;
-      auto c = LoadCaptureClouds(*ds, name);
-      if (!c.ok()) return std::fprintf(stderr, "pomona eval: %s\n", c.error().c_str()), kExitError;
-      clouds[name] = std::move(c).value();
-      auto l = LoadDetectionLabels(*ds, name);
-      if (!l.ok()) return std::fprintf(stderr, "pomona eval: %s\n", l.error().c_str()), kExitError;
-      // Detections whose mask gave no cloud are outside the association problem (the
-      // extraction's >= 50-point rule drops them, as the paper's did): no method can match
-      // them, so they count as neither truth nor prediction, as in tools/train/evaluate.py.
-      std::map<int, int> with_cloud;
-      for (const auto& f : clouds[name].fruitlets)
-        if (!f.points.empty() && l->count(f.id)) with_cloud[f.id] = l->at(f.id);
-      labels[name] = std::move(with_cloud);
-    }
-  std::vector<CloudPair> batch;
-  for (const auto& p : pairs) batch.emplace_back(&clouds[p.a], &clouds[p.b]);
-  auto results = (*method)->Run(batch);
-  if (!results.ok()) return std::fprintf(stderr, "pomona eval: %s\n", results.error().c_str()), kExitError;
-
-  ScoreSummary overall;
-  std::map<int, ScoreSummary> by_gap;
-  for (size_t i = 0; i < pairs.size(); ++i) {
-    const auto s = Score((*results)[i], labels[pairs[i].a], labels[pairs[i].b]);
-    overall.Add(s);
-    by_gap[pairs[i].day_gap].Add(s);
-  }
-  overall.Finish();
-  for (auto& [g, s] : by_gap) s.Finish();
-
+  auto report = EvaluatePairs(*ds, pairs, **method, split);
+  if (!report.ok()) return std::fprintf(stderr, "pomona eval: %s\n", report.error().c_str()), kExitError;
+  const ScoreSummary& overall = report->overall;
+  const std::map<int, ScoreSummary>& by_gap = report->by_gap;
   std::string name = (*method)->name() + (o.ablation.empty() ? "" : " (" + o.ablation + ")");
+  report->method = name;
   if (args.has("--json")) {
-    nlohmann::json j = {{"method", name}, {"split", split}, {"overall", SummaryJson(overall)}};
-    for (const auto& [g, s] : by_gap) j["by_day_gap"][std::to_string(g)] = SummaryJson(s);
-    std::printf("%s\n", j.dump(2).c_str());
+    std::printf("%s\n", EvalReportJson(*report).dump(2).c_str());
   } else {
     std::printf("%s on %s split of %s: %d pairs\n", name.c_str(), split.c_str(), ds->dir.c_str(), overall.pairs);
     std::printf("  %-10s %6s %9s %7s %7s   (micro P / R / F1)\n", "days apart", "pairs", "precision", "recall", "F1");

@@ -13,10 +13,6 @@
 
 namespace pomona::cli {
 
-bool ScanPairs(const Dataset& ds, const std::vector<Pair>& pairs) {
-  return !pairs.empty() && std::filesystem::exists(std::filesystem::path(ds.dir) / pairs[0].a / "clouds.ply");
-}
-
 std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<std::string>& names, bool force) {
   std::vector<std::string> todo;
   for (const auto& name : names) {

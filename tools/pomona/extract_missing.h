@@ -11,8 +11,6 @@
 
 namespace pomona::cli {
 
-// Whether the pairs are of scan captures (clouds.ply; laser-scanned plants), judged by the first.
-bool ScanPairs(const Dataset& ds, const std::vector<Pair>& pairs);
 // Image captures among `names` without DATASET/clouds/<name>.ply (all of them with force).
 std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<std::string>& names, bool force);
 // The captures of `pairs` without extracted clouds, extracted (`cmd` names the command in the

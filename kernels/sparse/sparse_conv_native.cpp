@@ -1,0 +1,69 @@
+// SparseConv on the native CPU backend: per block of output rows and per kernel offset, the
+// present neighbours' input rows are gathered into a dense matrix, multiplied by W_k (OpenBLAS
+// fp32, or bf16 tiles where Context::bf16()) and added to their output rows (gather -> GEMM ->
+// scatter-add, as MinkowskiEngine and spconv).
+#include <Eigen/Core>
+
+#include "kernels/cpu/bf16_gemm.h"
+#include "kernels/cpu/sgemm.h"
+
+#include "kernels/sparse/sparse_conv.h"
+#include "runtime/thread_pool.h"
+
+namespace pomona {
+
+// Tiles are 32 deep in the input channels: below 32 most of each tile would be zero padding,
+// and fp32 is as fast there (BM_sparse_conv/native layers 0-1 against native_fp32).
+void SparseConv::PackBf16(const std::vector<float>& W) {
+  if (cin_ < 32) return;
+  auto packed = std::make_shared<std::vector<Bf16Weights>>();
+  for (uint32_t k = 0; k < kv_; ++k) packed->push_back(Bf16Weights::Pack(W.data() + uint64_t{k} * cin_ * cout_, cin_, cout_));
+  w_bf16_ = std::move(packed);
+}
+
+void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
+                              uint64_t max_out, Buffer& out) const {
+  const float* X = HostPtr<const float>(x);
+  const uint32_t* Nb = HostPtr<const uint32_t>(nbr);
+  const uint32_t* C = HostPtr<const uint32_t>(counts);
+  const float* W = HostPtr<const float>(*w_);
+  const float* B = HostPtr<const float>(*b_);
+  float* O = HostPtr<float>(out);
+  const uint32_t cin = cin_, cout = cout_, kv = kv_;
+  const bool relu = relu_;
+  const std::shared_ptr<const std::vector<Bf16Weights>> w16 = w_bf16_;
+  ThreadPool& pool = ctx_->pool();
+  s.Host([=, &pool] {
+    using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const uint64_t n = std::min<uint64_t>(C[out_slot], max_out);
+    const Eigen::Map<const Eigen::RowVectorXf> bias(B, cout);
+    pool.ParallelFor(n, 128, [&](uint64_t o0, uint64_t o1) {
+      const auto rows = static_cast<Eigen::Index>(o1 - o0);
+      Eigen::Map<Mat> Y(O + o0 * cout, rows, cout);
+      for (Eigen::Index r = 0; r < rows; ++r) Y.row(r) = bias;
+      Mat G(w16 ? 0 : rows, cin), P(w16 ? 0 : rows, cout);
+      std::vector<uint32_t> dst(static_cast<size_t>(rows));
+      std::vector<const float*> src(static_cast<size_t>(rows));
+      for (uint32_t k = 0; k < kv; ++k) {
+        Eigen::Index m = 0;
+        for (uint64_t o = o0; o < o1; ++o) {
+          const uint32_t j = Nb[o * kv + k];
+          if (j == kEmpty) continue;
+          src[m] = X + uint64_t{j} * cin;
+          dst[m++] = static_cast<uint32_t>(o - o0);
+        }
+        if (m == 0) continue;
+        if (w16) {
+          GemmBf16ScatterAdd(src.data(), dst.data(), uint32_t(m), (*w16)[k], O + o0 * cout, cout);
+          continue;
+        }
+        for (Eigen::Index r = 0; r < m; ++r) G.row(r) = Eigen::Map<const Eigen::RowVectorXf>(src[r], cin);
+        Sgemm(false, m, cout, cin, G.data(), cin, W + uint64_t{k} * cin * cout, cout, 0.f, P.data(), cout);
+        for (Eigen::Index r = 0; r < m; ++r) Y.row(dst[r]) += P.row(r);
+      }
+      if (relu) Y = Y.cwiseMax(0.f);
+    });
+  }, label_.c_str());
+}
+
+}  // namespace pomona
