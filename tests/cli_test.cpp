@@ -33,6 +33,27 @@ TEST(Cli, HelpAndVersion) {
   auto u = Exec("frobnicate");
   EXPECT_NE(u.code, 0);
   EXPECT_NE(u.out.find("unknown command 'frobnicate'"), std::string::npos);
+  // Bare `pomona` is a bad command line: the usage goes to stderr, nothing to stdout, exit 64.
+  auto bare_out = RunCli("", "2>/dev/null");
+  EXPECT_EQ(bare_out.code, 64);
+  EXPECT_EQ(bare_out.out, "");
+  auto bare_err = RunCli("", "2>&1 >/dev/null");
+  EXPECT_NE(bare_err.out.find("usage: pomona <command>"), std::string::npos);
+  EXPECT_NE(bare_err.out.find("exit codes"), std::string::npos);
+}
+
+// --device on any command picks the device as POMONA_DEVICE does; one missing its name is a
+// usage error.
+TEST(Cli, DeviceOptionPicksTheDevice) {
+  auto r = Exec("devices --json --device cpu-native");
+  ASSERT_EQ(r.code, 0) << r.out;
+  auto j = nlohmann::json::parse(r.out.substr(r.out.find('[')));
+  for (const auto& d : j)
+    if (d["selected"].get<bool>()) EXPECT_EQ(d["type"], "cpu-native");
+  auto bad = Exec("devices --device nonexistent-gpu");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("nonexistent-gpu"), std::string::npos);
+  EXPECT_EQ(Exec("devices --device").code, 64);
 }
 
 TEST(Cli, DevicesJsonListsTypesAndOneSelected) {
@@ -119,9 +140,11 @@ TEST(Cli, BackendsGiveIdenticalMatches) {
   std::map<std::string, std::map<std::string, nlohmann::json>> out;  // command -> device -> output
   for (const std::string device : {"cpu-native", "llvmpipe"}) {
     const std::string o = (dir / device).string();
+    // lavapipe's run writes to stdout (--out -), the native one to the file: the same JSON.
+    const bool to_stdout = device == "llvmpipe";
     ASSERT_TRUE(sh(device, "associate " + ds + "/" + pairs[0]["a"].get<std::string>() + " " + ds + "/" +
-                               pairs[0]["b"].get<std::string>() + " --out " + o + "_assoc.json",
-                   "/dev/null"));
+                               pairs[0]["b"].get<std::string>() + " --out " + (to_stdout ? "-" : o + "_assoc.json"),
+                   to_stdout ? o + "_assoc.json" : "/dev/null"));
     out["associate"][device] = nlohmann::json::parse(ReadAll(o + "_assoc.json"));
     ASSERT_TRUE(sh(device, "batch " + ds + " --out " + o + "_batch.jsonl", "/dev/null"));
     std::ifstream lines(o + "_batch.jsonl");

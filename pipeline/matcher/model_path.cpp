@@ -25,7 +25,7 @@ std::vector<std::string> ModelSearchDirs() {
   // PREFIX/share/pomona/models.
   Dl_info info{};
   if (dladdr(reinterpret_cast<const void*>(&ModelSearchDirs), &info) && info.dli_fname) {
-    const fs::path lib = fs::absolute(fs::path(info.dli_fname), ec).parent_path();
+    const fs::path lib = fs::weakly_canonical(fs::path(info.dli_fname), ec).parent_path();  // no ".." of an rpath
     for (fs::path up = lib; !up.empty() && up != up.root_path(); up = up.parent_path()) {
       const std::string d = (up / "share" / "pomona" / "models").string();
       if (std::find(dirs.begin(), dirs.end(), d) == dirs.end()) dirs.push_back(d);

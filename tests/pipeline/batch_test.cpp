@@ -237,11 +237,15 @@ TEST(Batch, WorkersWriteTheFileOneWorkerWrites) {
 }
 
 // --stats: one JSON line on stderr with the transformer's device counters, consistent with
-// the run (every pair counted, at least one submit and wait, per-pair figures their ratios).
+// the run on lavapipe (every pair counted, at least one submit and wait, per-pair figures
+// their ratios).
 TEST(Batch, StatsLineCountsTheDeviceWork) {
   const std::string ds = MakeScanDataset(FreshSeed() + 3);
   const std::string cli = POMONA_CLI;
-  ASSERT_EQ(Sh(cli + " batch " + ds + " --batch-size 8 --workers 1 --stats --out " + ds + "/s.jsonl 2> " + ds + "/err.txt"), 0);
+  if (Sh(cli + " devices --device llvmpipe > /dev/null 2>&1") != 0) GTEST_SKIP() << "no lavapipe (mesa-vulkan-drivers) here";
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --device llvmpipe --batch-size 8 --workers 1 --stats --out " + ds + "/s.jsonl 2> " +
+               ds + "/err.txt"),
+            0);
   std::istringstream err(Slurp(ds + "/err.txt"));
   std::string line, stats;
   while (std::getline(err, line))

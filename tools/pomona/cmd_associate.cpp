@@ -17,7 +17,7 @@ namespace {
 const char* kUsage =
     "usage: pomona associate CAPTURE_A CAPTURE_B --out matches.json [--method transformer|icp|desc]\n"
     "                        [--model F.safetensors] [--ablation A] [--params F.json] [--viz OUT.png]\n"
-    "  writes {matches: [{a_mask, b_mask, score}], unmatched_a, unmatched_b}\n";
+    "  writes {matches: [{a_mask, b_mask, score}], unmatched_a, unmatched_b} (--out -: to stdout)\n";
 
 int Associate(const std::vector<std::string>& argv) {
   Args args(argv, {"--out", "--method", "--model", "--ablation", "--params", "--viz"}, {});
@@ -57,7 +57,10 @@ int Associate(const std::vector<std::string>& argv) {
   j["a"] = args.positional()[0];
   j["b"] = args.positional()[1];
   j["method"] = (*method)->name();
-  auto st = WriteFileAtomic(args.get("--out"), j.dump(2) + "\n");
+  const bool to_stdout = args.get("--out") == "-";
+  Status st;
+  if (to_stdout) std::fputs((j.dump(2) + "\n").c_str(), stdout);
+  else st = WriteFileAtomic(args.get("--out"), j.dump(2) + "\n");
   if (!st.ok()) return std::fprintf(stderr, "pomona associate: %s\n", st.error().c_str()), kExitError;
   if (viz) {
     std::vector<uchar> png;
@@ -65,8 +68,8 @@ int Associate(const std::vector<std::string>& argv) {
     st = WriteFileAtomic(args.get("--viz"), std::string(png.begin(), png.end()));
     if (!st.ok()) return std::fprintf(stderr, "pomona associate: %s\n", st.error().c_str()), kExitError;
   }
-  std::printf("%zu matches, %zu unmatched in A, %zu unmatched in B -> %s\n", r.matches.size(), r.unmatched_a.size(),
-              r.unmatched_b.size(), args.get("--out").c_str());
+  std::fprintf(to_stdout ? stderr : stdout, "%zu matches, %zu unmatched in A, %zu unmatched in B -> %s\n", r.matches.size(),
+               r.unmatched_a.size(), r.unmatched_b.size(), to_stdout ? "stdout" : args.get("--out").c_str());
   return kExitOk;
 }
 
