@@ -1,4 +1,6 @@
 // Row softmax (or log-softmax) over the last dimension of [rows, D].
+// Test and bench only: no product path uses it (the matcher normalises with dual_softmax); it
+// stays as the plain row reduction the harness and the schedules are checked on.
 #pragma once
 #include <memory>
 

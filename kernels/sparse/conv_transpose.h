@@ -3,6 +3,8 @@
 // 8 children c + offset_k * S (k = (dz*2+dy)*2+dx) as output rows i*8 + k with features
 // act(b + W_k^T x[i]), W [8, Cin, Cout]; counts[out_slot] = 8 * counts[in_slot]. Children of
 // distinct parents never coincide, so the output needs no hashing.
+// Test and bench only: the decoder it belongs to (the shape encoder's pretraining) trains in
+// PyTorch (tools/train); the op is kept, tested against it, for a decoder on the device.
 #pragma once
 #include "kernels/sparse/coord_hash.h"
 

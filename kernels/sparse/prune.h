@@ -2,6 +2,7 @@
 // pruning of voxels whose logit is < 0: logits[i] for i < counts[in_slot], then an
 // order-preserving compaction of the kept voxels' coordinates and C features into the output
 // level (count in counts[out_slot]; ranks[i] = new index or kEmpty).
+// Test and bench only, as conv_transpose (the pretraining decoder trains in PyTorch, tools/train).
 #pragma once
 #include "kernels/sparse/compact.h"
 
