@@ -55,6 +55,10 @@ constexpr GemmSchedule kSchedules[] = {GemmSchedule::kDirect, GemmSchedule::kTil
 
 class GemmTest : public DeviceTest, public ::testing::WithParamInterface<GemmCase> {};
 
+// Tolerance 1e-5 relative (the norm over Y): each output is a K-term fp32 dot product whose
+// summation order differs between schedules and Eigen; with random signs the rounding errors
+// add like a random walk, ~sqrt(K) * 2^-24 relative to the terms' norm: under 2e-6 for K = 512;
+// GELU's tanh (clamped, driver-built) adds a few ulps. 1e-5 leaves a factor of 5.
 TEST_P(GemmTest, MatchesEigen) {
   ForEachBackend([&] {
     const uint64_t seed = FreshSeed();

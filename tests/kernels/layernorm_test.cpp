@@ -20,6 +20,10 @@ double RunLayerNorm(const std::shared_ptr<Context>& ctx, uint64_t rows, uint32_t
   return RelError(Download(*dy, rows * D), ref);
 }
 
+// Tolerance 1e-5 relative: the mean and variance are D-term fp32 sums (a tree over a workgroup
+// on GPUs, sequential per row on CPU drivers) against the reference's double sums, ~sqrt(D) *
+// 2^-24 relative (3e-7 at D = 512), inversesqrt a few ulps, the inputs offset by 2-5 so that
+// the mean's cancellation costs ~3 bits more: ~3e-6 at worst.
 TEST_P(LayerNormTest, MatchesReference) {
   ForEachBackend([&] {
     auto [rows, D] = GetParam();

@@ -20,6 +20,9 @@ double RunSoftmax(const std::shared_ptr<Context>& ctx, uint64_t rows, uint32_t D
   return RelError(Download(*dy, rows * D), ref);
 }
 
+// Tolerance 1e-5 relative: the max is exact; the sum of D exponentials is fp32 against the
+// reference's double (~sqrt(D) * 2^-24), exp and log are within a few ulps on Vulkan drivers
+// (the spec allows 3 + 2|x| ulps for exp): ~1e-6 for these rows.
 TEST_P(SoftmaxTest, MatchesReference) {
   ForEachBackend([&] {
     auto [rows, D, log] = GetParam();
