@@ -18,13 +18,17 @@ struct Launch {
   uint32_t per = 1;   // elements per invocation
 };
 
+// The most invocations a 1-D workgroup may have on this device, at most `most`.
+inline uint32_t WorkgroupLimit(const Context& ctx, uint32_t most) {
+  const auto& c = ctx.caps();
+  if (c.max_workgroup_invocations) most = std::min(most, c.max_workgroup_invocations);
+  if (c.max_workgroup_size[0]) most = std::min(most, c.max_workgroup_size[0]);
+  return std::max(most, 1u);
+}
+
 inline Launch LaunchFor(const Context& ctx, Launch cpu) {
   if (!ctx.gpu_schedule()) return cpu;
-  const auto& c = ctx.caps();
-  uint32_t wg = 256;
-  if (c.max_workgroup_invocations) wg = std::min(wg, c.max_workgroup_invocations);
-  if (c.max_workgroup_size[0]) wg = std::min(wg, c.max_workgroup_size[0]);
-  return {std::max(wg, 1u), std::max(1u, cpu.per / 4)};
+  return {WorkgroupLimit(ctx, 256), std::max(1u, cpu.per / 4)};
 }
 
 // The workgroup-per-row schedule of row reductions (layernorm, softmax) on GPU-type devices: a
@@ -32,10 +36,7 @@ inline Launch LaunchFor(const Context& ctx, Launch cpu) {
 // device's limits); 0 on CPU drivers, which take a row per invocation.
 inline uint32_t RowWorkgroup(const Context& ctx, uint32_t D) {
   if (!ctx.gpu_schedule()) return 0;
-  const auto& c = ctx.caps();
-  uint32_t most = 256;
-  if (c.max_workgroup_invocations) most = std::min(most, c.max_workgroup_invocations);
-  if (c.max_workgroup_size[0]) most = std::min(most, c.max_workgroup_size[0]);
+  const uint32_t most = WorkgroupLimit(ctx, 256);
   uint32_t wg = 32;
   while (wg * 2 <= most && wg * 4 < D) wg *= 2;
   while (wg > most) wg /= 2;

@@ -100,7 +100,8 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
     POMONA_ASSIGN(c.grid_, RowGrid::Create(ctx, lists ? kv + 1 : 1));
   }
   if (!lists) return c;
-  POMONA_ASSIGN(c.pairs_kernel_, Kernel::Create(ctx, KernelSpec::For<PairsPush>("sparse_conv_pairs", 4, {std::min(64u, wg_limit), kv})));
+  c.pairs_wg_ = std::min(64u, wg_limit);
+  POMONA_ASSIGN(c.pairs_kernel_, Kernel::Create(ctx, KernelSpec::For<PairsPush>("sparse_conv_pairs", 4, {c.pairs_wg_, kv})));
   return c;
 }
 
@@ -141,8 +142,7 @@ Status SparseConv::RecordOffsets(Stream& s, const Buffer& x, const Buffer& nbr, 
   const uint32_t n = uint32_t(max_out), centre = kv_ / 2;
   s.Fill(out, 0, max_out * cout_ * 4);
   s.Fill(*list_counts_, 0);
-  const uint32_t pairs_wg = std::min(64u, ctx_->caps().max_workgroup_invocations ? ctx_->caps().max_workgroup_invocations : 64u);
-  POMONA_TRY(grid_.Record(s, counts, out_slot, max_out, {kv_, 1, 1, pairs_wg}, kv_));  // entry KV: the pairs pass
+  POMONA_TRY(grid_.Record(s, counts, out_slot, max_out, {kv_, 1, 1, pairs_wg_}, kv_));  // entry KV: the pairs pass
   s.DispatchIndirect(*pairs_kernel_, {nbr, counts, *lists_, *list_counts_}, PairsPush{out_slot, n, centre},
                      grid_.args(), RowGrid::Offset(kv_), "sparse_conv_pairs");
   POMONA_TRY(grid_.Record(s, *list_counts_, 0, max_out, Shape(), 0, kv_));

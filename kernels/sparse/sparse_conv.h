@@ -82,6 +82,7 @@ class SparseConv {
   SparseConvSchedule schedule_ = SparseConvSchedule::kFused;
   uint32_t cin_ = 0, cout_ = 0, kv_ = 0, wg_ = 64, rpt_ = 8, gpt_ = 1;
   uint32_t bm_ = 32, bn_ = 16, rm_ = 1, bk_ = 16;  // the gather schedule's tile
+  uint32_t pairs_wg_ = 64;                           // the pair lists' workgroup
 };
 
 }  // namespace pomona

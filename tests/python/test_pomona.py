@@ -82,8 +82,16 @@ def test_extract_track_and_evaluate_a_synthetic_orchard(dataset):
     a, b = os.path.join(dataset, first["a"]), os.path.join(dataset, first["b"])
     clouds = pomona.extract(a, device="cpu-native")
     assert clouds and all(v.ndim == 2 and v.shape[1] == 3 and v.dtype == np.float32 for v in clouds.values())
-    r = pomona.Matcher(device="cpu-native").match(a, b)
+    m = pomona.Matcher(device="cpu-native")
+    r = m.match(a, b)
     assert r["matches"]
+    # folders repeated across pairs, and a folder beside a dict of clouds: each extracted once
+    # (the same matches; scores equal up to the batch's summation order)
+    many = m.match_many([(a, b), (a, b), (clouds, b)])
+    ids = lambda res: [(x["a_mask"], x["b_mask"]) for x in res["matches"]]
+    for x in many:
+        assert ids(x) == ids(r)
+        assert np.allclose([y["score"] for y in x["matches"]], [y["score"] for y in r["matches"]], rtol=1e-4, atol=1e-5)
     with tempfile.TemporaryDirectory() as d:
         t = pomona.Tracker(os.path.join(d, "season.db"), device="cpu-native")
         first_line, second_line = t.add_capture(a), t.add_capture(b)

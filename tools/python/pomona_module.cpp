@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -125,23 +126,32 @@ class PyMatcher {
   std::string name() const { return assoc_->name(); }
 
   py::list MatchMany(const py::list& pairs) {
-    std::vector<ClusterCloud> clusters;
-    clusters.reserve(2 * pairs.size());
+    // Each side a capture folder or a dict of clouds. The folders are extracted together, each
+    // once however many pairs it is in (one device batch, as `pomona batch` extracts).
+    std::vector<std::pair<py::object, py::object>> sides;
+    std::vector<std::string> dirs;
+    std::map<std::string, size_t> dir_index;
     for (const auto& item : pairs) {
       auto pair = py::cast<py::tuple>(item);
       if (pair.size() != 2) throw Error("match_many: each item is a pair (a, b)");
-      for (int side = 0; side < 2; ++side) {
-        const py::handle h = pair[side];
-        if (IsPath(h)) {
-          auto c = ClustersOfCaptures({py::str(h)}, ctx_, device_);
-          clusters.push_back(std::move(c.at(0)));
-        } else {
-          clusters.push_back(ToCluster(py::cast<py::dict>(h), side ? "b" : "a"));
-        }
-      }
+      sides.emplace_back(py::object(pair[0]), py::object(pair[1]));
+      for (const py::handle h : {sides.back().first, sides.back().second})
+        if (IsPath(h) && dir_index.emplace(py::str(h), dirs.size()).second) dirs.push_back(py::str(h));
     }
+    std::vector<ClusterCloud> captured;
+    if (!dirs.empty()) captured = ClustersOfCaptures(dirs, ctx_, device_);
+    std::vector<ClusterCloud> given;  // the dict sides, converted
+    given.reserve(2 * sides.size());
     std::vector<CloudPair> in;
-    for (size_t i = 0; i + 1 < clusters.size(); i += 2) in.emplace_back(&clusters[i], &clusters[i + 1]);
+    auto cloud_of = [&](py::handle h, const char* what) -> const ClusterCloud* {
+      if (IsPath(h)) return &captured[dir_index.at(py::str(h))];
+      given.push_back(ToCluster(py::cast<py::dict>(h), what));
+      return &given.back();
+    };
+    for (const auto& [a, b] : sides) {
+      const ClusterCloud* ca = cloud_of(a, "a");
+      in.emplace_back(ca, cloud_of(b, "b"));
+    }
     std::vector<Association> res;
     {
       py::gil_scoped_release nogil;
