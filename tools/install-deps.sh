@@ -6,7 +6,8 @@
 #          -DPOMONA_BUILD_TESTS=OFF -DPOMONA_BUILD_BENCH=OFF to build without the rest.
 #   all    also the tests', benches' and training's: the validation layer, GoogleTest, Google
 #          Benchmark, PyTorch (training, and the peer of the op tests), pytest, clang and its
-#          sanitizer runtime (CI's ASan build), mmdebstrap (the GPU check's bare root).
+#          sanitizer runtime (CI's ASan build), mmdebstrap (the GPU check's bare root), chromium
+#          (the season report's headless-browser test).
 set -euo pipefail
 role=${1:-all}
 case "$role" in
@@ -24,7 +25,7 @@ build=(
 )
 rest=(
   vulkan-validationlayers libgtest-dev libbenchmark-dev clang libclang-rt-14-dev
-  python3-torch libopenblas-dev python3-pytest mmdebstrap
+  python3-torch libopenblas-dev python3-pytest mmdebstrap chromium
 )
 packages=("${build[@]}")
 [[ "$role" == all ]] && packages+=("${rest[@]}")

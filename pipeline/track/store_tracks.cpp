@@ -54,6 +54,7 @@ Result<StoredSeason> ReadSeason(SeasonStore& store) {
     const auto [date, primary] = where[k][i];
     for (const auto& o : obs[i]) {
       if (o.fruitlet <= 0 || o.number <= 0) continue;
+      if (o.score != 0) s.scores[{i, o.mask}] = o.score;
       auto& t = s.tracks[k];
       if (t.size() < size_t(o.number)) t.resize(size_t(o.number));
       t[size_t(o.number) - 1].points.push_back({date, i, o.mask, primary});

@@ -2,6 +2,8 @@
 // the stored points), their clusters, and one track per persistent fruitlet (in number order),
 // so growth rates and drop / persist come from the tracker's ids rather than re-association.
 #pragma once
+#include <map>
+#include <utility>
 #include <vector>
 
 #include "pipeline/growth/tracks.h"
@@ -14,6 +16,8 @@ struct StoredSeason {
   std::vector<GrowthCapture> captures;       // cloud points into `clouds`
   std::vector<ClusterSeries> clusters;
   std::vector<std::vector<Track>> tracks;    // per cluster, fruitlet number n at [n - 1]
+  // (capture index, mask) -> the association score stored with the observation (0: seen first there).
+  std::map<std::pair<size_t, int>, float> scores;
 };
 
 Result<StoredSeason> ReadSeason(SeasonStore& store);
