@@ -72,6 +72,12 @@ foreach(t pomona_core_tests pomona_tests)
     PROPERTIES ENVIRONMENT "POMONA_VALIDATION=1;POMONA_REQUIRE_PEERS=1" TIMEOUT 600)
 endforeach()
 
+# README's Slurm job array on a single-node Slurm cluster started by the test (exit 77: no Slurm).
+add_test(NAME Slurm.JobArrayEqualsOneBatch
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/check.sh $<TARGET_FILE_DIR:pomona_cli> ${CMAKE_SOURCE_DIR})
+set_tests_properties(Slurm.JobArrayEqualsOneBatch PROPERTIES ENVIRONMENT "POMONA_VALIDATION=1;POMONA_REQUIRE_PEERS=1"
+  SKIP_RETURN_CODE 77 TIMEOUT 600)
+
 # The installed package: find_package(Pomona) from another project, binaries run from /tmp.
 add_test(NAME Install.FindPackageConsumer
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})

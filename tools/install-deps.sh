@@ -7,7 +7,7 @@
 #   all    also the tests', benches' and training's: the validation layer, GoogleTest, Google
 #          Benchmark, PyTorch (training, and the peer of the op tests), pytest, clang and its
 #          sanitizer runtime (CI's ASan build), mmdebstrap (the GPU check's bare root), chromium
-#          (the season report's headless-browser test).
+#          (the season report's headless-browser test), slurm-wlm and munge (the job-array test).
 set -euo pipefail
 role=${1:-all}
 case "$role" in
@@ -25,7 +25,7 @@ build=(
 )
 rest=(
   vulkan-validationlayers libgtest-dev libbenchmark-dev clang libclang-rt-14-dev
-  python3-torch libopenblas-dev python3-pytest mmdebstrap chromium
+  python3-torch libopenblas-dev python3-pytest mmdebstrap chromium slurm-wlm munge
 )
 packages=("${build[@]}")
 [[ "$role" == all ]] && packages+=("${rest[@]}")
