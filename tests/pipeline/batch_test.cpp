@@ -219,6 +219,10 @@ TEST(Batch, ShardsAreDisjointAndCoverAllPairs) {
   ASSERT_EQ(Sh(cli + " batch " + ds + " --method icp --out " + ds + "/one.jsonl"), 0);
   EXPECT_EQ(all, Slurp(ds + "/one.jsonl"));
   EXPECT_NE(Sh(cli + " batch " + ds + " --method icp --shard 3/3 --out " + ds + "/bad.jsonl 2>/dev/null"), 0);
+  // --out -: the same lines on stdout, nothing but progress on stderr; no --resume there.
+  ASSERT_EQ(Sh(cli + " batch " + ds + " --method icp --out - > " + ds + "/stdout.jsonl 2>/dev/null"), 0);
+  EXPECT_EQ(Slurp(ds + "/stdout.jsonl"), Slurp(ds + "/one.jsonl"));
+  EXPECT_EQ(Sh(cli + " batch " + ds + " --method icp --out - --resume > /dev/null 2>&1"), 64);
   fs::remove_all(ds);
 }
 

@@ -44,6 +44,7 @@ const char* kUsage =
     "usage: pomona batch DATASET --out results.jsonl [--pairs pairs.json] [--shard i/N] [--resume]\n"
     "                    [--method transformer|icp|desc] [--ablation A] [--model F] [--params F]\n"
     "                    [--batch-size N] [--threads N] [--workers N] [--stats]\n"
+    "  --out -       the result lines on stdout (progress and counters stay on stderr; no --resume)\n"
     "  --shard i/N   run the i-th (0-based) of N disjoint contiguous slices of the pairs\n"
     "  --batch-size N  pairs per device submission (256; a batch runs on to its cluster's end, up to 1.5 N)\n"
     "  --workers N   batches in flight at once, each on its own device context (default: the\n"
@@ -84,6 +85,12 @@ class ResultsFile {
   ~ResultsFile() { Close(); }
   Status Open(const std::string& path, bool creating) {
     path_ = path, created_ = creating;
+    if (path == "-") {  // stdout: no lock, no fsync (a pipe has neither)
+      stdout_ = true, created_ = false, path_ = "stdout";
+      fd_ = ::dup(STDOUT_FILENO);
+      if (fd_ < 0) return Fail(std::string("stdout: cannot write: ") + std::strerror(errno));
+      return {};
+    }
     fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (fd_ < 0) return Fail(path + ": cannot open for writing: " + std::strerror(errno));
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
@@ -96,7 +103,7 @@ class ResultsFile {
     const ssize_t n = ::write(fd_, lines.data(), lines.size());
     if (n != static_cast<ssize_t>(lines.size()))
       return Fail(path_ + ": write failed: " + (n < 0 ? std::strerror(errno) : "short write (disk full or file-size limit)"));
-    if (::fsync(fd_) != 0) return Fail(path_ + ": write failed: " + std::strerror(errno));
+    if (!stdout_ && ::fsync(fd_) != 0) return Fail(path_ + ": write failed: " + std::strerror(errno));
     wrote_ = true;
     return {};
   }
@@ -112,7 +119,7 @@ class ResultsFile {
  private:
   std::string path_;
   int fd_ = -1;
-  bool created_ = false, wrote_ = false;
+  bool created_ = false, wrote_ = false, stdout_ = false;
 };
 
 // Batches [b0, b1) of about `batch` pairs, each ended where the next pair's cluster (the pairs'
@@ -187,7 +194,11 @@ int Batch(const std::vector<std::string>& argv) {
   }
   const std::string out = args.get("--out");
   const bool resume = args.has("--resume");
-  const bool existed = std::filesystem::exists(out);
+  if (out == "-" && resume) {
+    std::fprintf(stderr, "pomona batch: --resume needs a file to continue, not --out -\n%s", kUsage);
+    return kExitUsage;
+  }
+  const bool existed = out != "-" && std::filesystem::exists(out);
   if (existed && !resume) {
     std::fprintf(stderr, "pomona batch: %s exists (use --resume to continue it, or remove it)\n", out.c_str());
     return kExitError;
