@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Accuracy over several fresh synthetic orchards: mean (sd) per method, overall and by day gap.
+"""Accuracy over several synthetic orchards: mean (sd) per method, overall and by day gap.
 
     /usr/bin/python3 tools/orchard_figures.py [--pomona build/pomona] [--work /tmp/pomona-orchards]
         [--seeds 5501 5502 5503] [--clusters 60] [--methods transformer icp desc no-shape no-pos no-pretrain]
@@ -7,8 +7,9 @@
 
 For each seed: `pomona synth --out WORK/s<seed> --clusters N --seed <seed>`, `pomona
 extract-dataset`, then `pomona eval --split SPLIT --json` per method (the ablations through
---ablation). Seeds 5501-5503 are used nowhere else in the repository (no training, tuning or
-threshold choice saw them). Every step is skipped when its output exists, so an interrupted run
+--ablation). Seeds 5501-5503 are validation orchards (no training saw them, but the
+fine-tuning chain was judged on them); the evaluation orchards' seeds are kept apart as
+docs/evaluation.md says, and given here with --seeds once they are published. Every step is skipped when its output exists, so an interrupted run
 resumes; results are WORK/s<seed>/eval_<method>.json. Prints a markdown table: per method the
 mean and sample standard deviation over the orchards of the per-pair P / R / F1 (%) and of the
 F1 at each day gap, and the per-orchard F1s."""
@@ -20,7 +21,7 @@ import subprocess
 import sys
 
 ABLATIONS = ("no-shape", "no-pos", "no-pretrain")
-LABELS = {"transformer": "transformer (shipped model)", "icp": "ICP-Assoc", "desc": "Desc-Assoc",
+LABELS = {"transformer": "transformer (shipped model)", "icp": "ICP-Assoc", "desc": "Desc-Assoc", "feat": "Feat-Assoc",
           "no-shape": "ablation: no shape descriptor", "no-pos": "ablation: no positional descriptor",
           "no-pretrain": "ablation: no shape pre-training"}
 

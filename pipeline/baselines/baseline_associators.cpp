@@ -1,5 +1,5 @@
-// ICP-Assoc and Desc-Assoc behind the Associator interface: pairs spread over threads, and
-// their parameters read from an optional JSON file.
+// ICP-Assoc and Desc-Assoc behind the Associator interface (pairs spread over threads), and the
+// baselines' parameters read from an optional JSON file.
 #include <algorithm>
 #include <atomic>
 #include <fstream>
@@ -75,6 +75,19 @@ Result<DescAssocParams> LoadDescParams(const std::string& path) {
     p.max_cost = j.value("max_cost", p.max_cost);
     p.bin_deg = j.value("bin_deg", p.bin_deg);
     p.volume_margin_m = j.value("volume_margin_m", p.volume_margin_m);
+  });
+}
+
+Result<FeatAssocParams> LoadFeatParams(const std::string& path) {
+  return LoadParams<FeatAssocParams>(path, "Feat-Assoc", [](const nlohmann::json& j, FeatAssocParams& p) {
+    p.ratio = j.value("ratio", p.ratio);
+    p.ransac_px = j.value("ransac_px", p.ransac_px);
+    p.min_votes = j.value("min_votes", p.min_votes);
+    p.max_features = j.value("max_features", p.max_features);
+    p.margin_px = j.value("margin_px", p.margin_px);
+    p.contrast = j.value("contrast", p.contrast);
+    p.dense_step_px = j.value("dense_step_px", p.dense_step_px);
+    p.dense_size_px = j.value("dense_size_px", p.dense_size_px);
   });
 }
 

@@ -17,7 +17,12 @@ Result<std::unique_ptr<Associator>> MakeAssociator(const AssociatorOptions& o, s
     POMONA_ASSIGN(DescAssocParams p, LoadDescParams(o.params));
     return MakeDescAssociator(p, o.threads);
   }
-  return Fail("unknown association method '" + o.method + "' (available: transformer, icp, desc)");
+  if (o.method == "feat") {
+    if (o.scans) return Fail("method 'feat' matches image features, and scan captures have no images (use transformer, icp or desc)");
+    POMONA_ASSIGN(FeatAssocParams p, LoadFeatParams(o.params));
+    return MakeFeatAssociator(p, o.threads);
+  }
+  return Fail("unknown association method '" + o.method + "' (available: transformer, icp, desc, feat)");
 }
 
 }  // namespace pomona

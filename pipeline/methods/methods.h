@@ -10,7 +10,7 @@
 namespace pomona {
 
 struct AssociatorOptions {
-  std::string method = "transformer";  // transformer | icp | desc
+  std::string method = "transformer";  // transformer | icp | desc | feat
   std::string model;                   // transformer: safetensors file ("" = shipped model)
   std::string ablation;                // "", no-shape, no-pos, no-pretrain: picks the shipped ablation model
   bool scans = false;                  // laser scans of plants: the shipped plant model is the default

@@ -1,4 +1,4 @@
-// pomona associate A B --out matches.json [--method transformer|icp|desc] [--viz OUT.png]
+// pomona associate A B --out matches.json [--method transformer|icp|desc|feat] [--viz OUT.png]
 // Says which fruitlet of capture A (earlier) is which of capture B.
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -15,7 +15,7 @@ namespace pomona::cli {
 namespace {
 
 const char* kUsage =
-    "usage: pomona associate CAPTURE_A CAPTURE_B --out matches.json [--method transformer|icp|desc]\n"
+    "usage: pomona associate CAPTURE_A CAPTURE_B --out matches.json [--method transformer|icp|desc|feat]\n"
     "                        [--model F.safetensors] [--ablation A] [--params F.json] [--viz OUT.png]\n"
     "  writes {matches: [{a_mask, b_mask, score}], unmatched_a, unmatched_b} (--out -: to stdout)\n";
 
@@ -46,6 +46,8 @@ int Associate(const std::vector<std::string>& argv) {
   }
   auto clusters = CaptureClusters(ctx, {&caps[0], &caps[1]});
   if (!clusters.ok()) return std::fprintf(stderr, "pomona associate: %s\n", clusters.error().c_str()), kExitError;
+  // Which capture folder each cloud came from (Feat-Assoc reads the images from there).
+  for (int k = 0; k < 2; ++k) (*clusters)[k].source = args.positional()[k];
   AssociatorOptions o = MethodOptions(args);
   o.scans = caps[0].IsScan() && caps[1].IsScan();
   auto method = MakeAssociator(o, ctx);  // one device context for extraction and matching

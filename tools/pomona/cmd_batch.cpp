@@ -1,5 +1,5 @@
 // pomona batch DATASET --out results.jsonl [--pairs F] [--shard i/N] [--resume]
-//              [--method transformer|icp|desc] [--batch-size N] [--workers N]
+//              [--method transformer|icp|desc|feat] [--batch-size N] [--workers N]
 // Associates every pair, batching pairs per device submission, one JSON line per pair.
 // Batches run on --workers threads, each with its own device context and model (default: one
 // per core on a Vulkan CPU driver; one elsewhere), and are
@@ -42,7 +42,7 @@ namespace {
 
 const char* kUsage =
     "usage: pomona batch DATASET --out results.jsonl [--pairs pairs.json] [--shard i/N] [--resume]\n"
-    "                    [--method transformer|icp|desc] [--ablation A] [--model F] [--params F]\n"
+    "                    [--method transformer|icp|desc|feat] [--ablation A] [--model F] [--params F]\n"
     "                    [--batch-size N] [--threads N] [--workers N] [--stats]\n"
     "  --out -       the result lines on stdout (progress and counters stay on stderr; no --resume)\n"
     "  --shard i/N   run the i-th (0-based) of N disjoint contiguous slices of the pairs\n"

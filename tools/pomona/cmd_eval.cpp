@@ -1,4 +1,4 @@
-// pomona eval DATASET --method transformer|icp|desc [--split test] [--ablation A] [--json]
+// pomona eval DATASET --method transformer|icp|desc|feat [--split test] [--ablation A] [--json]
 //                     [--plot PR.png] [--params F]
 // Precision, recall and F1 (mean per pair, as the paper reports them, plus micro totals),
 // overall and by day gap; optionally the paper's Fig. 3 plot of P and R against the gap.
@@ -19,7 +19,7 @@ namespace pomona::cli {
 namespace {
 
 const char* kUsage =
-    "usage: pomona eval DATASET [--method transformer|icp|desc] [--split test|val|train|all]\n"
+    "usage: pomona eval DATASET [--method transformer|icp|desc|feat] [--split test|val|train|all]\n"
     "                   [--ablation no-shape|no-pos|no-pretrain] [--model F.safetensors]\n"
     "                   [--params F.json] [--threads N] [--json] [--plot PR.png]\n";
 
