@@ -67,9 +67,10 @@ add_library(pomona_core SHARED ${POMONA_CORE_SOURCES} ${POMONA_SHADER_SOURCES})
 set_target_properties(pomona_core PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME core)
 add_library(Pomona::core ALIAS pomona_core)
+# <pomona/...> (include/pomona: the public API) and, beneath it, the project headers it reaches.
 target_include_directories(pomona_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pomona>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pomona>)
 target_link_libraries(pomona_core PUBLIC Vulkan::Vulkan Eigen3::Eigen
   PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(pomona_core PUBLIC POMONA_VERSION="${PROJECT_VERSION}")
@@ -103,9 +104,11 @@ add_library(Pomona::pomona ALIAS pomona)
 # objects or frees Eigen memory: Debian's PCL (and OpenCV) are built for baseline x86-64, where
 # it is 16 bytes; under -march=x86-64-v3 Eigen would use 32, and structs holding fixed-size
 # matrices (ICP's Matrix4f) or memory freed across the libraries would disagree (wrong fields,
-# double frees). PUBLIC, so consumers of the installed headers agree too. (It caps the static
-# alignment only: heap blocks stay 32-byte aligned under AVX, 16 under SSE; see libpomona_pcl.)
-target_compile_definitions(pomona PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
+# double frees). So for everything built here (the CLI, tests, benches, the Python module) it is
+# 16; the installed headers hold no fixed-size vectorisable Eigen member (Vector3f only) and no
+# Eigen heap object, so a consumer of the package keeps its own. (It caps the static alignment
+# only: heap blocks stay 32-byte aligned under AVX, 16 under SSE; see libpomona_pcl.)
+target_compile_definitions(pomona PUBLIC $<BUILD_INTERFACE:EIGEN_MAX_ALIGN_BYTES=16>)
 target_link_libraries(pomona
   PUBLIC pomona_core
   PUBLIC ${OpenCV_LIBS}
@@ -205,8 +208,14 @@ install(TARGETS ${POMONA_LIBRARIES} pomona_cli pomona_core_info EXPORT PomonaTar
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY runtime kernels pipeline DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pomona
-  FILES_MATCHING PATTERN "*.h")
+# The public headers (include/pomona) and the project headers they reach (cmake/installed_headers.cmake,
+# written by tools/installed-headers.py); no other header is installed.
+install(DIRECTORY include/pomona DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+include(cmake/installed_headers.cmake)
+foreach(h IN LISTS POMONA_INSTALLED_HEADERS)
+  get_filename_component(d ${h} DIRECTORY)
+  install(FILES ${h} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pomona/${d})
+endforeach()
 # Every file of models/: the models, their golden files and pomona_shape_encoder.safetensors,
 # which the models that name it in `shape_encoder_file` load from beside themselves
 # (tests/install/check.sh loads the installed pomona_assoc).

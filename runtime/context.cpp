@@ -286,7 +286,7 @@ Result<InstanceBundle> MakeInstance(bool validation, const VkDebugUtilsMessenger
 
   InstanceBundle b;
   VkResult r = vkCreateInstance(&ici, nullptr, &b.instance);
-  if (r == VK_ERROR_INCOMPATIBLE_DRIVER || r == VK_ERROR_INITIALIZATION_FAILED) return Fail(kNoDriverHint);
+  if (r == VK_ERROR_INCOMPATIBLE_DRIVER || r == VK_ERROR_INITIALIZATION_FAILED) return Fail(kNoDriverHint, ErrorCode::kNoDevice);
   POMONA_VK(r, "vkCreateInstance");
   uint32_t n = 0;
   vkEnumeratePhysicalDevices(b.instance, &n, nullptr);
@@ -296,7 +296,7 @@ Result<InstanceBundle> MakeInstance(bool validation, const VkDebugUtilsMessenger
   std::erase_if(b.devices, [](VkPhysicalDevice pd) { return ComputeQueueFamily(pd) < 0; });
   if (b.devices.empty()) {
     vkDestroyInstance(b.instance, nullptr);
-    return Fail(kNoDriverHint);
+    return Fail(kNoDriverHint, ErrorCode::kNoDevice);
   }
   return b;
 }
@@ -308,14 +308,14 @@ Result<uint32_t> Select(const std::vector<Capabilities>& caps, const std::string
       unsigned long i = std::stoul(want);
       if (i >= caps.size())
         return Fail("POMONA_DEVICE=" + want + ": there are only " + std::to_string(caps.size()) +
-                    " Vulkan devices (see `pomona devices`)");
+                    " Vulkan devices (see `pomona devices`)", ErrorCode::kNoDevice);
       return static_cast<uint32_t>(i);
     }
     for (const auto& c : caps)
       if (Lower(c.name).find(Lower(want)) != std::string::npos) return c.index;
     if (caps.size() == 1)  // only the native CPU backend: there is no Vulkan driver at all
-      return Fail(std::string(kNoDriverHint) + "; POMONA_DEVICE=" + want + " asks for one");
-    return Fail("POMONA_DEVICE=" + want + ": no device's name contains it (see `pomona devices`)");
+      return Fail(std::string(kNoDriverHint) + "; POMONA_DEVICE=" + want + " asks for one", ErrorCode::kNoDevice);
+    return Fail("POMONA_DEVICE=" + want + ": no device's name contains it (see `pomona devices`)", ErrorCode::kNoDevice);
   }
   auto rank = [&](const Capabilities& c) {
     return vulkan_only && c.type == DeviceType::kNative ? -1 : Preference(c.type);
@@ -360,7 +360,7 @@ bool Context::ValidationLayerAvailable() { return LayerAvailable("VK_LAYER_KHRON
 Result<Context::Listing> Context::ListDevices(const ContextOptions& options) {
   Listing out;
   auto b = MakeInstance(false, nullptr);
-  if (!b.ok() && b.error() != kNoDriverHint) return Fail(b.error());
+  if (!b.ok() && b.error() != kNoDriverHint) return b.error_info();
   if (b.ok()) {
     for (uint32_t i = 0; i < b->devices.size(); ++i) out.devices.push_back(ReadCapabilities(b->instance, b->devices[i], i));
     vkDestroyInstance(b->instance, nullptr);

@@ -1,5 +1,7 @@
-// Result<T>: a value or a one-line error message. Factories return it instead of throwing
-// from constructors, so callers decide how to report a failure.
+// Result<T>: a value or an error: a one-line message and a typed code. Factories return it
+// instead of throwing from constructors, so callers decide how to report a failure; the code
+// says what kind of failure it is without parsing the message (the CLI's exit code, a caller's
+// fallback to another device).
 #pragma once
 #include <optional>
 #include <stdexcept>
@@ -9,8 +11,16 @@
 
 namespace pomona {
 
+enum class ErrorCode {
+  kFailed = 1,    // bad input or a failed run: the message names the file and the problem
+  kNoDevice = 2,  // no usable Vulkan device (or not the one asked for)
+  kUnsupported,   // the device or CPU lacks a capability the call needs
+};
+const char* ToString(ErrorCode c);  // "failed" | "no device" | "unsupported"
+
 struct Error {
   std::string message;
+  ErrorCode code = ErrorCode::kFailed;
 };
 
 template <typename T>
@@ -22,6 +32,8 @@ class [[nodiscard]] Result {
   bool ok() const { return v_.index() == 0; }
   explicit operator bool() const { return ok(); }
   const std::string& error() const { return std::get<1>(v_).message; }
+  ErrorCode code() const { return std::get<1>(v_).code; }  // only when !ok()
+  const Error& error_info() const { return std::get<1>(v_); }
 
   T& value() & { check(); return std::get<0>(v_); }
   T&& value() && { check(); return std::get<0>(std::move(v_)); }
@@ -46,6 +58,8 @@ class [[nodiscard]] Result<void> {
   bool ok() const { return !e_.has_value(); }
   explicit operator bool() const { return ok(); }
   const std::string& error() const { return e_->message; }
+  ErrorCode code() const { return e_->code; }  // only when !ok()
+  const Error& error_info() const { return *e_; }
   void value() const {
     if (e_) throw std::runtime_error(e_->message);
   }
@@ -56,7 +70,7 @@ class [[nodiscard]] Result<void> {
 
 using Status = Result<void>;
 
-inline Error Fail(std::string msg) { return Error{std::move(msg)}; }
+inline Error Fail(std::string msg, ErrorCode code = ErrorCode::kFailed) { return Error{std::move(msg), code}; }
 
 }  // namespace pomona
 
@@ -64,7 +78,7 @@ inline Error Fail(std::string msg) { return Error{std::move(msg)}; }
 #define POMONA_TRY(expr)                                   \
   do {                                                     \
     auto&& _r = (expr);                                    \
-    if (!_r.ok()) return ::pomona::Fail(_r.error());       \
+    if (!_r.ok()) return _r.error_info();                  \
   } while (0)
 
 #define POMONA_CONCAT_(a, b) a##b
@@ -72,6 +86,6 @@ inline Error Fail(std::string msg) { return Error{std::move(msg)}; }
 // auto x = POMONA_ASSIGN(expr): unwrap or return the error.
 #define POMONA_ASSIGN_IMPL(tmp, lhs, expr)                 \
   auto tmp = (expr);                                       \
-  if (!tmp.ok()) return ::pomona::Fail(tmp.error());       \
+  if (!tmp.ok()) return tmp.error_info();                  \
   lhs = std::move(tmp).value()
 #define POMONA_ASSIGN(lhs, expr) POMONA_ASSIGN_IMPL(POMONA_CONCAT(_res_, __LINE__), lhs, expr)

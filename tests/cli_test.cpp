@@ -51,7 +51,7 @@ TEST(Cli, DeviceOptionPicksTheDevice) {
   for (const auto& d : j)
     if (d["selected"].get<bool>()) EXPECT_EQ(d["type"], "cpu-native");
   auto bad = Exec("devices --device nonexistent-gpu");
-  EXPECT_NE(bad.code, 0);
+  EXPECT_EQ(bad.code, 2);  // no such device: ErrorCode::kNoDevice
   EXPECT_NE(bad.out.find("nonexistent-gpu"), std::string::npos);
   EXPECT_EQ(Exec("devices --device").code, 64);
 }
@@ -81,7 +81,7 @@ TEST(Cli, ForcedDeviceThatDoesNotExistFailsClearly) {
   auto r = Exec("devices");
   ASSERT_EQ(r.code, 0);
   auto bad = Exec("devices --json 2>&1; POMONA_DEVICE=nonexistent-gpu " POMONA_CLI " devices");
-  EXPECT_NE(bad.code, 0);
+  EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("nonexistent-gpu"), std::string::npos);
 }
 

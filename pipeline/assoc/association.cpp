@@ -1,4 +1,5 @@
 #include "pipeline/assoc/association.h"
+#include "pipeline/assoc/association_json.h"
 
 #include <algorithm>
 #include <nlohmann/json.hpp>

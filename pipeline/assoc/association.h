@@ -5,8 +5,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
-
 namespace pomona {
 
 struct Match {
@@ -21,8 +19,6 @@ struct Association {
 
 // Fills unmatched_a/b with every detection of A/B that no match uses.
 void CompleteUnmatched(Association& r, const std::vector<int>& ids_a, const std::vector<int>& ids_b);
-
-nlohmann::json ToJson(const Association& r);
 
 // Per pair, as the paper reports it: precision = correct / predicted matches, recall =
 // correct / true matches (pairs of detections with the same fruitlet id >= 0). An empty

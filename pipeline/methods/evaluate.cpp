@@ -57,7 +57,7 @@ Result<EvalReport> EvaluateDataset(const std::string& dir, EvalOptions options, 
   }
   POMONA_ASSIGN(auto method, MakeAssociator(options.method, ctx));
   POMONA_ASSIGN(auto r, EvaluatePairs(ds, pairs, *method, options.split));
-  if (!options.method.ablation.empty()) r.method += " (" + options.method.ablation + ")";
+  r.method = MethodName(*method, options.method);
   return r;
 }
 

@@ -7,6 +7,10 @@ namespace pomona {
 
 bool UsesDevice(const AssociatorOptions& o) { return o.method == "transformer"; }
 
+std::string MethodName(const Associator& method, const AssociatorOptions& o) {
+  return method.name() + (o.ablation.empty() ? "" : " (" + o.ablation + ")");
+}
+
 Result<std::unique_ptr<Associator>> MakeAssociator(const AssociatorOptions& o, std::shared_ptr<Context> ctx) {
   if (o.method == "transformer") return MakeTransformerAssociator(o.model, o.ablation, std::move(ctx), o.scans);
   if (o.method == "icp") {

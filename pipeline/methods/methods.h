@@ -21,6 +21,9 @@ struct AssociatorOptions {
 // Whether the method runs on a device (the transformer) and so wants the process's Context.
 bool UsesDevice(const AssociatorOptions& options);
 
+// The method's name as reports give it: the associator's, with the ablation in brackets.
+std::string MethodName(const Associator& method, const AssociatorOptions& options);
+
 // ctx: the process's device context for the transformer (one per process); null makes one.
 Result<std::unique_ptr<Associator>> MakeAssociator(const AssociatorOptions& options,
                                                    std::shared_ptr<Context> ctx = nullptr);

@@ -1,8 +1,10 @@
-// Runs one embedded kernel through the installed library and checks the result; with a model
-// path (the installed share/pomona/models/pomona_assoc.safetensors), also loads that model,
-// which needs the installed shared shape encoder file beside it. Then tracks two captures of a
-// made-up cluster with the installed Tracker (that model, else Desc-Assoc) in a season store,
-// reopens the store and checks that the second capture's fruitlets kept the first one's ids.
+// A program built against the installed package through its public headers only
+// (<pomona/pomona.h>): opens a device, and with a model path (the installed
+// share/pomona/models/pomona_assoc.safetensors) loads that model, which needs the installed
+// shared shape encoder file beside it. Then tracks two captures of a made-up cluster with the
+// installed Tracker (that model, else Desc-Assoc) in a season store, reopens the store and checks
+// that the second capture's fruitlets kept the first one's ids; a bad model path fails with a
+// typed error code.
 #include <unistd.h>
 
 #include <cstdio>
@@ -10,9 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "kernels/nn/add.h"
-#include "pipeline/matcher/matcher.h"
-#include "pipeline/track/tracker.h"
+#include <pomona/pomona.h>
 
 namespace {
 
@@ -64,16 +64,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", ctx.error().c_str());
     return 2;
   }
-  std::vector<float> a = {1, 2, 3}, b = {10, 20, 30};
-  auto da = pomona::Buffer::FromHost<float>(*ctx, a).value(), db = pomona::Buffer::FromHost<float>(*ctx, b).value();
-  auto out = pomona::Buffer::Create(*ctx, 12).value();
-  auto op = pomona::Add::Create(*ctx).value();
-  auto s = pomona::Stream::Create(*ctx).value();
-  if (!op.Record(*s, *da, *db, *out, 3).ok()) return 1;
-  s->Run().value();
-  auto r = out->Read<float>(3).value();
-  std::printf("%g %g %g\n", r[0], r[1], r[2]);
-  if (!(r[0] == 11 && r[1] == 22 && r[2] == 33)) return 1;
+  std::printf("device: %s\n", (*ctx)->caps().name.c_str());
+  auto bad = pomona::Matcher::Load(*ctx, "/nonexistent/model.safetensors");
+  if (bad.ok() || bad.code() != pomona::ErrorCode::kFailed) return std::fprintf(stderr, "a missing model loaded\n"), 1;
   if (argc > 1) {
     auto m = pomona::Matcher::Load(*ctx, argv[1]);
     if (!m.ok()) {

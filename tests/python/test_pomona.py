@@ -74,6 +74,9 @@ def test_bad_input_raises_one_line_errors():
         pomona.extract("/nonexistent/capture")
     with pytest.raises(pomona.Error):
         pomona.Matcher(model="/nonexistent/model.safetensors", device="cpu-native")
+    # The typed code: a device that is not there is a NoDeviceError (still a pomona.Error).
+    with pytest.raises(pomona.NoDeviceError, match="no-such-device-anywhere"):
+        pomona.Matcher(device="no-such-device-anywhere")
 
 
 def test_extract_track_and_evaluate_a_synthetic_orchard(dataset):

@@ -55,8 +55,12 @@ TEST(Context, ForcedDeviceByIndexAndName) {
   auto bad = Context::ListDevices(o);
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().find("no-such-device-anywhere"), std::string::npos);
+  EXPECT_EQ(bad.code(), ErrorCode::kNoDevice);
   o.device = "99";
-  EXPECT_FALSE(Context::ListDevices(o).ok());
+  auto out_of_range = Context::ListDevices(o);
+  ASSERT_FALSE(out_of_range.ok());
+  EXPECT_EQ(out_of_range.code(), ErrorCode::kNoDevice);
+  EXPECT_STREQ(ToString(ErrorCode::kNoDevice), "no device");
 }
 
 TEST_F(DeviceTest, UnknownShaderIsAnError) {

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "pipeline/assoc/association_json.h"
 #include "pipeline/methods/methods.h"
 #include "pipeline/assoc/capture_cluster.h"
 #include "pipeline/assoc/viz.h"
@@ -41,7 +42,7 @@ int Associate(const std::vector<std::string>& argv) {
   std::shared_ptr<Context> ctx;
   if (!caps[0].IsScan() || !caps[1].IsScan()) {
     auto c = Context::Create();
-    if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
+    if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.code());
     ctx = *c;
   }
   auto clusters = CaptureClusters(ctx, {&caps[0], &caps[1]});
@@ -51,7 +52,7 @@ int Associate(const std::vector<std::string>& argv) {
   AssociatorOptions o = MethodOptions(args);
   o.scans = caps[0].IsScan() && caps[1].IsScan();
   auto method = MakeAssociator(o, ctx);  // one device context for extraction and matching
-  if (!method.ok()) return std::fprintf(stderr, "pomona associate: %s\n", method.error().c_str()), ExitCodeFor(method.error());
+  if (!method.ok()) return std::fprintf(stderr, "pomona associate: %s\n", method.error().c_str()), ExitCodeFor(method.code());
   auto res = (*method)->Run({{&(*clusters)[0], &(*clusters)[1]}});
   if (!res.ok()) return std::fprintf(stderr, "pomona associate: %s\n", res.error().c_str()), kExitError;
   const Association& r = (*res)[0];

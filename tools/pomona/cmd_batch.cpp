@@ -28,6 +28,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "pipeline/assoc/association_json.h"
 #include "pipeline/methods/methods.h"
 #include "pipeline/assoc/dataset_clouds.h"
 #include "tools/pomona/args.h"
@@ -208,7 +209,7 @@ int Batch(const std::vector<std::string>& argv) {
   std::shared_ptr<Context> ctx;  // one per process, made here and handed to the method
   if (UsesDevice(o)) {
     auto c = Context::Create();
-    if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
+    if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.code());
     ctx = *c;
   }
   // Workers: one context per core on a Vulkan CPU driver, which overlaps one worker's host work
@@ -224,11 +225,11 @@ int Batch(const std::vector<std::string>& argv) {
     std::shared_ptr<Context> wctx = ctx;
     if (w > 0 && ctx) {
       auto c = Context::Create();
-      if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
+      if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.code());
       wctx = *c;
     }
     auto method = MakeAssociator(o, wctx);
-    if (!method.ok()) return std::fprintf(stderr, "pomona batch: %s\n", method.error().c_str()), ExitCodeFor(method.error());
+    if (!method.ok()) return std::fprintf(stderr, "pomona batch: %s\n", method.error().c_str()), ExitCodeFor(method.code());
     methods.push_back(std::move(method).value());
   }
   // Captures of these pairs without extracted clouds are extracted first (DATASET/clouds/).

@@ -70,11 +70,11 @@ int Eval(const std::vector<std::string>& argv) {
   std::shared_ptr<Context> ctx;  // one per process, made here and handed to the method
   if (UsesDevice(o)) {
     auto c = Context::Create();
-    if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
+    if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.code());
     ctx = *c;
   }
   auto method = MakeAssociator(o, ctx);
-  if (!method.ok()) return std::fprintf(stderr, "pomona eval: %s\n", method.error().c_str()), ExitCodeFor(method.error());
+  if (!method.ok()) return std::fprintf(stderr, "pomona eval: %s\n", method.error().c_str()), ExitCodeFor(method.code());
   // Captures of these pairs without extracted clouds are extracted first (DATASET/clouds/).
   if (const std::string err = ExtractMissingForPairs(*ds, pairs, ctx, "eval"); !err.empty())
     return std::fprintf(stderr, "\npomona eval: %s\n", err.c_str()), ExitCodeFor(err);
@@ -82,7 +82,7 @@ int Eval(const std::vector<std::string>& argv) {
   if (!report.ok()) return std::fprintf(stderr, "pomona eval: %s\n", report.error().c_str()), kExitError;
   const ScoreSummary& overall = report->overall;
   const std::map<int, ScoreSummary>& by_gap = report->by_gap;
-  std::string name = (*method)->name() + (o.ablation.empty() ? "" : " (" + o.ablation + ")");
+  const std::string name = MethodName(**method, o);
   report->method = name;
   if (args.has("--json")) {
     std::printf("%s\n", EvalReportJson(*report).dump(2).c_str());

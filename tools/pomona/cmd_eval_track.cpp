@@ -62,7 +62,7 @@ int EvalTrack(const std::vector<std::string>& argv) {
     return std::fprintf(stderr, "pomona eval-track: %s/pairs.json: no pairs in split '%s'\n", ds->dir.c_str(), split.c_str()),
            kExitError;
   auto c = Context::Create();
-  if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.error());
+  if (!c.ok()) return std::fprintf(stderr, "pomona: %s\n", c.error().c_str()), ExitCodeFor(c.code());
   std::shared_ptr<Context> ctx = *c;
   if (const std::string err = ExtractMissingForPairs(*ds, pairs, ctx, "eval-track"); !err.empty())
     return std::fprintf(stderr, "\npomona eval-track: %s\n", err.c_str()), ExitCodeFor(err);
@@ -106,7 +106,7 @@ int EvalTrack(const std::vector<std::string>& argv) {
       for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(store + ext, ec);  // a fresh replay
     }
     auto tracker = Tracker::Open(store, to, ctx);
-    if (!tracker.ok()) return std::fprintf(stderr, "pomona eval-track: %s\n", tracker.error().c_str()), ExitCodeFor(tracker.error());
+    if (!tracker.ok()) return std::fprintf(stderr, "pomona eval-track: %s\n", tracker.error().c_str()), ExitCodeFor(tracker.code());
     ReplayResult rr;
     rr.rule = rule;
     rr.history = k;

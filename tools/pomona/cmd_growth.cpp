@@ -126,7 +126,7 @@ int Growth(const std::vector<std::string>& argv) {
   std::shared_ptr<Context> device;  // one per process: extraction and the transformer share it
   if (!todo.empty()) {
     auto ctx = Context::Create();
-    if (!ctx.ok()) return std::fprintf(stderr, "pomona: %s\n", ctx.error().c_str()), ExitCodeFor(ctx.error());
+    if (!ctx.ok()) return std::fprintf(stderr, "pomona: %s\n", ctx.error().c_str()), ExitCodeFor(ctx.code());
     device = *ctx;
     ProgressBar bar(static_cast<long>(todo.size()), "captures");
     for (size_t s = 0; s < todo.size(); s += batch) {
@@ -158,7 +158,7 @@ int Growth(const std::vector<std::string>& argv) {
   ao.params = args.get("--params");
   ao.scans = !caps.empty() && std::all_of(caps.begin(), caps.end(), [](const Capture& c) { return c.IsScan(); });
   auto method = MakeAssociator(ao, device);
-  if (!method.ok()) return std::fprintf(stderr, "pomona growth: %s\n", method.error().c_str()), ExitCodeFor(method.error());
+  if (!method.ok()) return std::fprintf(stderr, "pomona growth: %s\n", method.error().c_str()), ExitCodeFor(method.code());
   auto rep = AnalyseGrowth(gc, labels, **method, go);
   if (!rep.ok()) return std::fprintf(stderr, "pomona growth: %s\n", rep.error().c_str()), kExitError;
 

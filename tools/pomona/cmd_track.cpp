@@ -90,7 +90,7 @@ int Track(const std::vector<std::string>& argv) {
   to.history = static_cast<int>(*history);
   to.min_score = std::atof(args.get("--min-score", "0").c_str());
   auto tracker = Tracker::Open(args.get("--store"), to);
-  if (!tracker.ok()) return std::fprintf(stderr, "pomona track: %s\n", tracker.error().c_str()), ExitCodeFor(tracker.error());
+  if (!tracker.ok()) return std::fprintf(stderr, "pomona track: %s\n", tracker.error().c_str()), ExitCodeFor(tracker.code());
 
   struct sigaction sa {};
   sa.sa_handler = [](int sig) { g_stop = sig; };

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "runtime/result.h"
+
 namespace pomona::cli {
 
 using CommandFn = int (*)(const std::vector<std::string>& args);  // args exclude the command name
@@ -27,7 +29,9 @@ constexpr int kExitNoDevice = 2;  // no usable Vulkan device
 constexpr int kExitUsage = 64;    // bad command line
 constexpr int kExitValidation = 70;  // the run caused Vulkan validation messages (POMONA_VALIDATION on): a defect
 
-// kExitNoDevice for the runtime's "no Vulkan device found" error, kExitError otherwise.
+// kExitNoDevice for an error coded ErrorCode::kNoDevice, kExitError otherwise.
+inline int ExitCodeFor(ErrorCode code) { return code == ErrorCode::kNoDevice ? kExitNoDevice : kExitError; }
+// The same for an error that reached here as its line only (the runtime's "no Vulkan device found").
 inline int ExitCodeFor(const std::string& error) {
   return error.rfind("no Vulkan device found", 0) == 0 ? kExitNoDevice : kExitError;
 }

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pipeline/assoc/association_json.h"
 #include "pipeline/assoc/association.h"
 #include "pipeline/assoc/capture_cluster.h"
 #include "pipeline/methods/evaluate.h"
@@ -31,10 +32,18 @@ namespace {
 struct Error : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+// ErrorCode::kNoDevice: pomona.NoDeviceError, a pomona.Error, so a caller can fall back to
+// another device without reading the message.
+struct NoDeviceError : Error {
+  using Error::Error;
+};
 
 template <typename T>
 T Take(Result<T> r) {
-  if (!r.ok()) throw Error(r.error());
+  if (!r.ok()) {
+    if (r.code() == ErrorCode::kNoDevice) throw NoDeviceError(r.error());
+    throw Error(r.error());
+  }
   return std::move(r).value();
 }
 
@@ -241,7 +250,8 @@ PYBIND11_MODULE(_pomona, m) {
   using namespace pomona::python;
   m.doc() = "Pomona: association of apple fruitlets across days (the C++ engine's Python module)";
   m.attr("__version__") = POMONA_VERSION;
-  py::register_exception<Error>(m, "Error", PyExc_RuntimeError);
+  auto& error = py::register_exception<Error>(m, "Error", PyExc_RuntimeError);
+  py::register_exception<NoDeviceError>(m, "NoDeviceError", error.ptr());
   m.def("devices", &Devices, "The Vulkan devices (and the native CPU backend) with their capabilities, as dicts.");
   m.def("extract", &Extract, py::arg("capture"), py::arg("device") = py::none(),
         "A capture folder's fruitlet clouds: {mask id: N x 3 float32 array, centred, metres}.");

@@ -6,6 +6,6 @@
     m = pomona.Matcher()                                          # the shipped transformer
     m.match("captures/c0007_2026-05-14_0", "captures/c0007_2026-05-21_0")
 """
-from ._pomona import Error, Matcher, Tracker, __version__, devices, evaluate, extract
+from ._pomona import Error, Matcher, NoDeviceError, Tracker, __version__, devices, evaluate, extract
 
-__all__ = ["Error", "Matcher", "Tracker", "devices", "evaluate", "extract", "__version__"]
+__all__ = ["Error", "Matcher", "NoDeviceError", "Tracker", "devices", "evaluate", "extract", "__version__"]

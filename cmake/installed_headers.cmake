@@ -1,0 +1,38 @@
+# Written by tools/installed-headers.py: the project headers the public ones (include/pomona)
+# reach, installed under include/pomona with their paths. Do not edit by hand.
+set(POMONA_INSTALLED_HEADERS
+  kernels/cloud/backproject.h
+  kernels/cloud/centre.h
+  kernels/cloud/cloud_layout.h
+  kernels/cloud/median_filter.h
+  kernels/cloud/radius_outlier.h
+  kernels/cloud/voxel_grid.h
+  kernels/stereo/bilateral.h
+  kernels/stereo/discontinuity.h
+  kernels/stereo/image_batch.h
+  kernels/stereo/lr_check.h
+  pipeline/assoc/association.h
+  pipeline/assoc/associator.h
+  pipeline/assoc/cluster.h
+  pipeline/capture/camera_info.h
+  pipeline/capture/capture.h
+  pipeline/capture/labels.h
+  pipeline/capture/mask.h
+  pipeline/capture/ply.h
+  pipeline/clouds/capture_clouds.h
+  pipeline/clouds/extract.h
+  pipeline/growth/diameter.h
+  pipeline/matcher/matcher.h
+  pipeline/methods/methods.h
+  pipeline/stereo/refine.h
+  pipeline/stereo/sgbm.h
+  pipeline/track/store.h
+  pipeline/track/tracker.h
+  runtime/buffer.h
+  runtime/context.h
+  runtime/dispatch.h
+  runtime/kernel.h
+  runtime/result.h
+  runtime/stream.h
+  runtime/weights.h
+)
