@@ -28,9 +28,6 @@ def dataset():
     with tempfile.TemporaryDirectory() as d:
         subprocess.run([CLI, "synth", "--out", d, "--clusters", "2", "--seed", str(np.random.SeedSequence().entropy % 100000)],
                        check=True, capture_output=True)
-        # pomona.evaluate scores extracted clouds (DATASET/clouds/), as `pomona eval` after extraction
-        subprocess.run([CLI, "extract-dataset", d], check=True, capture_output=True,
-                       env=dict(os.environ, POMONA_DEVICE="cpu-native"))
         yield d
 
 
@@ -101,6 +98,9 @@ def test_extract_track_and_evaluate_a_synthetic_orchard(dataset):
         assert first_line["capture"] == first["a"] and second_line["capture"] == first["b"]
         assert any(m.get("fruitlet") for m in second_line["masks"])
         assert t.observations(first["b"])
-    report = pomona.evaluate(dataset, method="icp", split="all")
+    # evaluate extracts the clouds it needs first (DATASET/clouds/), as `pomona eval` does
+    assert not os.path.isdir(os.path.join(dataset, "clouds"))
+    report = pomona.evaluate(dataset, method="icp", split="all", device="cpu-native")
+    assert os.path.isdir(os.path.join(dataset, "clouds"))
     assert report["overall"]["pairs"] == len(pairs if isinstance(pairs, list) else pairs["pairs"])
     assert 0.0 <= report["overall"]["f1"] <= 1.0

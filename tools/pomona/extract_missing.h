@@ -1,18 +1,16 @@
-// Extraction of a dataset's missing fruitlet clouds into DATASET/clouds/, with the progress
-// bar: `extract-dataset` runs it over every capture, `batch` and `eval` over the captures of
+// Extraction of a dataset's missing fruitlet clouds into DATASET/clouds/
+// (pipeline/assoc/dataset_clouds.h), with the progress bar and the stage summary: `extract-dataset` runs it over every capture, `batch` and `eval` over the captures of
 // their pairs, so a synthetic or recorded dataset goes straight into them.
 #pragma once
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "pipeline/capture/dataset.h"
+#include "pipeline/assoc/dataset_clouds.h"
 #include "runtime/context.h"
 
 namespace pomona::cli {
 
-// Image captures among `names` without DATASET/clouds/<name>.ply (all of them with force).
-std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<std::string>& names, bool force);
 // The captures of `pairs` without extracted clouds, extracted (`cmd` names the command in the
 // line that says so). Returns the error line, "" when done.
 std::string ExtractMissingForPairs(const Dataset& ds, const std::vector<Pair>& pairs, std::shared_ptr<Context>& ctx,

@@ -18,6 +18,7 @@
 #include "pipeline/assoc/association_json.h"
 #include "pipeline/assoc/association.h"
 #include "pipeline/assoc/capture_cluster.h"
+#include "pipeline/assoc/dataset_clouds.h"
 #include "pipeline/methods/evaluate.h"
 #include "pipeline/capture/capture.h"
 #include "pipeline/methods/methods.h"
@@ -238,6 +239,14 @@ py::object Evaluate(const py::object& dataset, const std::string& method, const 
   EvalReport r;
   {
     py::gil_scoped_release nogil;
+    // The split's captures without extracted clouds are extracted first (DATASET/clouds/), as
+    // `pomona eval` does; on the given device, else the best one.
+    const Dataset ds = Take(Dataset::Load(dir));
+    const auto missing = CapturesToExtract(ds, Take(SplitPairs(ds, split)));
+    if (!missing.empty()) {
+      if (!ctx) ctx = MakeContext(device);
+      Take(ExtractDatasetClouds(ds, missing, ctx));
+    }
     r = Take(EvaluateDataset(dir, o, ctx));
   }
   return FromJson(EvalReportJson(r).dump());
