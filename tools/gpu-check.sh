@@ -56,7 +56,10 @@ pack() {
   cp "$self" "$dir/tools/gpu-check.sh" || return 1
   # The validation layer, gzip'd, where it fits: the GPU machine has only a loader and a driver.
   local layer json
-  layer=$(ls /usr/lib/*/libVkLayer_khronos_validation.so 2>/dev/null | head -1)
+  # The one the system's loader would load (ld.so's cache), not another program's private copy
+  # (chromium ships its own, newer one in /usr/lib/chromium, which aborts at our exit).
+  layer=$(ldconfig -p 2>/dev/null | awk '$1 == "libVkLayer_khronos_validation.so" {print $NF; exit}')
+  [[ -n "$layer" ]] || layer=$(ls "/usr/lib/$(uname -m)-linux-gnu/libVkLayer_khronos_validation.so" 2>/dev/null)
   json=$(ls /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json 2>/dev/null | head -1)
   if [[ -n "$layer" && -n "$json" ]] && command -v gzip > /dev/null; then
     mkdir -p "$dir/layers"
