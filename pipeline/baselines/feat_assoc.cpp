@@ -3,9 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <optional>
 #include <map>
-#include <mutex>
+#include <optional>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -115,7 +114,7 @@ class FeatAssociator : public Associator {
     std::vector<std::optional<Result<CaptureFeatures>>> made(dirs.size());
     ParallelFor(dirs.size(), threads_, [&](size_t i) { made[i].emplace(Features(dirs[i], p_)); });
     for (size_t i = 0; i < dirs.size(); ++i) {
-      if (!made[i]->ok()) return Fail(made[i]->error());
+      if (!made[i]->ok()) return made[i]->error_info();
       cache_[dirs[i]] = std::move(*made[i]).value();
     }
     std::vector<Association> out(pairs.size());

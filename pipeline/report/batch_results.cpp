@@ -33,18 +33,23 @@ Result<std::unique_ptr<BatchResults>> BatchResults::Load(const std::string& path
   return r;
 }
 
+std::optional<Association> BatchResults::Find(const std::string& a, const std::string& b) const {
+  if (auto it = results_.find({a, b}); it != results_.end()) return it->second;
+  auto rt = results_.find({b, a});
+  if (rt == results_.end()) return std::nullopt;
+  Association s;
+  for (const Match& m : rt->second.matches) s.matches.push_back({m.b, m.a, m.score});
+  s.unmatched_a = rt->second.unmatched_b, s.unmatched_b = rt->second.unmatched_a;
+  return s;
+}
+
 Result<std::vector<Association>> BatchResults::Run(const std::vector<CloudPair>& pairs) {
   std::vector<Association> out;
   for (const auto& [ca, cb] : pairs) {
     auto na = names_.find(ca), nb = names_.find(cb);
     if (na == names_.end() || nb == names_.end()) return Fail(path_ + ": a pair of clouds that were not named");
-    if (auto it = results_.find({na->second.first, nb->second.first}); it != results_.end()) {
-      out.push_back(it->second);
-    } else if (auto rt = results_.find({nb->second.first, na->second.first}); rt != results_.end()) {
-      Association s;
-      for (const Match& m : rt->second.matches) s.matches.push_back({m.b, m.a, m.score});
-      s.unmatched_a = rt->second.unmatched_b, s.unmatched_b = rt->second.unmatched_a;
-      out.push_back(std::move(s));
+    if (auto found = Find(na->second.first, nb->second.first)) {
+      out.push_back(std::move(*found));
     } else {
       Association none;  // a same-date link (batch pairs are cross-day), or a pair batch did not run
       for (const auto& f : ca->fruitlets) none.unmatched_a.push_back(f.id);
@@ -57,13 +62,9 @@ Result<std::vector<Association>> BatchResults::Run(const std::vector<CloudPair>&
 }
 
 std::optional<float> BatchResults::Score(const std::string& a, const std::string& b, int a_mask, int b_mask) const {
-  if (auto it = results_.find({a, b}); it != results_.end()) {
-    for (const Match& m : it->second.matches)
+  if (auto found = Find(a, b))
+    for (const Match& m : found->matches)
       if (m.a == a_mask && m.b == b_mask) return m.score;
-  } else if (auto rt = results_.find({b, a}); rt != results_.end()) {
-    for (const Match& m : rt->second.matches)
-      if (m.a == b_mask && m.b == a_mask) return m.score;
-  }
   return std::nullopt;
 }
 

@@ -32,6 +32,9 @@ class BatchResults : public Associator {
   size_t missing() const { return missing_; }
 
  private:
+  // The pair's association oriented as (a, b), found either way round; none without a line.
+  std::optional<Association> Find(const std::string& a, const std::string& b) const;
+
   std::string path_, method_;
   std::map<std::pair<std::string, std::string>, Association> results_;  // (a, b) -> association
   std::map<const ClusterCloud*, std::pair<std::string, std::string>> names_;  // (capture, date)

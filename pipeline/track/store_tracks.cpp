@@ -1,6 +1,7 @@
 #include "pipeline/track/store_tracks.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <map>
 
 namespace pomona {
@@ -66,6 +67,12 @@ Result<StoredSeason> ReadSeason(SeasonStore& store) {
         return a.date != b.date ? a.date < b.date : a.primary > b.primary;
       });
   return s;
+}
+
+Result<StoredSeason> ReadSeason(const std::string& path) {
+  if (!std::filesystem::exists(path)) return Fail(path + ": no such season store");
+  POMONA_ASSIGN(auto store, SeasonStore::Open(path));
+  return ReadSeason(*store);
 }
 
 }  // namespace pomona

@@ -21,5 +21,7 @@ struct StoredSeason {
 };
 
 Result<StoredSeason> ReadSeason(SeasonStore& store);
+// The same from a store file, which must exist (Open would create an empty one).
+Result<StoredSeason> ReadSeason(const std::string& path);
 
 }  // namespace pomona

@@ -87,11 +87,7 @@ int Growth(const std::vector<std::string>& argv) {
     return kExitOk;
   };
   if (from_store) {
-    if (!std::filesystem::exists(args.get("--store")))
-      return std::fprintf(stderr, "pomona growth: %s: no such season store\n", args.get("--store").c_str()), kExitError;
-    auto store = SeasonStore::Open(args.get("--store"));
-    if (!store.ok()) return std::fprintf(stderr, "pomona growth: %s\n", store.error().c_str()), kExitError;
-    auto season = ReadSeason(**store);
+    auto season = ReadSeason(args.get("--store"));
     if (!season.ok()) return std::fprintf(stderr, "pomona growth: %s\n", season.error().c_str()), kExitError;
     const std::vector<const Labels*> none(season->captures.size(), nullptr);
     auto rep = GrowthFromTracks(season->captures, none, season->clusters, season->tracks, go);

@@ -6,14 +6,11 @@
 // `pomona growth` chains them; no association runs). Thumbnails come from the capture folders
 // (the dataset, or --captures for a store) and, where a folder is absent, from the clouds.
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <utility>
 
-#include "pipeline/assoc/capture_cluster.h"
-#include "pipeline/capture/dataset.h"
+#include "pipeline/assoc/dataset_clouds.h"
 #include "pipeline/growth/growth.h"
-#include "pipeline/growth/growth_inputs.h"
 #include "pipeline/report/batch_results.h"
 #include "pipeline/report/season_site.h"
 #include "pipeline/track/store_tracks.h"
@@ -55,10 +52,7 @@ int Report(const std::vector<std::string>& argv) {
 
   if (from_store) {
     const std::string path = args.get("--store");
-    if (!std::filesystem::exists(path)) return Fails(path + ": no such season store");
-    auto store = SeasonStore::Open(path);
-    if (!store.ok()) return Fails(store.error());
-    auto season = ReadSeason(**store);
+    auto season = ReadSeason(path);
     if (!season.ok()) return Fails(season.error());
     const std::vector<const Labels*> none(season->captures.size(), nullptr);
     auto rep = GrowthFromTracks(season->captures, none, season->clusters, season->tracks);
@@ -87,14 +81,9 @@ int Report(const std::vector<std::string>& argv) {
     auto c = ds->LoadCapture(ds->captures[i], /*load_images=*/false);
     if (!c.ok()) return Fails(c.error());
     caps[i] = std::move(c).value();
-    const std::string dir = (std::filesystem::path(ds->dir) / ds->captures[i]).string();
-    if (caps[i].IsScan()) {
-      clouds[i] = ClusterFromPly(*caps[i].clouds, dir);
-    } else {
-      auto cc = LoadClusterCloud(CachedCapturePly(dir));
-      if (!cc.ok()) return Fails(cc.error());
-      clouds[i] = std::move(cc).value();
-    }
+    auto cc = LoadCaptureClouds(*ds, ds->captures[i]);
+    if (!cc.ok()) return Fails(cc.error());
+    clouds[i] = std::move(cc).value();
     (*results)->Name(&clouds[i], ds->captures[i], caps[i].date);
   }
   for (size_t i = 0; i < caps.size(); ++i)
