@@ -35,6 +35,16 @@ std::optional<double> LastDiameter(const FruitletRecord& r) {
 }
 bool Measured(const FruitletRecord& r) { return FirstDiameter(r).has_value(); }
 
+// A fruitlet's row in both fruitlet tables: number, first and last date, dates seen, first and
+// last diameter, growth rate, fate.
+std::string FruitletCells(const FruitletRecord& r, const ClusterSeries& c) {
+  return "<td>" + std::to_string(r.fruitlet) + "</td><td class=\"k\">" +
+         (r.dates.empty() ? "" : Escape(c.dates[r.dates.front().date])) + "</td><td class=\"k\">" +
+         (r.dates.empty() ? "" : Escape(c.dates[r.dates.back().date])) + "</td><td>" + std::to_string(r.dates.size()) +
+         "</td><td>" + Num(FirstDiameter(r)) + "</td><td>" + Num(LastDiameter(r)) + "</td><td>" +
+         Num(r.rate_mm_per_day, 2) + "</td>" + FateCell(r.fate);
+}
+
 struct ClusterView {
   std::vector<size_t> fruitlets;  // into report.fruitlets
   int persist = 0, drop = 0, vanished = 0, captures = 0;
@@ -105,12 +115,8 @@ std::string IndexPage(const SeasonSiteInput& in, const std::vector<ClusterView>&
     for (size_t i : views[k].fruitlets) {
       const FruitletRecord& r = rep.fruitlets[i];
       const auto& c = rep.clusters[k];
-      b += "<tr><td class=\"k\"><a href=\"" + ClusterPage(k) + "\">" + Escape(SiteClusterKey(c)) + "</a></td><td>" +
-           std::to_string(r.fruitlet) + "</td><td class=\"k\">" +
-           (r.dates.empty() ? "" : Escape(c.dates[r.dates.front().date])) + "</td><td class=\"k\">" +
-           (r.dates.empty() ? "" : Escape(c.dates[r.dates.back().date])) + "</td><td>" +
-           std::to_string(r.dates.size()) + "</td><td>" + Num(FirstDiameter(r)) + "</td><td>" + Num(LastDiameter(r)) +
-           "</td><td>" + Num(r.rate_mm_per_day, 2) + "</td>" + FateCell(r.fate) + "</tr>\n";
+      b += "<tr><td class=\"k\"><a href=\"" + ClusterPage(k) + "\">" + Escape(SiteClusterKey(c)) + "</a></td>" +
+           FruitletCells(r, c) + "</tr>\n";
     }
   return html::Page("Season report", b + "</table>\n");
 }
@@ -197,11 +203,7 @@ Result<std::string> ClusterPageHtml(const SeasonSiteInput& in, size_t k, const C
        "<th>growth (mm/day)</th><th class=\"k\">fate</th></tr>\n";
   for (size_t i : v.fruitlets) {
     const FruitletRecord& r = rep.fruitlets[i];
-    b += "<tr><td>" + std::to_string(r.fruitlet) + "</td><td class=\"k\">" +
-         (r.dates.empty() ? "" : Escape(c.dates[r.dates.front().date])) + "</td><td class=\"k\">" +
-         (r.dates.empty() ? "" : Escape(c.dates[r.dates.back().date])) + "</td><td>" + std::to_string(r.dates.size()) +
-         "</td><td>" + Num(FirstDiameter(r)) + "</td><td>" + Num(LastDiameter(r)) + "</td><td>" +
-         Num(r.rate_mm_per_day, 2) + "</td>" + FateCell(r.fate) + "</tr>\n";
+    b += "<tr>" + FruitletCells(r, c) + "</tr>\n";
   }
   return html::Page(key + ": season report", b + "</table>\n");
 }
