@@ -98,7 +98,7 @@ Capabilities NativeCapabilities(uint32_t index, unsigned threads) {
   c.driver = "pomona native CPU backend";
   c.subgroup_size = c.min_subgroup_size = c.max_subgroup_size = 1;
   c.fp16 = c.int8 = c.storage16 = false;
-  c.bf16 = AmxBf16Available();
+  c.bf16 = BestBf16Isa() != Bf16Isa::kNone;
   c.max_workgroup_invocations = 1u << 30;
   for (int i = 0; i < 3; ++i) c.max_workgroup_size[i] = c.max_workgroup_count[i] = 0xFFFFFFFFu;
   c.max_storage_buffer_range = uint64_t{1} << 62;  // host memory: no binding limit

@@ -34,7 +34,7 @@ struct Capabilities {
   // VK_NV_cooperative_matrix with 16x16x16 fp16 products into fp32 sums at subgroup scope (and the
   // shaderFloat16 and vulkanMemoryModel its shader needs): the GEMM's coop schedule (kernels/nn/gemm.h).
   bool coop_matrix = false;
-  bool bf16 = false;             // bf16 products in hardware (native: AMX-BF16 tiles)
+  bool bf16 = false;             // bf16 products in hardware (native: AMX-BF16 tiles or AVX512-BF16)
   uint32_t shared_memory_bytes = 0;
   uint32_t max_workgroup_invocations = 0;
   uint32_t max_workgroup_size[3] = {0, 0, 0};
@@ -71,10 +71,10 @@ struct ContextOptions {
   // Launch shapes (runtime/schedule.h): 1 the GPU ones, 0 the CPU-driver ones, -1 reads
   // $POMONA_SCHEDULE (gpu|cpu), else by device type (CI runs the GPU shapes on lavapipe too).
   int gpu_schedule = -1;
-  // Reduced precision on the native backend where the CPU has bf16 tiles (Capabilities::bf16):
-  // 1 the sparse convolutions' GEMMs take bf16 inputs with fp32 sums (~4x faster; the shipped
-  // models' golden pairs stay within 2e-4, matches identical), 0 fp32 everywhere, -1 reads
-  // $POMONA_PRECISION (bf16|fp32), else bf16 where the CPU has the tiles.
+  // Reduced precision on the native backend where the CPU has bf16 products (Capabilities::bf16:
+  // AMX tiles, or AVX512-BF16): 1 the sparse convolutions' GEMMs take bf16 inputs with fp32 sums
+  // (the shipped models' golden pairs stay within 1e-3, matches identical), 0 fp32 everywhere,
+  // -1 reads $POMONA_PRECISION (bf16|fp32), else bf16 where the CPU has it.
   int bf16 = -1;
 };
 

@@ -1,17 +1,20 @@
-// One thread's bf16 GEMM on AMX tiles (Intel Sapphire Rapids and later) for the native CPU
-// backend: C[m, n] = A[m, k] * B[k, n] with A and B rounded to bf16 (round to nearest even) and
-// the products summed in fp32. Each product sum carries ~2e-3 relative error (bf16 keeps 8
-// mantissa bits) where fp32's carries ~1e-7, for ~4x OpenBLAS's fp32 speed at the encoder's
-// widest layers (BM_sparse_conv/native against native_fp32). Callers choose it through
-// Context::bf16().
+// One thread's bf16 GEMM for the native CPU backend: C[m, n] = A[m, k] * B[k, n] with A and B
+// rounded to bf16 (round to nearest even) and the products summed in fp32. Each product sum
+// carries ~2e-3 relative error (bf16 keeps 8 mantissa bits) where fp32's carries ~1e-7. Two
+// paths (runtime/cpu_features.h): AMX-BF16 tiles (bf16_gemm_amx.cpp) and AVX512-BF16's
+// VDPBF16PS on zmm registers (bf16_gemm_avx512.cpp). Callers choose bf16 through
+// Context::bf16(); BM_sparse_conv/native against native_fp32 measures each against OpenBLAS.
 #pragma once
 #include <cstdint>
 #include <vector>
 
+#include "runtime/cpu_features.h"
+
 namespace pomona {
 
-// B packed once in the tiles' layout: 32-deep k blocks x 16-wide n blocks, each 16 rows of
-// (k, k+1) pairs, zero-padded to whole blocks.
+// B packed once in the AMX tiles' layout, which the AVX-512 path reads too: 32-deep k blocks x
+// 16-wide n blocks, each 16 rows of (k, k+1) pairs, i.e. one zmm register of 16 columns' pairs per
+// row, zero-padded to whole blocks.
 struct Bf16Weights {
   uint32_t k = 0, n = 0, kp = 0, np = 0;
   std::vector<uint16_t> data;
@@ -21,10 +24,10 @@ struct Bf16Weights {
 
 // C[dst[i], :] += sum_j rows[i][j] * B[j, :] for i < m: rows[i] points at k floats (a sparse
 // convolution's gathered neighbours), dst[i] names the output row (C is [*, ldc], n columns
-// added), so the gather, the GEMM and the scatter-add are one pass over the tiles' output.
-// Only callable where AmxBf16Available() (runtime/cpu_features.h).
-void GemmBf16ScatterAdd(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
-                        uint32_t ldc);
+// added; the dst[i] are distinct), so the gather, the GEMM and the scatter-add are one pass.
+// isa is kAvx512 or kAmx, and only callable where Bf16IsaAvailable(isa).
+void GemmBf16ScatterAdd(Bf16Isa isa, const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B,
+                        float* C, uint32_t ldc);
 
 // The transformer's GEMMs stay fp32: in bf16 the golden pairs' log assignment moved 1.1e-3
 // (matches unchanged), past the 1e-3 the encoder keeps (1.4e-4 descriptors, 4.6e-5 assignment).

@@ -1,6 +1,6 @@
 // SparseConv on the native CPU backend: per block of output rows and per kernel offset, the
 // present neighbours' input rows are gathered into a dense matrix, multiplied by W_k (OpenBLAS
-// fp32, or bf16 tiles where Context::bf16()) and added to their output rows (gather -> GEMM ->
+// fp32, or bf16 where Context::bf16(): AMX tiles, else AVX512-BF16) and added to their output rows (gather -> GEMM ->
 // scatter-add, as MinkowskiEngine and spconv).
 #include <Eigen/Core>
 
@@ -12,8 +12,8 @@
 
 namespace pomona {
 
-// Tiles are 32 deep in the input channels: below 32 most of each tile would be zero padding,
-// and fp32 is as fast there (BM_sparse_conv/native layers 0-1 against native_fp32).
+// The packing is 32 deep in the input channels (one AMX tile): below 32 most of each block would
+// be zero padding, and fp32 is as fast there (BM_sparse_conv/native layers 0-1 against native_fp32).
 void SparseConv::PackBf16(const std::vector<float>& W) {
   if (cin_ < 32) return;
   auto packed = std::make_shared<std::vector<Bf16Weights>>();
@@ -32,6 +32,7 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
   const uint32_t cin = cin_, cout = cout_, kv = kv_;
   const bool relu = relu_;
   const std::shared_ptr<const std::vector<Bf16Weights>> w16 = w_bf16_;
+  const Bf16Isa isa = BestBf16Isa();
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
     using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -54,7 +55,7 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
         }
         if (m == 0) continue;
         if (w16) {
-          GemmBf16ScatterAdd(src.data(), dst.data(), uint32_t(m), (*w16)[k], O + o0 * cout, cout);
+          GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(m), (*w16)[k], O + o0 * cout, cout);
           continue;
         }
         for (Eigen::Index r = 0; r < m; ++r) G.row(r) = Eigen::Map<const Eigen::RowVectorXf>(src[r], cin);

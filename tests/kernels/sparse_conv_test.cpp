@@ -161,12 +161,13 @@ TEST_P(SparseConvTest, StorageReadsMatchReference) {
   EXPECT_TRUE(storage->validation_messages().empty());
 }
 
-// bf16 tiles (native backend, AMX CPUs, layers of 32 input channels or more): exact against the
+// bf16 (native backend on CPUs with AMX tiles or AVX512-BF16, layers of 32 input channels or
+// more; bf16_gemm_test checks each path on its own): exact against the
 // reference on bf16-rounded inputs up to fp32 summation order (1e-6), and within bf16's stated
 // 5e-3 of the fp32 reference (~2e-3 seen).
 TEST_P(SparseConvTest, Bf16TilesMatchReferenceOnRoundedInputs) {
   const auto bf16 = NativeBf16Context();
-  if (!bf16) POMONA_SKIP_LACKING("AMX-BF16 tiles (this CPU)");
+  if (!bf16) POMONA_SKIP_LACKING("bf16 products: AMX-BF16 or AVX512-BF16 (this CPU)");
   const ConvCase c = GetParam();
   ConvRun r;
   RunCase(bf16, c, r);

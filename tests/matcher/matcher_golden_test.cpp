@@ -29,11 +29,11 @@ TEST_F(DeviceTest, MatcherMatchesShippedGolden) {
   });
 }
 
-// The native backend's bf16 sparse convolutions (AMX CPUs) keep every shipped model's golden
-// pairs within 1e-3 and their matches identical.
+// The native backend's bf16 sparse convolutions (CPUs with AMX tiles or AVX512-BF16) keep every
+// shipped model's golden pairs within 1e-3 and their matches identical.
 TEST_F(DeviceTest, MatcherMatchesShippedGoldenInBf16) {
   const auto bf16 = NativeBf16Context();
-  if (!bf16) POMONA_SKIP_LACKING("AMX-BF16 tiles (this CPU)");
+  if (!bf16) POMONA_SKIP_LACKING("bf16 products: AMX-BF16 or AVX512-BF16 (this CPU)");
   CheckShippedGoldens(
       [&](const std::string& model, const std::string& golden) { CheckParity(bf16, model, golden, 1e-3, 32); });
 }

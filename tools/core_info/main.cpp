@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   json info = {{"version", POMONA_VERSION},
                {"validation_layer", pomona::Context::ValidationLayerAvailable()},
                {"native_gemm", pomona::SgemmBackend()},
-               {"amx_bf16", pomona::AmxBf16Available()}};
+               {"bf16_isa", pomona::ToString(pomona::BestBf16Isa())}};
   auto listing = pomona::Context::ListDevices();
   if (!listing.ok()) {
     info["devices"] = nullptr;

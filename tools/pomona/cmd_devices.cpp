@@ -1,6 +1,7 @@
 // pomona devices [--json]: every Vulkan device and the native CPU backend, with capabilities.
 #include <cstdio>
 
+#include "runtime/cpu_features.h"
 #include "runtime/context.h"
 #include "runtime/device_report.h"
 #include "tools/pomona/args.h"
@@ -38,8 +39,11 @@ int Devices(const std::vector<std::string>& args) {
     if (c.type == pomona::DeviceType::kNative) {
       std::printf("      %s: every op's native implementation on a thread pool, %.1f GiB host memory\n",
                   c.driver.c_str(), double(c.device_local_bytes) / (1 << 30));
-      std::printf("      bf16 tiles (AMX): %s\n", c.bf16 ? "yes, sparse convolutions in bf16 unless POMONA_PRECISION=fp32"
-                                                       : "no, fp32 throughout");
+      const pomona::Bf16Isa isa = pomona::BestBf16Isa();
+      std::printf("      bf16 products: %s\n",
+                  isa == pomona::Bf16Isa::kAmx      ? "AMX-BF16 tiles, sparse convolutions in bf16 unless POMONA_PRECISION=fp32"
+                  : isa == pomona::Bf16Isa::kAvx512 ? "AVX512-BF16, sparse convolutions in bf16 unless POMONA_PRECISION=fp32"
+                                                    : "none, fp32 throughout");
       continue;
     }
     std::printf("      Vulkan %s, driver %s\n", c.api_version.c_str(), c.driver.c_str());
