@@ -10,10 +10,12 @@ namespace pomona::test {
 
 // K=3 at the same level (stride 2) and K=2 from stride 2 to its stride-4 downsampling. With
 // `repeat`, some coordinates appear twice: the native backend's symmetric submanifold map needs
-// distinct ones and must fall back to the full search.
-void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat) {
+// distinct ones and must fall back to the full search. `range` 30 keeps each batch element
+// within the native backend's per-element tables (1024 cells an axis); 3000 spans 3000 stride-2
+// cells, which take the batch's table.
+void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat, int32_t range = 30) {
   const uint64_t seed = FreshSeed();
-  auto in = RandomCoords(8000, 5, 30, 2, seed);
+  auto in = RandomCoords(8000, 5, range, 2, seed);
   if (repeat) in.insert(in.end(), in.begin(), in.begin() + 100);
   auto down = Downsample::Reference(in, 4);
   auto hash = CoordHash::Create(ctx).value();
@@ -41,6 +43,10 @@ TEST_F(DeviceTest, KernelMapMatchesReference) {
 
 TEST_F(DeviceTest, KernelMapMatchesReferenceWithRepeatedCoordinates) {
   ForEachBackend([&] { CheckKernelMap(ctx, true); });
+}
+
+TEST_F(DeviceTest, KernelMapMatchesReferenceOnWideElements) {
+  ForEachBackend([&] { CheckKernelMap(ctx, false, 3000); });
 }
 
 // Devices with small texel buffers run kernel_map_storage: the same maps.
