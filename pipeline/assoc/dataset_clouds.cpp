@@ -56,7 +56,7 @@ Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& t
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
     const size_t nb = std::min(todo.size(), b0 + batch) - b0;
     std::vector<std::optional<Result<Capture>>> loaded(nb);
-    ForEachOnCores(nb, [&](size_t i) { loaded[i].emplace(ds.LoadCapture(todo[b0 + i])); });
+    ForEachOnCores(nb, [&](size_t i) { loaded[i].emplace(ds.LoadCapture(todo[b0 + i], CaptureFiles::ForExtraction())); });
     std::vector<Capture> caps;
     for (auto& c : loaded) {
       if (!c->ok()) return c->error_info();

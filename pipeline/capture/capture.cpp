@@ -1,6 +1,7 @@
 #include "pipeline/capture/capture.h"
 
 #include <filesystem>
+#include <tuple>
 #include <opencv2/imgcodecs.hpp>
 
 #include "pipeline/capture/file_util.h"
@@ -75,6 +76,10 @@ Result<int> DaysBetween(const std::string& a, const std::string& b) {
 }
 
 Result<Capture> Capture::Load(const std::string& dir, bool load_images) {
+  return Load(dir, load_images ? CaptureFiles{} : CaptureFiles::None());
+}
+
+Result<Capture> Capture::Load(const std::string& dir, const CaptureFiles& files) {
   if (!fs::is_directory(dir)) return Fail(dir + ": capture folder does not exist");
   const std::string meta_path = (fs::path(dir) / "capture.json").string();
   POMONA_ASSIGN(nlohmann::json meta, ReadJson(meta_path));
@@ -112,20 +117,21 @@ Result<Capture> Capture::Load(const std::string& dir, bool load_images) {
   if (image_capture && !c.camera) return Fail(meta_path + ": an image capture needs camera_info");
   if (c.camera) {
     const int w = c.camera->width, h = c.camera->height;
-    if (load_images) {
-      for (auto [name, dst] : {std::pair{"left.png", &c.left}, std::pair{"right.png", &c.right}}) {
-        POMONA_ASSIGN(cv::Mat3b img, ReadPng(file(name)));
-        if (img.cols != w || img.rows != h)
-          return Fail(file(name) + ": image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-                      ", camera_info says " + std::to_string(w) + "x" + std::to_string(h));
-        *dst = img;
+    const bool has_disparity = fs::exists(file("disparity.pfm"));
+    const bool right = files.right && !(files.right_only_without_disparity && has_disparity);
+    for (auto [name, dst, decode] : {std::tuple{"left.png", &c.left, files.left}, std::tuple{"right.png", &c.right, right}}) {
+      if (!decode) {
+        if (!fs::exists(file(name))) return Fail(file(name) + ": missing file");
+        continue;
       }
-    } else {
-      for (const char* n : {"left.png", "right.png"})
-        if (!fs::exists(file(n))) return Fail(file(n) + ": missing file");
+      POMONA_ASSIGN(cv::Mat3b img, ReadPng(file(name)));
+      if (img.cols != w || img.rows != h)
+        return Fail(file(name) + ": image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                    ", camera_info says " + std::to_string(w) + "x" + std::to_string(h));
+      *dst = img;
     }
     POMONA_ASSIGN(c.masks, ReadMasks(file("masks.json"), w, h));
-    if (load_images && fs::exists(file("disparity.pfm"))) {
+    if (files.disparity && has_disparity) {
       POMONA_ASSIGN(c.disparity, ReadPfm(file("disparity.pfm")));
       if (c.disparity.cols != w || c.disparity.rows != h) return Fail(file("disparity.pfm") + ": size differs from the images");
     }
@@ -140,7 +146,7 @@ Result<Capture> Capture::Load(const std::string& dir, bool load_images) {
     }
     if (!labels.gt_disparity.empty() && !InsideFolder(labels.gt_disparity))
       return Fail(file("labels.json") + ": gt_disparity '" + labels.gt_disparity + kNotInside);
-    if (load_images && !labels.gt_disparity.empty()) {
+    if (files.ground_truth && !labels.gt_disparity.empty()) {
       POMONA_ASSIGN(c.gt_disparity, ReadPfm(file(labels.gt_disparity.c_str())));
     }
     c.labels = std::move(labels);

@@ -24,6 +24,21 @@ namespace pomona {
 enum class CaptureSource { kSynthetic, kReal };
 const char* ToString(CaptureSource s);
 
+// Which pixel files Capture::Load decodes (metadata, camera, masks, labels and clouds are always
+// read and checked; a file not decoded must still exist where the format requires it).
+struct CaptureFiles {
+  bool left = true, disparity = true;
+  bool ground_truth = true;  // the labels' gt_disparity
+  // right.png: always, or only where there is no disparity.pfm (the stereo matcher's input).
+  bool right = true, right_only_without_disparity = false;
+  // What extracting clouds reads (CaptureExtractor): the left image (tag, matcher), the
+  // disparity file, the right image only where there is no disparity file, never the ground
+  // truth. Skipping those saves a 6 MB PFM and a 4.7 MB PNG a capture.
+  static CaptureFiles ForExtraction() { return {.ground_truth = false, .right_only_without_disparity = true}; }
+  // Nothing but metadata (Load's load_images=false).
+  static CaptureFiles None() { return {false, false, false, false, false}; }
+};
+
 struct Capture {
   std::string name;                 // folder name; pairs.json refers to captures by it
   std::string cluster_id;
@@ -47,6 +62,8 @@ struct Capture {
   // Reads the folder. load_images=false skips the pixel files (PNGs and PFMs) but still reads
   // and checks metadata, camera, masks, labels and clouds. One-line errors name the file.
   static Result<Capture> Load(const std::string& dir, bool load_images = true);
+  // The same, reading only the pixel files `files` names.
+  static Result<Capture> Load(const std::string& dir, const CaptureFiles& files);
   // Writes every present part into a temp folder beside dir, then renames it over dir.
   // png_compression: 0..9 (1 is fast and is what the synthesizer uses).
   Status Save(const std::string& dir, int png_compression = 1) const;

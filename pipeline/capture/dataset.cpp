@@ -62,6 +62,10 @@ Result<Capture> Dataset::LoadCapture(const std::string& name, bool load_images) 
   return Capture::Load((fs::path(dir) / name).string(), load_images);
 }
 
+Result<Capture> Dataset::LoadCapture(const std::string& name, const CaptureFiles& files) const {
+  return Capture::Load((fs::path(dir) / name).string(), files);
+}
+
 std::vector<Pair> Dataset::PairsOfSplit(const std::string& split) const {
   std::vector<Pair> out;
   for (const auto& p : pairs)

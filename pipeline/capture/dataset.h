@@ -25,6 +25,7 @@ struct Dataset {
   // a non-positive day gap is an error naming pairs.json and the entry.
   static Result<Dataset> Load(const std::string& dir);
   Result<Capture> LoadCapture(const std::string& name, bool load_images = true) const;
+  Result<Capture> LoadCapture(const std::string& name, const CaptureFiles& files) const;
   std::vector<Pair> PairsOfSplit(const std::string& split) const;
 };
 

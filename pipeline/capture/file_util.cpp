@@ -6,16 +6,25 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 namespace pomona {
 
+// One read into a string sized from the file (a capture's PFM is ~6 MB: a stringstream copied it
+// through its growing buffer several times, ~5 % of extract-dataset's time).
 Result<std::string> ReadTextFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Fail(path + ": cannot open (missing file?)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return Fail(path + ": cannot open (missing file?)");
+  std::string bytes;
+  bool ok = std::fseek(f, 0, SEEK_END) == 0;
+  const long size = ok ? std::ftell(f) : -1;
+  ok = size >= 0 && std::fseek(f, 0, SEEK_SET) == 0;
+  if (ok) {
+    bytes.resize(static_cast<size_t>(size));
+    ok = std::fread(bytes.data(), 1, bytes.size(), f) == bytes.size();
+  }
+  std::fclose(f);
+  if (!ok) return Fail(path + ": cannot read");
+  return bytes;
 }
 
 std::string TempSibling(const std::string& path) {

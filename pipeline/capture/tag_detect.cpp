@@ -1,5 +1,8 @@
 #include "pipeline/capture/tag_detect.h"
 
+#include <memory>
+#include <mutex>
+
 extern "C" {
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
@@ -9,7 +12,9 @@ namespace pomona {
 namespace {
 
 // Adding the family builds its decode table (tens of ms for tag36h11 with 2-bit correction), so
-// each thread keeps one detector for the process; a detector is not safe to share across threads.
+// detectors are made once and kept for the process in a free list: a call takes one (or makes
+// one when all are in use) and puts it back. A detector is not safe to share across threads,
+// and thread_local ones were rebuilt for every batch's fresh threads (ForEachOnCores).
 struct Detector {
   apriltag_family_t* tf = tag36h11_create();
   apriltag_detector_t* td = apriltag_detector_create();
@@ -25,13 +30,41 @@ struct Detector {
   Detector& operator=(const Detector&) = delete;
 };
 
+class DetectorPool {
+ public:
+  std::unique_ptr<Detector> Take() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!free_.empty()) {
+        auto d = std::move(free_.back());
+        free_.pop_back();
+        return d;
+      }
+    }
+    return std::make_unique<Detector>();
+  }
+  void Give(std::unique_ptr<Detector> d) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(std::move(d));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<Detector>> free_;
+};
+
+DetectorPool& Pool() {
+  static DetectorPool pool;
+  return pool;
+}
+
 }  // namespace
 
 std::vector<TagDetection> DetectTags36h11(const cv::Mat1b& gray, float decimate) {
   std::vector<TagDetection> out;
   if (gray.empty()) return out;
-  thread_local Detector det;
-  apriltag_detector_t* td = det.td;
+  std::unique_ptr<Detector> det = Pool().Take();
+  apriltag_detector_t* td = det->td;
   td->quad_decimate = decimate;
   cv::Mat1b g = gray.isContinuous() ? gray : gray.clone();
   image_u8_t im = {g.cols, g.rows, static_cast<int32_t>(g.step[0]), g.data};
@@ -48,6 +81,7 @@ std::vector<TagDetection> DetectTags36h11(const cv::Mat1b& gray, float decimate)
     out.push_back(t);
   }
   apriltag_detections_destroy(dets);
+  Pool().Give(std::move(det));
   return out;
 }
 

@@ -95,7 +95,9 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
   }
   hs.stereo_ms = MsSince(t_stereo);
   hs.refine = RefineRegion(boxes, hs.left, !hs.right.empty(), opt.refine, {w, h}, &hs.need);
-  if (hs.roi.area() > 0 || !hs.computed) {
+  // A disparity file must hold a valid pixel, and so must the matcher's output. A capture with no
+  // masks and no file has nothing to match and extracts to no clouds.
+  if (!c.disparity.empty() || hs.computed) {
     int valid = 0;
     for (int y = 0; y < hs.left.rows && !valid; ++y) {
       const float* r = hs.left.ptr<float>(y);

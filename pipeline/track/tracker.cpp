@@ -94,7 +94,7 @@ Result<TrackResult> Tracker::AddCaptureFolder(const std::string& dir) {
   POMONA_ASSIGN(Capture meta, Capture::Load(dir, /*load_images=*/false));
   POMONA_ASSIGN(auto have, store_->FindCapture(meta.name));
   if (have) return Existing(*have);
-  POMONA_ASSIGN(Capture c, Capture::Load(dir, /*load_images=*/true));
+  POMONA_ASSIGN(Capture c, Capture::Load(dir, CaptureFiles::ForExtraction()));
   const double load_ms = Ms(t0);
   POMONA_ASSIGN(TrackResult r, AddCapture(c));
   r.latency.insert(r.latency.begin(), {"load", load_ms, "capture folder"});

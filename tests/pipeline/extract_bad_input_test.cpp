@@ -65,6 +65,22 @@ TEST_F(ExtractBadInput, AllInvalidDisparity) {
   EXPECT_FALSE(fs::exists(root_ + "/y.ply"));
 }
 
+// A capture whose fruitlets have all dropped (no masks), from its stereo pair alone: no clouds,
+// exit 0 (the disparity check is for a disparity file or the matcher's output, not for an empty
+// region).
+TEST_F(ExtractBadInput, NoMasksAndNoDisparityFileExtractsNothing) {
+  const std::string c = Copy("no_masks");
+  auto cap = Capture::Load(c).value();
+  cap.masks.clear();
+  cap.disparity = cv::Mat1f();
+  ASSERT_TRUE(cap.Save(c).ok());
+  fs::remove(c + "/disparity.pfm");
+  fs::remove(c + "/labels.json");
+  auto r = Cli("extract " + c + " --out " + root_ + "/none.ply");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(LoadClusterCloud(root_ + "/none.ply").value().fruitlets.empty());
+}
+
 TEST_F(ExtractBadInput, TinyMaskIsADetectionWithoutACloud) {
   const std::string c = Copy("tiny_mask");
   auto cap = Capture::Load(c).value();

@@ -30,7 +30,7 @@ int Associate(const std::vector<std::string>& argv) {
   const bool viz = args.has("--viz");
   std::vector<Capture> caps;
   for (const auto& dir : args.positional()) {
-    auto c = Capture::Load(dir, /*load_images=*/true);
+    auto c = Capture::Load(dir, CaptureFiles::ForExtraction());
     if (!c.ok()) return std::fprintf(stderr, "pomona associate: %s\n", c.error().c_str()), kExitError;
     caps.push_back(std::move(c).value());
   }

@@ -35,7 +35,7 @@ int Extract(const std::vector<std::string>& argv) {
   }
   const std::string dir = args.positional()[0], out = args.get("--out");
   const bool json = args.has("--json");
-  auto cap = Capture::Load(dir);
+  auto cap = Capture::Load(dir, CaptureFiles::ForExtraction());
   if (!cap.ok()) {
     std::fprintf(stderr, "pomona extract: %s\n", cap.error().c_str());
     return cli::kExitError;

@@ -129,7 +129,7 @@ int Growth(const std::vector<std::string>& argv) {
       std::vector<Capture> full;
       std::vector<const Capture*> ptrs;
       for (size_t k = s; k < std::min(todo.size(), s + batch); ++k) {
-        auto c = Capture::Load(dirs[todo[k]], /*load_images=*/true);
+        auto c = Capture::Load(dirs[todo[k]], CaptureFiles::ForExtraction());
         if (!c.ok()) return std::fprintf(stderr, "pomona growth: %s\n", c.error().c_str()), kExitError;
         full.push_back(std::move(c).value());
       }

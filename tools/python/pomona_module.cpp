@@ -98,7 +98,7 @@ bool IsPath(const py::handle& h) {
 std::vector<ClusterCloud> ClustersOfCaptures(const std::vector<std::string>& dirs, std::shared_ptr<Context>& ctx,
                                              const std::optional<std::string>& device) {
   std::vector<Capture> caps;
-  for (const auto& d : dirs) caps.push_back(Take(Capture::Load(d, true)));
+  for (const auto& d : dirs) caps.push_back(Take(Capture::Load(d, CaptureFiles::ForExtraction())));
   const bool images = std::any_of(caps.begin(), caps.end(), [](const Capture& c) { return !c.IsScan(); });
   if (images && !ctx) ctx = MakeContext(device);
   std::vector<const Capture*> ptrs;
