@@ -1,7 +1,8 @@
 #include "pipeline/capture/capture.h"
 
 #include <filesystem>
-#include <tuple>
+#include <optional>
+#include <thread>
 #include <opencv2/imgcodecs.hpp>
 
 #include "pipeline/capture/file_util.h"
@@ -119,16 +120,30 @@ Result<Capture> Capture::Load(const std::string& dir, const CaptureFiles& files)
     const int w = c.camera->width, h = c.camera->height;
     const bool has_disparity = fs::exists(file("disparity.pfm"));
     const bool right = files.right && !(files.right_only_without_disparity && has_disparity);
-    for (auto [name, dst, decode] : {std::tuple{"left.png", &c.left, files.left}, std::tuple{"right.png", &c.right, right}}) {
-      if (!decode) {
-        if (!fs::exists(file(name))) return Fail(file(name) + ": missing file");
+    // The two images decode at once (zlib's inflate is one thread a stream): a stereo capture's
+    // read takes one image's time.
+    const std::pair<const char*, bool> views[2] = {{"left.png", files.left}, {"right.png", right}};
+    std::optional<Result<cv::Mat3b>> decoded[2];
+    auto decode = [&](int v) { decoded[v].emplace(ReadPng(file(views[v].first))); };
+    if (views[0].second && views[1].second) {
+      std::thread right_view(decode, 1);
+      decode(0);
+      right_view.join();
+    } else {
+      for (int v = 0; v < 2; ++v)
+        if (views[v].second) decode(v);
+    }
+    for (int v = 0; v < 2; ++v) {
+      const std::string name = file(views[v].first);
+      if (!views[v].second) {
+        if (!fs::exists(name)) return Fail(name + ": missing file");
         continue;
       }
-      POMONA_ASSIGN(cv::Mat3b img, ReadPng(file(name)));
+      POMONA_ASSIGN(cv::Mat3b img, std::move(*decoded[v]));
       if (img.cols != w || img.rows != h)
-        return Fail(file(name) + ": image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+        return Fail(name + ": image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                     ", camera_info says " + std::to_string(w) + "x" + std::to_string(h));
-      *dst = img;
+      (v == 0 ? c.left : c.right) = img;
     }
     POMONA_ASSIGN(c.masks, ReadMasks(file("masks.json"), w, h));
     if (files.disparity && has_disparity) {

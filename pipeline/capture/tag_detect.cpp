@@ -60,6 +60,12 @@ DetectorPool& Pool() {
 
 }  // namespace
 
+void WarmTagDetectors(int count) {
+  std::vector<std::unique_ptr<Detector>> made;
+  for (int i = 0; i < count; ++i) made.push_back(Pool().Take());
+  for (auto& d : made) Pool().Give(std::move(d));
+}
+
 std::vector<TagDetection> DetectTags36h11(const cv::Mat1b& gray, float decimate) {
   std::vector<TagDetection> out;
   if (gray.empty()) return out;

@@ -16,4 +16,8 @@ struct TagDetection {
 
 std::vector<TagDetection> DetectTags36h11(const cv::Mat1b& gray, float decimate = 2.0f);
 
+// Makes `count` detectors ahead of the first detection (each builds the family's decode table,
+// tens of ms): a process that answers captures one by one (the robot's tracker) pays it at start.
+void WarmTagDetectors(int count);
+
 }  // namespace pomona

@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "pipeline/assoc/capture_cluster.h"
+#include "pipeline/capture/tag_detect.h"
+#include "pipeline/synth/synth.h"
 #include "pipeline/clouds/cloud_ply.h"
 #include "pipeline/growth/tracks.h"
 #include "pipeline/matcher/model_path.h"
@@ -42,7 +44,13 @@ Result<std::unique_ptr<Tracker>> Tracker::Open(const std::string& store_path, co
     POMONA_ASSIGN(ctx, Context::Create());
   }
   t->ctx_ = ctx;
+  // Warm-up: the extractor's device ops and an AprilTag detector (its decode table) are made
+  // here rather than at the first capture, whose answer is as urgent as any other's.
+  POMONA_ASSIGN(auto x, CaptureExtractor::Create(ctx, options.extract));
+  t->extractor_ = std::make_unique<CaptureExtractor>(std::move(x));
+  if (options.extract.detect_tag) WarmTagDetectors(1);
   POMONA_ASSIGN(t->associator_, MakeAssociator(options.method, ctx));
+  if (options.warm_up) POMONA_TRY(t->WarmUp());
   t->method_ = t->associator_->name();
   if (options.method.method == "transformer") {
     POMONA_ASSIGN(std::string path, ResolveModelPath(options.method.model, options.method.ablation));
@@ -51,6 +59,19 @@ Result<std::unique_ptr<Tracker>> Tracker::Open(const std::string& store_path, co
     t->model_ = options.method.params.empty() ? "defaults" : std::filesystem::path(options.method.params).filename().string();
   }
   return t;
+}
+
+Status Tracker::WarmUp() {
+  const SynthParams p;
+  POMONA_ASSIGN(RigCatalog rigs, LoadRigs(p));
+  const std::string date = p.season_starts.at(0);
+  POMONA_ASSIGN(Capture c, SynthesizeCapture(p, rigs, 0, 0, 0, 0, date));
+  c.name = "warm-up";
+  POMONA_ASSIGN(auto cc, extractor_->Run({&c}));
+  const ClusterCloud cloud = ClusterFromPly(ToPly(cc[0]), c.name);
+  POMONA_ASSIGN(auto warm, associator_->Run({{&cloud, &cloud}}));
+  (void)warm;
+  return {};
 }
 
 Result<TrackResult> Tracker::Existing(const StoredCapture& c) {
@@ -76,10 +97,6 @@ Result<TrackResult> Tracker::AddCapture(const Capture& capture) {
   if (capture.IsScan()) {
     cloud = ClusterFromPly(*capture.clouds, capture.name);
   } else {
-    if (!extractor_) {
-      POMONA_ASSIGN(auto x, CaptureExtractor::Create(ctx_, opt_.extract));
-      extractor_ = std::make_unique<CaptureExtractor>(std::move(x));
-    }
     POMONA_ASSIGN(auto cc, extractor_->Run({&capture}));
     const ExtractTimes& e = cc[0].times;
     lat = {{"stereo", e.stereo_ms, ""}, {"refine", e.refine_ms, ""}, {"tag", e.tag_ms, ""}, {"clouds", e.clouds_ms, ""}};

@@ -29,6 +29,10 @@ struct TrackerOptions {
   double min_score = 0;           // summed votes an id needs (track_association.h)
   DiameterOptions diameter;
   CaptureCloudOptions extract;
+  // Open runs one synthetic capture (the orchard generator's, at the hand-held rig's 1440x1080)
+  // through extraction and the matcher, untimed and not stored, so that the first capture of
+  // the process finds the stereo matcher's buffers, the device ops and the heap warm.
+  bool warm_up = true;
 };
 
 struct TrackedFruitlet {
@@ -82,11 +86,12 @@ class Tracker {
  private:
   Tracker() = default;
   Result<TrackResult> Existing(const StoredCapture& c);
+  Status WarmUp();
   TrackerOptions opt_;
   std::shared_ptr<Context> ctx_;
   std::unique_ptr<SeasonStore> store_;
   std::unique_ptr<Associator> associator_;
-  std::unique_ptr<CaptureExtractor> extractor_;  // made at the first capture, kept for the season
+  std::unique_ptr<CaptureExtractor> extractor_;  // made at Open, kept for the season
   std::string method_, model_;
 };
 
