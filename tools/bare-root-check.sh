@@ -25,10 +25,13 @@ if [[ -n "$extra" ]]; then
   exit 1
 fi
 
-if [[ ! -s "$tarball" ]]; then
+if [[ ! -f "$tarball" || ! -s "$tarball" ]]; then
   mkdir -p "$cache"
+  rm -rf "$tarball" "$tarball.tmp"
   echo "bare-root-check: making the bare root ($tarball)" >&2
-  mmdebstrap --quiet --variant=minbase --include=libvulkan1,mesa-vulkan-drivers bookworm "$tarball.tmp"
+  # --format=tar: mmdebstrap takes the format from the name's extension, and ".tmp" has none
+  # (it would make a directory).
+  mmdebstrap --quiet --format=tar --variant=minbase --include=libvulkan1,mesa-vulkan-drivers bookworm "$tarball.tmp"
   mv "$tarball.tmp" "$tarball"
 fi
 work=$(mktemp -d)

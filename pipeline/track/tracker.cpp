@@ -68,6 +68,9 @@ Status Tracker::WarmUp() {
   POMONA_ASSIGN(Capture c, SynthesizeCapture(p, rigs, 0, 0, 0, 0, date));
   c.name = "warm-up";
   POMONA_ASSIGN(auto cc, extractor_->Run({&c}));
+  // The transformer's first run sizes its buffers; the baselines keep nothing between pairs
+  // (and Feat-Assoc reads the capture folders, which a synthetic capture has none of).
+  if (opt_.method.method != "transformer") return {};
   const ClusterCloud cloud = ClusterFromPly(ToPly(cc[0]), c.name);
   POMONA_ASSIGN(auto warm, associator_->Run({{&cloud, &cloud}}));
   (void)warm;
