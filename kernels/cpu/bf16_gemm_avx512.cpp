@@ -71,7 +71,7 @@ POMONA_AVX512_TARGET void Tile(const Panel& p) {
 #pragma GCC unroll 16
       for (int r = 0; r < MR; ++r) {
         int pair;
-        std::memcpy(&pair, a + size_t{r} * p.kp + 2 * q, 4);
+        std::memcpy(&pair, a + size_t(r) * p.kp + 2 * q, 4);
         const __m512bh av = (__m512bh)_mm512_set1_epi32(pair);
 #pragma GCC unroll 4
         for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_dpbf16_ps(acc[r][j], av, bv[j]);
