@@ -154,7 +154,9 @@ inline void CheckParity(const std::shared_ptr<Context>& ctx, const std::string& 
   }
   ::testing::Test::RecordProperty("matches", matches);
   ::testing::Test::RecordProperty("near_ties", ties);
-  EXPECT_LE(ties * 20, rows) << ties << " of " << rows << " fruitlets are near-ties: the golden pairs check little";
+  // At most 5 % of the rows, and one more: a freshly drawn random model's 6-12 pairs (30-70
+  // rows) may put one fruitlet more on a tie than the 5 % allows.
+  EXPECT_LE(ties * 20, rows + 20) << ties << " of " << rows << " fruitlets are near-ties: the golden pairs check little";
 
   // Every cloud `copies` times in one batch (as a capture recurs in all its pairs), every other
   // copy reversed: each distinct cloud is encoded once and copied to its rows, and no copy's

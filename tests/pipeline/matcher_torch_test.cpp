@@ -17,7 +17,7 @@ std::string RandomModelDir() {
   static std::string dir = [] {
     const std::string d = TempDir("pomona_matcher", "");  // removed when the test process exits
     const std::string cmd = "/usr/bin/python3 " + SourceDir().value_or("/nonexistent") +
-                            "/tests/pipeline/matcher_golden.py " + d + " 6 " + std::to_string(FreshSeed() % 100000) +
+                            "/tests/pipeline/matcher_golden.py " + d + " 12 " + std::to_string(FreshSeed() % 100000) +
                             " > " + d + "/log.txt 2>&1";
     if (std::system(cmd.c_str()) != 0) return std::string();
     return d;
