@@ -60,12 +60,12 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
                                                           oc[o].y + off[k][1] * in_stride, oc[o].z + off[k][2] * in_stride});
     };
     int32_t max_b = -1;
-    bool grid_ok = in_stride > 0;
-    for (uint32_t i = 0; i < nin && grid_ok; ++i) {
-      grid_ok = ic[i].b >= 0 && uint64_t(ic[i].b) < uint64_t{nin} + 1;
+    bool bucketable = in_stride > 0;
+    for (uint32_t i = 0; i < nin && bucketable; ++i) {
+      bucketable = ic[i].b >= 0 && uint64_t(ic[i].b) < uint64_t{nin} + 1;
       max_b = std::max(max_b, ic[i].b);
     }
-    if (!grid_ok) {  // batch ids a bucket cannot hold: the table for every row
+    if (!bucketable) {  // batch ids a bucket cannot hold: the table for every row
       pool.ParallelFor(n, 256, [&](uint64_t o0, uint64_t o1) {
         for (uint64_t o = o0; o < o1; ++o) hashed(o);
       });
@@ -133,8 +133,9 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
         };
         // A submanifold map of distinct coordinates is symmetric: o's neighbour at offset d is j
         // exactly when j's at -d is o, so the lower half of the offsets fills both rows (both
-        // are this element's, written by this task only).
-        const bool symmetric = self && distinct;
+        // are this element's, written by this task only). Only where every input row is also an
+        // output row (n == nin): a row past max_out has no row of the map to write.
+        const bool symmetric = self && distinct && n == nin;
         const uint32_t searched = symmetric ? KV / 2 : KV;
         if (symmetric)
           for (uint32_t q = 0; q < no; ++q) {

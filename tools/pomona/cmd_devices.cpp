@@ -40,10 +40,11 @@ int Devices(const std::vector<std::string>& args) {
       std::printf("      %s: every op's native implementation on a thread pool, %.1f GiB host memory\n",
                   c.driver.c_str(), double(c.device_local_bytes) / (1 << 30));
       const pomona::Bf16Isa isa = pomona::BestBf16Isa();
-      std::printf("      bf16 products: %s\n",
-                  isa == pomona::Bf16Isa::kAmx      ? "AMX-BF16 tiles, sparse convolutions in bf16 unless POMONA_PRECISION=fp32"
-                  : isa == pomona::Bf16Isa::kAvx512 ? "AVX512-BF16, sparse convolutions in bf16 unless POMONA_PRECISION=fp32"
-                                                    : "none, fp32 throughout");
+      if (isa == pomona::Bf16Isa::kNone)
+        std::printf("      bf16 products: none, fp32 throughout\n");
+      else
+        std::printf("      bf16 products: %s, sparse convolutions in bf16 unless POMONA_PRECISION=fp32\n",
+                    isa == pomona::Bf16Isa::kAmx ? "AMX-BF16 tiles" : "AVX512-BF16");
       continue;
     }
     std::printf("      Vulkan %s, driver %s\n", c.api_version.c_str(), c.driver.c_str());
