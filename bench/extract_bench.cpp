@@ -103,4 +103,79 @@ static void BM_extract_stereo_opencv_sgbm_wls(benchmark::State& state) {
 }
 BENCHMARK(BM_extract_stereo_opencv_sgbm_wls)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
+// The semi-global matcher alone on the product's problem: the masks' region (roi_margin around
+// their boxes) and the band NarrowBand gives it, both views (the left-right check's input), one
+// thread. census: census SGM on the host's fastest CPU path; opencv: cv::StereoSGBM on the same
+// crop and band, its right view from the mirrored pair (what the front end ran before census SGM).
+struct BandProblem {
+  cv::Rect roi;
+  DisparityBand band;
+};
+static const BandProblem* BenchBand() {
+  static std::unique_ptr<BandProblem> b = []() -> std::unique_ptr<BandProblem> {
+    Capture* c = BenchCapture();
+    if (!c || c->left.empty() || !c->camera) return nullptr;
+    const CaptureCloudOptions opt;
+    std::vector<cv::Rect> boxes;
+    std::vector<cv::Point> px;
+    for (const auto& m : c->masks) {
+      boxes.push_back(m.bbox);
+      const auto p = m.Pixels();
+      for (size_t k = 0; k < p.size(); k += 4) px.push_back(p[k]);
+    }
+    auto out = std::make_unique<BandProblem>();
+    out->roi = MaskRegion(boxes, opt.roi_margin, c->left.size());
+    out->band = NarrowBand(c->left, c->right, out->roi,
+                           BandFromRig(c->camera->f(), c->camera->baseline(), opt.z_near, opt.z_far), px, opt.sgbm);
+    return out;
+  }();
+  return b.get();
+}
+
+static void BM_stereo_band(benchmark::State& state, StereoMatcher matcher) {
+  Capture* c = BenchCapture();
+  const BandProblem* b = BenchBand();
+  if (!c || !b) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder with a stereo pair");
+  cv::setNumThreads(1);
+  SgbmOptions opt;
+  opt.matcher = matcher;
+  for (auto _ : state) {
+    auto v = MatchBand(c->left, c->right, b->roi, b->band, opt, true);
+    if (!v.ok()) return state.SkipWithError(v.error().c_str());
+    benchmark::DoNotOptimize(v->left.data);
+  }
+  state.counters["roi_px"] = double(b->roi.area());
+  state.counters["disparities"] = b->band.num_disparities;
+  cv::setNumThreads(NativeBenchThreads());
+}
+BENCHMARK_CAPTURE(BM_stereo_band, census, StereoMatcher::kCensus)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_stereo_band, opencv, StereoMatcher::kOpenCv)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// census_sgm's CPU paths on the band's crop (the kernel without the crops and the speckle filter).
+static void BM_census_sgm(benchmark::State& state, SgmIsa isa) {
+  Capture* c = BenchCapture();
+  const BandProblem* b = BenchBand();
+  if (!c || !b) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder with a stereo pair");
+  if (!SgmIsaAvailable(isa)) return state.SkipWithError((std::string("this CPU has no ") + ToString(isa)).c_str());
+  const int num = b->band.num_disparities;
+  const cv::Rect crop(std::max(b->roi.x - num + 1, 0), b->roi.y, b->roi.width + num - 1, b->roi.height);
+  cv::Mat lg, rg;
+  cv::cvtColor(c->left, lg, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(c->right, rg, cv::COLOR_BGR2GRAY);
+  const cv::Rect rcrop = cv::Rect(crop.x - b->band.min_disparity, crop.y, crop.width, crop.height) & cv::Rect(0, 0, lg.cols, lg.rows);
+  const cv::Mat l = lg(crop & cv::Rect(0, 0, lg.cols, lg.rows)).clone();
+  cv::Mat r = cv::Mat::zeros(l.size(), CV_8U);
+  rg(rcrop).copyTo(r(cv::Rect(0, 0, std::min(rcrop.width, r.cols), std::min(rcrop.height, r.rows))));
+  const SgmProblem pr{uint32_t(l.cols), uint32_t(l.rows), uint32_t(num), float(b->band.min_disparity)};
+  std::vector<float> ol(l.total()), orr(l.total());
+  for (auto _ : state) {
+    auto st = CensusSgm::Compute(l.ptr<uint8_t>(), r.ptr<uint8_t>(), ol.data(), orr.data(), pr, SgmParams{}, isa);
+    if (!st.ok()) return state.SkipWithError(st.error().c_str());
+    benchmark::DoNotOptimize(ol.data());
+  }
+  state.counters["Mcells/s"] = benchmark::Counter(double(l.total()) * num * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK_CAPTURE(BM_census_sgm, baseline, SgmIsa::kBaseline)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_census_sgm, avx512bw, SgmIsa::kAvx512)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace pomona::bench

@@ -10,7 +10,7 @@ namespace pomona {
 namespace {
 
 struct Probe {
-  bool avx512_bf16 = false, amx_bf16 = false;
+  bool avx512bw = false, avx512_bf16 = false, amx_bf16 = false;
 };
 
 Probe ProbeCpu() {
@@ -26,6 +26,7 @@ Probe ProbeCpu() {
   const bool avx512f = (b >> 16) & 1u, avx512bw = (b >> 30) & 1u;
   const bool amx_bf16 = (d >> 22) & 1u, amx_tile = (d >> 24) & 1u;
   if (!(avx512f && avx512bw)) return p;
+  p.avx512bw = true;
   if (!__get_cpuid_count(7, 1, &a, &b, &c, &d) || !((a >> 5) & 1u)) return p;  // AVX512_BF16
   p.avx512_bf16 = true;
   constexpr long kReqXcompPerm = 0x1023, kXtileData = 18;  // asm/prctl.h
@@ -49,6 +50,8 @@ bool Bf16IsaAvailable(Bf16Isa isa) {
   }
   return false;
 }
+
+bool Avx512BwAvailable() { return Cpu().avx512bw; }
 
 Bf16Isa BestBf16Isa() {
   return Cpu().amx_bf16 ? Bf16Isa::kAmx : Cpu().avx512_bf16 ? Bf16Isa::kAvx512 : Bf16Isa::kNone;

@@ -18,4 +18,7 @@ Bf16Isa BestBf16Isa();
 // "none", "avx512_bf16", "amx_bf16".
 const char* ToString(Bf16Isa isa);
 
+// AVX-512F and BW with the OS's zmm and opmask state (the 512-bit integer paths, e.g. census_sgm).
+bool Avx512BwAvailable();
+
 }  // namespace pomona

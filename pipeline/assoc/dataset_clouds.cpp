@@ -43,7 +43,8 @@ std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<
 }
 
 Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& todo, std::shared_ptr<Context>& ctx,
-                            size_t batch, const std::function<void(size_t)>& progress, ExtractTimes* times) {
+                            size_t batch, const std::function<void(size_t)>& progress, ExtractTimes* times,
+                            const CaptureCloudOptions& opt) {
   if (todo.empty()) return {};
   if (!ctx) {
     POMONA_ASSIGN(ctx, Context::Create());
@@ -51,7 +52,7 @@ Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& t
   std::error_code ec;
   fs::create_directories(fs::path(ds.dir) / "clouds", ec);
   if (ec) return Fail(ds.dir + "/clouds: cannot create: " + ec.message());
-  POMONA_ASSIGN(auto extractor, CaptureExtractor::Create(ctx));
+  POMONA_ASSIGN(auto extractor, CaptureExtractor::Create(ctx, opt));
   batch = std::max<size_t>(1, batch);
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
     const size_t nb = std::min(todo.size(), b0 + batch) - b0;

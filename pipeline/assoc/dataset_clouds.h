@@ -26,7 +26,7 @@ std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<
 // progress(done) after each batch; the stages' times summed into *times when given.
 Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& todo, std::shared_ptr<Context>& ctx,
                             size_t batch = 8, const std::function<void(size_t)>& progress = {},
-                            ExtractTimes* times = nullptr);
+                            ExtractTimes* times = nullptr, const CaptureCloudOptions& opt = {});
 // Detection id -> fruitlet id from the capture's labels.json (empty when unlabelled).
 Result<std::map<int, int>> LoadDetectionLabels(const Dataset& ds, const std::string& capture);
 

@@ -86,10 +86,9 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
           for (size_t k = 0; k < mp.size(); k += 4) px.emplace_back(int(mp[k] % w), int(mp[k] / w));
         band = NarrowBand(c.left, c.right, hs.roi, band, px, opt.sgbm);
       }
-      POMONA_ASSIGN(hs.left, SgbmDisparity(c.left, c.right, hs.roi, band, opt.sgbm));
-      if (opt.refine.lr_check) {
-        POMONA_ASSIGN(hs.right, SgbmRightDisparity(c.left, c.right, hs.roi, band, opt.sgbm));
-      }
+      POMONA_ASSIGN(auto views, MatchBand(c.left, c.right, hs.roi, band, opt.sgbm, opt.refine.lr_check));
+      hs.left = std::move(views.left);
+      hs.right = std::move(views.right);
       hs.computed = true;
     }
   }

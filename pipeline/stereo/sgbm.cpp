@@ -101,8 +101,9 @@ DisparityBand NarrowBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi
   SgbmOptions co = opt;
   co.block_size = 3;
   co.speckle_window = 0;  // small blobs are what a quarter-resolution fruitlet is
-  auto coarse = SgbmDisparity(ls, rs, croi, cband, co);
-  if (!coarse.ok()) return band;
+  auto views = MatchBand(ls, rs, croi, cband, co, false);
+  if (!views.ok()) return band;
+  const cv::Mat1f* coarse = &views->left;
   std::vector<float> d;
   for (const auto& p : pixels) {
     const int x = p.x / kScale, y = p.y / kScale;
@@ -138,6 +139,63 @@ Result<cv::Mat1f> SgbmRightDisparity(const cv::Mat& left, const cv::Mat& right, 
   cv::Mat1f out;
   cv::flip(d, out, 1);
   return out;
+}
+
+Result<StereoViews> CensusDisparity(const cv::Mat& left_in, const cv::Mat& right_in, cv::Rect roi, DisparityBand band,
+                                    const SgbmOptions& opt, bool want_right) {
+  if (left_in.empty() || right_in.empty()) return Fail("disparity: empty image");
+  if (left_in.size() != right_in.size()) return Fail("disparity: left and right differ in size");
+  if (band.num_disparities <= 0 || band.min_disparity < 0) return Fail("disparity: empty search band");
+  roi &= cv::Rect(0, 0, left_in.cols, left_in.rows);
+  StereoViews out{cv::Mat1f(left_in.size(), 0.f), want_right ? cv::Mat1f(left_in.size(), 0.f) : cv::Mat1f()};
+  if (roi.area() <= 0) return out;
+  const int num = band.num_disparities, dmin = band.min_disparity;
+  // Census SGM's first valid column is num - 1: the crop starts that far left of the roi; 3 rows
+  // above and below give the roi's edge rows their whole census window. Cropped, then grey.
+  const int xa = roi.x - (num - 1), width = roi.width + num - 1;
+  const cv::Range rows(std::max(roi.y - 3, 0), std::min(roi.y + roi.height + 3, left_in.rows));
+  cv::Mat lc = Gray(CropPadded(left_in, xa, width, rows)), rc = Gray(CropPadded(right_in, xa - dmin, width, rows));
+  if (lc.depth() != CV_8U) lc.convertTo(lc, CV_8U), rc.convertTo(rc, CV_8U);
+  if (!lc.isContinuous()) lc = lc.clone();
+  if (!rc.isContinuous()) rc = rc.clone();
+  const SgmProblem pr{uint32_t(width), uint32_t(rows.size()), uint32_t(num), float(dmin)};
+  SgmParams sp;
+  sp.p1 = opt.p1, sp.p2 = opt.p2, sp.uniqueness = uint32_t(std::clamp(opt.uniqueness, 0, 99));
+  cv::Mat1f dl(rows.size(), width), dr(rows.size(), width);
+  POMONA_TRY(CensusSgm::Compute(lc.ptr<uint8_t>(), rc.ptr<uint8_t>(), dl.ptr<float>(), dr.ptr<float>(), pr, sp));
+  const int y0 = roi.y - rows.start;
+  cv::Mat1f l = dl(cv::Rect(num - 1, y0, roi.width, roi.height));
+  if (opt.speckle_window > 0) {
+    // OpenCV's speckle filter on the roi, in its 1/16 px fixed point (exact: census SGM's
+    // disparities are sixteenths), as StereoSGBM applies it to its own output.
+    cv::Mat1s d16(l.size());
+    for (int y = 0; y < l.rows; ++y)
+      for (int x = 0; x < l.cols; ++x) d16(y, x) = l(y, x) > 0 ? short(std::lround((l(y, x) - dmin) * 16)) : short(-16);
+    cv::filterSpeckles(d16, -16, opt.speckle_window, opt.speckle_range * 16);
+    for (int y = 0; y < l.rows; ++y)
+      for (int x = 0; x < l.cols; ++x)
+        if (d16(y, x) < 0) l(y, x) = 0.f;
+  }
+  l.copyTo(out.left(roi));
+  if (want_right) {
+    // Right crop column c is the frame's xa - dmin + c.
+    const int c0 = std::max(0, -(xa - dmin)), c1 = std::min(width, left_in.cols - (xa - dmin));
+    if (c1 > c0)
+      dr(cv::Rect(c0, y0, c1 - c0, roi.height))
+          .copyTo(out.right(cv::Rect(xa - dmin + c0, roi.y, c1 - c0, roi.height)));
+  }
+  return out;
+}
+
+Result<StereoViews> MatchBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                              const SgbmOptions& opt, bool want_right) {
+  if (opt.matcher == StereoMatcher::kCensus) return CensusDisparity(left, right, roi, band, opt, want_right);
+  StereoViews v;
+  POMONA_ASSIGN(v.left, SgbmDisparity(left, right, roi, band, opt));
+  if (want_right) {
+    POMONA_ASSIGN(v.right, SgbmRightDisparity(left, right, roi, band, opt));
+  }
+  return v;
 }
 
 }  // namespace pomona

@@ -1,12 +1,15 @@
-// Classical disparity front end: OpenCV's semi-global matcher restricted to a region of the
-// left image (the masks' bounding box plus a margin) and to a disparity band derived from the
-// rig and the working distance. The right image is shifted by the band's minimum disparity, so
-// the matcher searches only [dmin, dmin + num) - e.g. 200-700 px for fruitlets 0.15-0.5 m away
-// at f ~ 1740 px, B ~ 0.06 m - instead of the full range over the full image.
+// The disparity front end: semi-global matching restricted to a region of the left image (the
+// masks' bounding box plus a margin) and to a disparity band derived from the rig and the
+// working distance. The right image is shifted by the band's minimum disparity, so the matcher
+// searches only [dmin, dmin + num) - e.g. 200-700 px for fruitlets 0.15-0.5 m away at
+// f ~ 1740 px, B ~ 0.06 m - instead of the full range over the full image. Two matchers: census
+// SGM (kernels/stereo/census_sgm.h, the default: one pass gives both views) and OpenCV's
+// StereoSGBM (block costs; the right view from a second run on the mirrored pair).
 #pragma once
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "kernels/stereo/census_sgm.h"
 #include "runtime/result.h"
 
 namespace pomona {
@@ -21,12 +24,21 @@ DisparityBand BandFromRig(double f, double baseline, double z_near = 0.15, doubl
 // Band when nothing is known about the rig: [0, round16(width / 6)).
 DisparityBand DefaultBand(int width);
 
+enum class StereoMatcher { kCensus, kOpenCv };
+
 struct SgbmOptions {
-  int block_size = 5;
-  int uniqueness = 10;
-  int speckle_window = 100;
+  StereoMatcher matcher = StereoMatcher::kCensus;
+  int block_size = 5;       // OpenCV's block
+  int uniqueness = 10;      // percent, both matchers
+  int speckle_window = 100;  // both matchers (cv::filterSpeckles on census SGM's output)
   int speckle_range = 2;
   int mode = 0;  // cv::StereoSGBM::MODE_SGBM
+  uint32_t p1 = SgmParams{}.p1, p2 = SgmParams{}.p2;  // census SGM's penalties
+};
+
+// Left- and right-view disparities (float px, 0 = invalid), full frame.
+struct StereoViews {
+  cv::Mat1f left, right;  // right empty unless asked for
 };
 
 // The union of the masks' boxes grown by `margin`, clipped to the image; empty when no masks.
@@ -48,5 +60,12 @@ Result<cv::Mat1f> SgbmDisparity(const cv::Mat& left, const cv::Mat& right, cv::R
 // same matcher on the mirrored pair.
 Result<cv::Mat1f> SgbmRightDisparity(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
                                      const SgbmOptions& opt = {});
+// Census SGM on the host's fastest CPU path: the left view inside `roi` and, with want_right,
+// the right view's disparities for the pixels the roi's matches land on (integer px).
+Result<StereoViews> CensusDisparity(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                                    const SgbmOptions& opt = {}, bool want_right = true);
+// The matcher `opt` names, both views (right only with want_right).
+Result<StereoViews> MatchBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                              const SgbmOptions& opt = {}, bool want_right = true);
 
 }  // namespace pomona

@@ -1,4 +1,4 @@
-// pomona extract-dataset DATASET [--batch N] [--force]
+// pomona extract-dataset DATASET [--batch N] [--force] [--matcher census|opencv]
 // Extracts the fruitlet clouds of every image capture of a dataset into DATASET/clouds/,
 // a batch of captures per device submission; captures already extracted are skipped unless
 // --force. Scan captures (clouds.ply) need no extraction.
@@ -11,10 +11,13 @@
 namespace pomona::cli {
 namespace {
 
-const char* kUsage = "usage: pomona extract-dataset DATASET [--batch N] [--force]\n";
+const char* kUsage =
+    "usage: pomona extract-dataset DATASET [--batch N] [--force] [--matcher census|opencv]\n"
+    "  --matcher  the semi-global matcher where a capture has no disparity.pfm: census SGM (the default)\n"
+    "             or OpenCV's StereoSGBM\n";
 
 int ExtractDataset(const std::vector<std::string>& argv) {
-  Args args(argv, {"--batch"}, {"--force"});
+  Args args(argv, {"--batch", "--matcher"}, {"--force"});
   if (args.has("--help")) return std::printf("%s", kUsage), 0;
   if (!args.ok() || args.positional().size() != 1) {
     std::fprintf(stderr, "pomona extract-dataset: %s\n%s", args.ok() ? "expected one DATASET" : args.error().c_str(), kUsage);
@@ -26,8 +29,15 @@ int ExtractDataset(const std::vector<std::string>& argv) {
   if (todo.empty()) return std::fprintf(stderr, "pomona extract-dataset: nothing to extract\n"), kExitOk;
   const auto batch_opt = args.integer("--batch", 8, 1);
   if (!batch_opt.ok()) return std::fprintf(stderr, "pomona extract-dataset: %s\n", batch_opt.error().c_str()), kExitUsage;
+  CaptureCloudOptions opt;
+  const std::string matcher = args.has("--matcher") ? args.get("--matcher") : "census";
+  if (matcher != "census" && matcher != "opencv") {
+    std::fprintf(stderr, "pomona extract-dataset: --matcher is census or opencv, not '%s'\n%s", matcher.c_str(), kUsage);
+    return kExitUsage;
+  }
+  opt.sgbm.matcher = matcher == "census" ? StereoMatcher::kCensus : StereoMatcher::kOpenCv;
   std::shared_ptr<Context> ctx;
-  const std::string err = ExtractClouds(*ds, todo, ctx, static_cast<size_t>(*batch_opt));
+  const std::string err = ExtractClouds(*ds, todo, ctx, static_cast<size_t>(*batch_opt), opt);
   if (!err.empty()) return std::fprintf(stderr, "\npomona extract-dataset: %s\n", err.c_str()), ExitCodeFor(err);
   std::fprintf(stderr, "pomona extract-dataset: %zu captures extracted into %s/clouds\n", todo.size(), ds->dir.c_str());
   return kExitOk;

@@ -19,12 +19,12 @@ std::string ExtractMissingForPairs(const Dataset& ds, const std::vector<Pair>& p
 }
 
 std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& todo, std::shared_ptr<Context>& ctx,
-                          size_t batch) {
+                          size_t batch, const CaptureCloudOptions& opt) {
   if (todo.empty()) return "";
   ProgressBar bar(static_cast<long>(todo.size()), "captures");
   ExtractTimes sum;
   const auto t0 = std::chrono::steady_clock::now();
-  auto st = ExtractDatasetClouds(ds, todo, ctx, batch, [&](size_t done) { bar.Update(static_cast<long>(done)); }, &sum);
+  auto st = ExtractDatasetClouds(ds, todo, ctx, batch, [&](size_t done) { bar.Update(static_cast<long>(done)); }, &sum, opt);
   if (!st.ok()) return st.error();
   bar.Finish();
   // Stage times summed over the captures (the host stages of a batch run on all cores at once).

@@ -18,6 +18,6 @@ std::string ExtractMissingForPairs(const Dataset& ds, const std::vector<Pair>& p
 // Extracts `todo`, `batch` captures per device submission, on ctx (made here when null).
 // Returns the error line, "" when done.
 std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& todo, std::shared_ptr<Context>& ctx,
-                          size_t batch = 8);
+                          size_t batch = 8, const CaptureCloudOptions& opt = {});
 
 }  // namespace pomona::cli

@@ -1,0 +1,300 @@
+// census_sgm on the CPU: the definitions of kernels/stereo/census_sgm.h one row at a time,
+// SIMD across disparities. Included once per instruction set by a file that defines
+// POMONA_SGM_NS (its namespace) and POMONA_SGM_LANES (uint16 lanes a vector: 16 for AVX2,
+// 32 for AVX-512BW) under the matching target.
+//
+// Per row: the census cost of every pixel and disparity (a pixel's D costs contiguous, the
+// right row's codes read reversed so that x - k runs forward); the right->left path over the
+// row; then one left->right sweep that steps the other four paths (top->bottom and the
+// diagonals from the previous row's, left->right from the previous pixel's), sums the five and
+// selects the disparity. A path entering the image steps from a zero block with m = 0, which
+// gives L = C. Disparities are padded to whole vectors with cost kBig (never the minimum, and
+// five of them still fit uint16), with kBig guards either side for the k +- 1 neighbours.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#include "kernels/stereo/census_sgm.h"
+
+#if defined(__x86_64__) && defined(__AVX2__)
+#include <immintrin.h>
+#define POMONA_SGM_X86 1
+#endif
+
+namespace pomona::POMONA_SGM_NS {
+
+constexpr int kLanes = POMONA_SGM_LANES;
+typedef uint16_t V __attribute__((vector_size(kLanes * 2)));
+constexpr uint16_t kBig = 0x1fff;
+
+inline V Load(const uint16_t* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void Store(uint16_t* p, V v) { std::memcpy(p, &v, sizeof v); }
+inline V Min(V a, V b) { return a < b ? a : b; }
+inline V Splat(uint16_t x) { return V{} + x; }
+
+inline uint16_t HorizontalMin(V v) {
+#ifdef POMONA_SGM_X86
+  __m128i m;
+  if constexpr (kLanes == 32) {
+    __m256i lo, hi;
+    std::memcpy(&lo, &v, 32);
+    std::memcpy(&hi, reinterpret_cast<const char*>(&v) + 32, 32);
+    const __m256i a = _mm256_min_epu16(lo, hi);
+    m = _mm_min_epu16(_mm256_castsi256_si128(a), _mm256_extracti128_si256(a, 1));
+  } else {
+    __m256i a;
+    std::memcpy(&a, &v, 32);
+    m = _mm_min_epu16(_mm256_castsi256_si128(a), _mm256_extracti128_si256(a, 1));
+  }
+  return uint16_t(_mm_cvtsi128_si32(_mm_minpos_epu16(m)));
+#else
+  uint16_t m = v[0];
+  for (int i = 1; i < kLanes; ++i) m = std::min<uint16_t>(m, v[i]);
+  return m;
+#endif
+}
+
+// 9x7 centre-symmetric census of a w x h image (CensusSgm::Census), 32 pixels at a time on
+// a copy bordered by replication (clamped coordinates).
+inline void CensusRows(const uint8_t* img, uint32_t w, uint32_t h, uint32_t* codes) {
+#ifdef POMONA_SGM_X86
+  const int W = int(w), H = int(h), PW = W + 8 + 32;
+  thread_local std::vector<uint8_t> pad;
+  pad.resize(size_t(PW) * (H + 6));
+  for (int y = -3; y < H + 3; ++y) {
+    const uint8_t* src = img + size_t(std::clamp(y, 0, H - 1)) * W;
+    uint8_t* dst = pad.data() + size_t(y + 3) * PW;
+    for (int x = -4; x < W + 36; ++x) dst[x + 4] = src[std::clamp(x, 0, W - 1)];
+  }
+  const __m256i flip = _mm256_set1_epi8(char(0x80));
+  alignas(32) uint32_t tmp[32];
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; x += 32) {
+      __m256i group[4] = {_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256(),
+                          _mm256_setzero_si256()};
+      int bit = 0;
+      for (int dy = 0; dy <= 3; ++dy)
+        for (int dx = -4; dx <= 4; ++dx) {
+          if (dy == 0 && dx <= 0) continue;
+          const uint8_t* a = pad.data() + size_t(y + 3 + dy) * PW + (x + 4 + dx);
+          const uint8_t* b = pad.data() + size_t(y + 3 - dy) * PW + (x + 4 - dx);
+          const __m256i va = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(a)), flip);
+          const __m256i vb = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(b)), flip);
+          const __m256i gt = _mm256_cmpgt_epi8(va, vb);
+          group[bit / 8] = _mm256_or_si256(group[bit / 8], _mm256_and_si256(gt, _mm256_set1_epi8(char(1 << (bit % 8)))));
+          ++bit;
+        }
+      // Bytes of 4 groups -> 32-bit codes, pixels back in order.
+      const __m256i t0 = _mm256_unpacklo_epi8(group[0], group[1]), t1 = _mm256_unpackhi_epi8(group[0], group[1]);
+      const __m256i t2 = _mm256_unpacklo_epi8(group[2], group[3]), t3 = _mm256_unpackhi_epi8(group[2], group[3]);
+      const __m256i c0 = _mm256_unpacklo_epi16(t0, t2), c1 = _mm256_unpackhi_epi16(t0, t2);
+      const __m256i c2 = _mm256_unpacklo_epi16(t1, t3), c3 = _mm256_unpackhi_epi16(t1, t3);
+      __m256i* o = reinterpret_cast<__m256i*>(tmp);
+      _mm256_store_si256(o + 0, _mm256_permute2x128_si256(c0, c1, 0x20));
+      _mm256_store_si256(o + 1, _mm256_permute2x128_si256(c2, c3, 0x20));
+      _mm256_store_si256(o + 2, _mm256_permute2x128_si256(c0, c1, 0x31));
+      _mm256_store_si256(o + 3, _mm256_permute2x128_si256(c2, c3, 0x31));
+      std::memcpy(codes + size_t(y) * W + x, tmp, size_t(std::min(32, W - x)) * 4);
+    }
+#else
+  CensusSgm::Census(img, w, h, codes);
+#endif
+}
+
+// costs[k] = popcount(code ^ rev[k]) for k < n (a multiple of 16).
+inline void Hamming(uint32_t code, const uint32_t* rev, int n, uint16_t* costs) {
+#ifdef POMONA_SGM_X86
+  const __m256i lut = _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2,
+                                       3, 2, 3, 3, 4);
+  const __m256i low = _mm256_set1_epi8(0x0f), ones8 = _mm256_set1_epi8(1), ones16 = _mm256_set1_epi16(1);
+  const __m256i c = _mm256_set1_epi32(int(code));
+  auto count = [&](const uint32_t* p) {
+    const __m256i v = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)), c);
+    const __m256i b = _mm256_add_epi8(_mm256_shuffle_epi8(lut, _mm256_and_si256(v, low)),
+                                      _mm256_shuffle_epi8(lut, _mm256_and_si256(_mm256_srli_epi16(v, 4), low)));
+    return _mm256_madd_epi16(_mm256_maddubs_epi16(b, ones8), ones16);
+  };
+  for (int k = 0; k < n; k += 16) {
+    const __m256i packed = _mm256_packus_epi32(count(rev + k), count(rev + k + 8));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(costs + k), _mm256_permute4x64_epi64(packed, 0xd8));
+  }
+#else
+  for (int k = 0; k < n; ++k) costs[k] = uint16_t(__builtin_popcount(code ^ rev[k]));
+#endif
+}
+
+// Its buffers are kept from problem to problem (one per thread: ComputeRows), so a capture
+// after the first allocates nothing.
+class RowSgm {
+ public:
+  void Reset(const SgmProblem& pr, const SgmParams& params) {
+    pr_ = pr, par_ = params, W = int(pr.w), D = int(pr.disparities);
+    Dp = (D + kLanes - 1) / kLanes * kLanes, P = Dp + 2 * kLanes, nv = Dp / kLanes;
+    for (auto* v : {&cost_, &rl_, &tb_[0], &tb_[1], &tl_[0], &tl_[1], &tr_[0], &tr_[1]}) v->assign(size_t(W) * P, kBig);
+    for (auto* v : {&mrl_, &mtb_[0], &mtb_[1], &mtl_[0], &mtl_[1], &mtr_[0], &mtr_[1]}) v->assign(W, 0);
+    zero_.assign(P, 0);
+    lr_[0].assign(P, kBig), lr_[1].assign(P, kBig);
+    sum_.assign(Dp + 16, 0xffff);
+    rev_.assign(size_t(W) + Dp + 16, 0);
+  }
+
+  // One strip: its rows' left disparities into out_left, the right view's keys into keys.
+  void Strip(const uint32_t* cl, const uint32_t* cr, const SgmStrip& st, float* out_left, uint32_t* keys) {
+    const int end = int(st.first + st.rows);
+    for (int y = int(st.warm); y < end; ++y) {
+      const bool enter = y == int(st.warm), out = y >= int(st.first);
+      CostRow(cl + size_t(y) * W, cr + size_t(y) * W);
+      if (out) RightToLeft();
+      const int c = y & 1, p = c ^ 1;
+      int lrc = 0;
+      float* row_out = out_left + size_t(y) * W;
+      for (int x = 0; x < W; ++x) {
+        const uint16_t* C = Data(cost_, x);
+        const uint16_t* tbp = enter ? zero_.data() + kLanes : Data(tb_[p], x);
+        const uint16_t* tlp = enter || x == 0 ? zero_.data() + kLanes : Data(tl_[p], x - 1);
+        const uint16_t* trp = enter || x == W - 1 ? zero_.data() + kLanes : Data(tr_[p], x + 1);
+        const uint16_t* lrp = x == 0 ? zero_.data() + kLanes : lr_[lrc].data() + kLanes;
+        const V mtb = Splat(enter ? 0 : mtb_[p][x]), mtl = Splat(enter || x == 0 ? 0 : mtl_[p][x - 1]);
+        const V mtr = Splat(enter || x == W - 1 ? 0 : mtr_[p][x + 1]), mlr = Splat(x == 0 ? 0 : mlr_);
+        uint16_t* tbo = Data(tb_[c], x);
+        uint16_t* tlo = Data(tl_[c], x);
+        uint16_t* tro = Data(tr_[c], x);
+        uint16_t* lro = lr_[lrc ^ 1].data() + kLanes;
+        const uint16_t* rl = Data(rl_, x);
+        V min_tb = Splat(0xffff), min_tl = min_tb, min_tr = min_tb, min_lr = min_tb, min_s = min_tb;
+        for (int v = 0; v < nv; ++v) {
+          const int o = v * kLanes;
+          const V cv = Load(C + o);
+          const V tb = StepV(cv, tbp + o, mtb), tl = StepV(cv, tlp + o, mtl), tr = StepV(cv, trp + o, mtr);
+          Store(tbo + o, tb), Store(tlo + o, tl), Store(tro + o, tr);
+          min_tb = Min(min_tb, tb), min_tl = Min(min_tl, tl), min_tr = Min(min_tr, tr);
+          if (out) {
+            const V lr = StepV(cv, lrp + o, mlr);
+            Store(lro + o, lr);
+            min_lr = Min(min_lr, lr);
+            const V s = lr + tb + tl + tr + Load(rl + o);
+            Store(sum_.data() + o, s);
+            min_s = Min(min_s, s);
+          }
+        }
+        mtb_[c][x] = HorizontalMin(min_tb), mtl_[c][x] = HorizontalMin(min_tl), mtr_[c][x] = HorizontalMin(min_tr);
+        if (!out) continue;
+        mlr_ = HorizontalMin(min_lr);
+        lrc ^= 1;
+        row_out[x] = x >= D - 1 ? Select(HorizontalMin(min_s), keys + size_t(y) * W + x) : 0.f;
+      }
+    }
+  }
+
+ private:
+  uint16_t* Data(std::vector<uint16_t>& row, int x) { return row.data() + size_t(x) * P + kLanes; }
+
+  V StepV(V c, const uint16_t* lp, V m) const {
+    const V a = Load(lp), nb = Min(Load(lp - 1), Load(lp + 1)) + Splat(uint16_t(par_.p1));
+    return c + Min(Min(a, nb), m + Splat(uint16_t(par_.p2))) - m;
+  }
+
+  void CostRow(const uint32_t* cl, const uint32_t* cr) {
+    for (int j = 0; j < W; ++j) rev_[j] = cr[W - 1 - j];
+    for (int x = 0; x < W; ++x) {
+      uint16_t* c = Data(cost_, x);
+      Hamming(cl[x], rev_.data() + (W - 1 - x), Dp, c);
+      for (int k = x + 1; k < D; ++k) c[k] = uint16_t(CensusSgm::kCensusBits);
+      for (int k = D; k < Dp; ++k) c[k] = kBig;
+    }
+  }
+
+  void RightToLeft() {
+    for (int x = W - 1; x >= 0; --x) {
+      const bool enter = x == W - 1;
+      const uint16_t* lp = enter ? zero_.data() + kLanes : Data(rl_, x + 1);
+      const V m = Splat(enter ? 0 : mrl_[x + 1]);
+      const uint16_t* C = Data(cost_, x);
+      uint16_t* o = Data(rl_, x);
+      V mn = Splat(0xffff);
+      for (int v = 0; v < nv; ++v) {
+        const V l = StepV(Load(C + v * kLanes), lp + v * kLanes, m);
+        Store(o + v * kLanes, l);
+        mn = Min(mn, l);
+      }
+      mrl_[x] = HorizontalMin(mn);
+    }
+  }
+
+  // The pixel's disparity from sum_ (min_s its least), its right-view key updated.
+  float Select(uint16_t min_s, uint32_t* key_row_x) {
+    const uint16_t* s = sum_.data();
+    int best = 0;
+#ifdef POMONA_SGM_X86
+    const __m256i m = _mm256_set1_epi16(short(min_s));
+    for (int k = 0;; k += 16) {
+      const uint32_t eq = uint32_t(_mm256_movemask_epi8(
+          _mm256_cmpeq_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + k)), m)));
+      if (eq) {
+        best = k + __builtin_ctz(eq) / 2;
+        break;
+      }
+    }
+#else
+    while (s[best] != min_s) ++best;
+#endif
+    const uint32_t a = 100 - par_.uniqueness, th = (uint32_t(min_s) * 100 + a - 1) / a;  // s < th <=> s * a < min * 100
+    if (th > 0) {
+#ifdef POMONA_SGM_X86
+      const __m256i t = _mm256_set1_epi16(short(std::min<uint32_t>(th - 1, 0xffff)));
+      for (int k = 0; k < D; k += 16) {
+        const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + k));
+        uint32_t below = uint32_t(_mm256_movemask_epi8(_mm256_cmpeq_epi16(_mm256_min_epu16(v, t), v)));
+        if (!below) continue;
+        for (int j = std::max(best - 1, k); j <= std::min(best + 1, k + 15); ++j) below &= ~(3u << (2 * (j - k)));
+        if (D - k < 16) below &= (1u << (2 * (D - k))) - 1;
+        if (below) return 0.f;
+      }
+#else
+      for (int k = 0; k < D; ++k)
+        if (std::abs(k - best) > 1 && s[k] < th) return 0.f;
+#endif
+    }
+    uint32_t& key = *(key_row_x - best);
+    key = std::min(key, uint32_t(min_s) << 16 | uint32_t(best));
+    int d16 = best * 16;
+    if (best > 0 && best < D - 1) {
+      const int lo = s[best - 1], hi = s[best + 1];
+      const int den = std::max(lo + hi - 2 * int(min_s), 1);
+      d16 += ((lo - hi) * 16 + den) / (2 * den);
+    }
+    const float v = float(d16) * 0.0625f + pr_.min_disparity;
+    return v > 0.f ? v : 0.f;
+  }
+
+  SgmProblem pr_;
+  SgmParams par_;
+  int W = 0, D = 0, Dp = 0, P = 0, nv = 0;
+  std::vector<uint16_t> cost_, rl_, tb_[2], tl_[2], tr_[2], zero_, lr_[2], sum_;
+  std::vector<uint16_t> mrl_, mtb_[2], mtl_[2], mtr_[2];
+  uint16_t mlr_ = 0;
+  std::vector<uint32_t> rev_;
+};
+
+// The whole problem on this instruction set (CensusSgm::Compute).
+inline void ComputeRows(const uint8_t* left, const uint8_t* right, float* out_left, float* out_right, const SgmProblem& pr,
+                    const SgmParams& params) {
+  const size_t n = size_t(pr.w) * pr.h;
+  thread_local std::vector<uint32_t> cl, cr, keys;
+  thread_local RowSgm rows;
+  cl.resize(n), cr.resize(n), keys.assign(n, ~0u);
+  CensusRows(left, pr.w, pr.h, cl.data());
+  CensusRows(right, pr.w, pr.h, cr.data());
+  rows.Reset(pr, params);
+  for (const SgmStrip& st : CensusSgm::Plan(pr, params)) rows.Strip(cl.data(), cr.data(), st, out_left, keys.data());
+  for (size_t i = 0; i < n; ++i) out_right[i] = keys[i] == ~0u ? 0.f : float(keys[i] & 0xffffu) + pr.min_disparity;
+}
+
+}  // namespace pomona::POMONA_SGM_NS
