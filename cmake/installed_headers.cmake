@@ -8,6 +8,7 @@ set(POMONA_INSTALLED_HEADERS
   kernels/cloud/radius_outlier.h
   kernels/cloud/voxel_grid.h
   kernels/stereo/bilateral.h
+  kernels/stereo/census_sgm.h
   kernels/stereo/discontinuity.h
   kernels/stereo/image_batch.h
   kernels/stereo/lr_check.h
@@ -23,6 +24,8 @@ set(POMONA_INSTALLED_HEADERS
   pipeline/clouds/extract.h
   pipeline/growth/diameter.h
   pipeline/matcher/matcher.h
+  pipeline/matcher/matcher_config.h
+  pipeline/matcher/pca_geometry.h
   pipeline/methods/methods.h
   pipeline/stereo/refine.h
   pipeline/stereo/sgbm.h

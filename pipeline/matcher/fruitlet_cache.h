@@ -8,7 +8,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "pipeline/matcher/matcher.h"
+#include "pipeline/matcher/matcher_config.h"
 
 namespace pomona {
 

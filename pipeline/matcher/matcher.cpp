@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <unordered_map>
 #include <unordered_set>
 
+#include "pipeline/matcher/batch_layout.h"
 #include "pipeline/matcher/fruitlet_cache.h"
 #include "pipeline/matcher/host_assignment.h"
 #include "pipeline/matcher/match_assignment.h"
@@ -20,131 +20,6 @@
 namespace pomona {
 
 namespace {
-
-// The pairs of a batch in chunks, each laid out with N rows per image, N the largest side's
-// fruitlet count among the chunk's pairs: clusters have ~5 fruitlets and the model's T is 12,
-// so the transformer's rows (and every gemm over them) follow the clusters, not T. Padded rows
-// are masked as the model masks them, so the matches and the log assignment do not depend on
-// the layout. Each chunk's slices start on 64-element boundaries (any device's view alignment).
-struct Chunk {
-  uint32_t tokens = 0;         // N
-  std::vector<uint32_t> pairs;  // indices into the batch
-  uint64_t row0 = 0;            // first token row (desc, corners)
-  uint64_t count0 = 0, assign0 = 0, match0 = 0, score0 = 0;  // element offsets
-  uint64_t rows() const { return uint64_t(pairs.size()) * 2 * tokens; }
-};
-
-struct Layout {
-  std::vector<Chunk> chunks;
-  uint64_t rows = 0, counts = 0, assign = 0, matches = 0, scores = 0;  // elements of each buffer
-};
-
-uint64_t Up64(uint64_t n) { return (n + 63) / 64 * 64; }
-
-// Pairs grouped by N (1..T), groups split into chunks of at most `chunk_pairs`.
-Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t chunk_pairs) {
-  std::vector<std::vector<uint32_t>> by_n(T + 1);
-  for (uint32_t p = 0; p < pairs.size(); ++p) {
-    const size_t n = std::max<size_t>({1, pairs[p].a.size(), pairs[p].b.size()});
-    by_n[std::min<size_t>(n, T)].push_back(p);  // over T: refused by GatherInputs
-  }
-  Layout L;
-  for (uint32_t n = 1; n <= T; ++n)
-    for (size_t i = 0; i < by_n[n].size(); i += chunk_pairs) {
-      Chunk c;
-      c.tokens = n;
-      c.pairs.assign(by_n[n].begin() + i, by_n[n].begin() + std::min(by_n[n].size(), i + chunk_pairs));
-      const uint64_t np = c.pairs.size(), n1 = n + 1;
-      c.row0 = L.rows, c.count0 = L.counts, c.assign0 = L.assign, c.match0 = L.matches, c.score0 = L.scores;
-      L.rows += Up64(c.rows());
-      L.counts += Up64(np * 2);
-      L.assign += Up64(np * n1 * n1);
-      L.matches += Up64(np * 2 * n);
-      L.scores += Up64(np * n);
-      L.chunks.push_back(std::move(c));
-    }
-  return L;
-}
-
-// The host side of a batch in the chunks' layout: token counts, each fruitlet's cloud, token
-// row and cache entry, and the box corners [rows, corner_values] (zero padding; each cloud's
-// computed once, in the cache).
-struct Inputs {
-  std::vector<uint32_t> counts;
-  std::vector<const Cloud*> clouds;
-  std::vector<uint32_t> rows;
-  std::vector<FruitletCache::Entry*> entries;
-  std::vector<float> corners;
-};
-
-// RMS distance of an image's points from its origin (model.py image_scale); 1 for no points.
-double ImageScale(const std::vector<Cloud>& side) {
-  double ss = 0;
-  size_t n = 0;
-  for (const auto& c : side)
-    for (const auto& q : c) ss += double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2], ++n;
-  const double s = n ? std::sqrt(ss / double(n)) : 0.0;
-  return s > 0 ? s : 1.0;
-}
-
-Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout& L, const MatcherConfig& cfg,
-                            FruitletCache& cache) {
-  const uint32_t T = cfg.max_tokens, nc = cfg.corner_values();
-  Inputs in;
-  in.counts.assign(L.counts, 0);
-  in.corners.assign(L.rows * nc, 0.f);
-  for (const Chunk& ch : L.chunks)
-    for (uint32_t q = 0; q < ch.pairs.size(); ++q)
-      for (int g = 0; g < 2; ++g) {
-        const uint32_t p = ch.pairs[q];
-        const auto& side = g ? pairs[p].b : pairs[p].a;
-        if (side.size() > T) return Fail("pair " + std::to_string(p) + " has more than " + std::to_string(T) + " fruitlets");
-        in.counts[ch.count0 + q * 2 + g] = uint32_t(side.size());
-        const double inv_scale = cfg.pos_norm_rms ? 1.0 / ImageScale(side) : 1.0;
-        for (uint32_t t = 0; t < side.size(); ++t) {
-          if (side[t].empty()) return Fail("pair " + std::to_string(p) + ": fruitlet without points");
-          const uint64_t row = ch.row0 + (q * 2 + g) * ch.tokens + t;
-          FruitletCache::Entry& e = cache.Get(side[t]);
-          in.clouds.push_back(&side[t]);
-          in.rows.push_back(uint32_t(row));
-          in.entries.push_back(&e);
-          if (cfg.use_pos) {
-            if (e.corners.empty())
-              for (double v : Matcher::PositionCorners(side[t], cfg.pos_box)) e.corners.push_back(float(v));
-            for (uint32_t k = 0; k < nc; ++k) in.corners[row * nc + k] = float(e.corners[k] * inv_scale);
-          }
-        }
-      }
-  return in;
-}
-
-// The one readback: per pair, the valid tokens' matches and scores, and the log assignment
-// (widened to the model's (T+1)^2 layout, invalid entries 0) when asked for.
-// The pairs' matches, scores and (with_log_assign) log assignments from the chunks' outputs,
-// read back by the transformer's stream.
-std::vector<PairMatches> ReadMatches(const std::vector<ClusterPair>& pairs, const Layout& L,
-                                     const std::vector<int32_t>& m, const std::vector<float>& sc,
-                                     const std::vector<float>& la, bool with_log_assign, uint64_t T) {
-  const uint64_t T1 = T + 1;
-  std::vector<PairMatches> out(pairs.size());
-  for (const Chunk& ch : L.chunks)
-    for (uint64_t q = 0; q < ch.pairs.size(); ++q) {
-      const uint64_t N = ch.tokens, N1 = N + 1;
-      PairMatches& r = out[ch.pairs[q]];
-      const uint64_t na = pairs[ch.pairs[q]].a.size(), nb = pairs[ch.pairs[q]].b.size();
-      const auto m0 = m.begin() + ch.match0 + q * 2 * N, m1 = m0 + N;
-      const auto s0 = sc.begin() + ch.score0 + q * N;
-      r.m0.assign(m0, m0 + na);
-      r.m1.assign(m1, m1 + nb);
-      r.scores0.assign(s0, s0 + na);
-      if (!with_log_assign) continue;
-      r.log_assign.assign(T1 * T1, 0.f);
-      const float* P = la.data() + ch.assign0 + q * N1 * N1;
-      for (uint64_t i = 0; i <= N; ++i)
-        for (uint64_t j = 0; j <= N; ++j) r.log_assign[(i < N ? i : T) * T1 + (j < N ? j : T)] = P[i * N1 + j];
-    }
-  return out;
-}
 
 // The pairs with every cloud turned about the vertical by deg (model.py turned_about_z: in
 // double, rounded to float; 0 deg gives the clouds unchanged, and so their cache entries).
@@ -262,59 +137,6 @@ MatcherStats Matcher::stats() const {
   return s;
 }
 void Matcher::ClearCache() { model_->cache.Clear(); }
-
-Result<MatcherConfig> ConfigFromModelCard(const std::string& text) {
-  MatcherConfig c;
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    return Fail(std::string("model card is not JSON: ") + e.what());
-  }
-  if (j.contains("threshold") && j["threshold"].is_number()) c.threshold = j["threshold"].get<float>();
-  if (!j.contains("config")) return c;
-  const auto& k = j["config"];
-  auto u = [&](const char* name, uint32_t& v) {
-    if (k.contains(name)) v = k[name].get<uint32_t>();
-  };
-  u("d_model", c.d_model);
-  u("n_heads", c.n_heads);
-  u("n_layers", c.n_layers);
-  u("ffn_mult", c.ffn_mult);
-  u("max_tokens", c.max_tokens);
-  u("shape_dim", c.shape_dim);
-  if (k.contains("encoder_channels")) c.encoder_channels = k["encoder_channels"].get<std::vector<uint32_t>>();
-  if (k.contains("voxel_size")) c.voxel_size = k["voxel_size"].get<double>();
-  if (k.contains("pos_scale")) c.pos_scale = k["pos_scale"].get<float>();
-  if (k.contains("layernorm_eps")) c.layernorm_eps = k["layernorm_eps"].get<float>();
-  if (k.contains("use_shape")) c.use_shape = k["use_shape"].get<bool>();
-  if (k.contains("use_pos")) c.use_pos = k["use_pos"].get<bool>();
-  if (k.contains("pos_mode")) {
-    const std::string m = k["pos_mode"].get<std::string>();
-    if (m != "median_z" && m != "box") return Fail("model card: pos_mode " + m + " is not median_z or box");
-    c.pos_box = m == "box";
-  }
-  if (k.contains("pos_norm")) {
-    const std::string m = k["pos_norm"].get<std::string>();
-    if (m != "none" && m != "image_rms") return Fail("model card: pos_norm " + m + " is not none or image_rms");
-    c.pos_norm_rms = m == "image_rms";
-  }
-  if (k.contains("view_rotations_deg")) {
-    const auto& v = k["view_rotations_deg"];
-    if (!v.is_array() || v.empty()) return Fail("model card: view_rotations_deg is not a non-empty list of angles");
-    for (const auto& d : v) {
-      if (!d.is_number() || !std::isfinite(d.get<double>()))
-        return Fail("model card: view_rotations_deg holds " + d.dump() + ", not a finite angle");
-      c.view_rotations_deg.push_back(d.get<double>());
-    }
-  }
-  if (k.contains("assignment")) {
-    const std::string m = k["assignment"].get<std::string>();
-    if (m != "mutual" && m != "optimal") return Fail("model card: assignment " + m + " is not mutual or optimal");
-    c.optimal_assignment = m == "optimal";
-  }
-  return c;
-}
 
 Result<std::unique_ptr<Matcher>> Matcher::Load(std::shared_ptr<Context> ctx, const std::string& path,
                                                const MatcherConfig* cfg) {

@@ -23,45 +23,13 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/matcher/matcher_config.h"
+#include "pipeline/matcher/pca_geometry.h"
 #include "runtime/context.h"
 #include "runtime/stream.h"
 #include "runtime/weights.h"
 
 namespace pomona {
-
-struct MatcherConfig {
-  uint32_t d_model = 256, n_heads = 8, n_layers = 4, ffn_mult = 2, max_tokens = 12, shape_dim = 256;
-  std::vector<uint32_t> encoder_channels = {16, 32, 64, 128, 256};
-  double voxel_size = 0.03;
-  float pos_scale = 20.f, layernorm_eps = 1e-5f, threshold = 0.1f;
-  bool use_shape = true, use_pos = true;
-  // Positional descriptor input: the 4 PCA-box corners at the median third coordinate
-  // (stereo clouds, the default) or the full box's 8 corners (laser scans, pos_mode "box").
-  bool pos_box = false;
-  // pos_norm "image_rms": each image's corners divided by the RMS distance of its points from
-  // the image's origin (plants of any size give corners of one magnitude; model.py image_scale).
-  bool pos_norm_rms = false;
-  // assignment "optimal": matches are the one-to-one assignment of largest total log
-  // assignment over the valid block (Hungarian, on the host) instead of the mutual argmax;
-  // either keeps a pair whose exp(P) exceeds the threshold (model.py assign_matches).
-  bool optimal_assignment = false;
-  // view_rotations_deg: each pair matched as seen from these headings (both images turned
-  // about the vertical), the log assignments averaged before the assignment rule; empty: once.
-  std::vector<double> view_rotations_deg;
-  uint32_t corner_values() const { return pos_box ? 24 : 12; }
-};
-
-using Cloud = std::vector<std::array<float, 3>>;  // metres, in the image's centred frame
-
-struct ClusterPair {
-  std::vector<Cloud> a, b;  // at most max_tokens fruitlets each
-};
-
-struct PairMatches {
-  std::vector<int32_t> m0, m1;  // partner index or -1, per fruitlet of A / of B
-  std::vector<float> scores0;   // exp(P) of A's matches (0 when unmatched)
-  std::vector<float> log_assign;  // (T+1)^2, when requested
-};
 
 struct MatcherRunOptions {
   bool log_assign = false;   // also read back the log-assignment matrices
@@ -103,10 +71,9 @@ class Matcher {
   // Forgets every fruitlet's cached descriptor and corners (benchmarks of one repeated batch).
   void ClearCache();
 
-  // Host geometry, float64 as tools/train/model.py.
-  static std::vector<std::array<double, 3>> ShapeNormalize(const Cloud& c);
-  // 12 numbers (median_z) or, with box, 24: tools/train/model.py position_corners.
-  static std::vector<double> PositionCorners(const Cloud& c, bool box = false);
+  // Host geometry, float64 as tools/train/model.py (pca_geometry.h).
+  static std::vector<std::array<double, 3>> ShapeNormalize(const Cloud& c) { return pomona::ShapeNormalize(c); }
+  static std::vector<double> PositionCorners(const Cloud& c, bool box = false) { return pomona::PositionCorners(c, box); }
 
  private:
   struct FruitletMatcher;  // the modules and their activations (matcher.cpp)
@@ -116,8 +83,5 @@ class Matcher {
   std::unique_ptr<FruitletMatcher> model_;
   std::vector<KernelTiming> timings_;
 };
-
-// The config in a model card's JSON (`config` object), over the defaults.
-Result<MatcherConfig> ConfigFromModelCard(const std::string& json);
 
 }  // namespace pomona

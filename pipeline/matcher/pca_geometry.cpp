@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "pipeline/matcher/matcher.h"
+#include "pipeline/matcher/pca_geometry.h"
 
 namespace pomona {
 namespace {
@@ -36,7 +36,7 @@ void PcaFrame(const Cloud& c, Eigen::Vector3d& mu, Eigen::Matrix3d& E) {
 
 }  // namespace
 
-std::vector<std::array<double, 3>> Matcher::ShapeNormalize(const Cloud& c) {
+std::vector<std::array<double, 3>> ShapeNormalize(const Cloud& c) {
   Eigen::Vector3d mu;
   Eigen::Matrix3d E;
   PcaFrame(c, mu, E);
@@ -53,7 +53,7 @@ std::vector<std::array<double, 3>> Matcher::ShapeNormalize(const Cloud& c) {
   return out;
 }
 
-std::vector<double> Matcher::PositionCorners(const Cloud& c, bool box) {
+std::vector<double> PositionCorners(const Cloud& c, bool box) {
   Eigen::Vector3d mu;
   Eigen::Matrix3d E;
   PcaFrame(c, mu, E);

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "pipeline/matcher/pca_geometry.h"
+
 namespace pomona {
 
 namespace {
@@ -64,7 +66,7 @@ std::vector<EncoderChunk> ShapeEncoder::Plan(const std::vector<const Cloud*>& cl
     const uint32_t local = uint32_t(f - cur.f0);
     cur.rows.push_back(rows[f]);
     if (c.empty()) continue;
-    const auto u = Matcher::ShapeNormalize(c);
+    const auto u = ShapeNormalize(c);
     std::vector<std::array<double, 3>> xyz(u.begin(), u.end());
     std::vector<int32_t> b(u.size(), int32_t(local));
     std::vector<float> h, l;

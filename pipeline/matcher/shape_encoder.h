@@ -14,8 +14,11 @@
 #include "kernels/sparse/sparse_conv.h"
 #include "kernels/sparse/voxel_pool.h"
 #include "kernels/sparse/voxelize.h"
-#include "pipeline/matcher/matcher.h"
+#include "pipeline/matcher/matcher_config.h"
+#include "runtime/context.h"
+#include "runtime/stream.h"
 #include "runtime/tensor.h"
+#include "runtime/weights.h"
 
 namespace pomona {
 

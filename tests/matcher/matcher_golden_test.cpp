@@ -123,6 +123,17 @@ TEST(MatcherCard, ReadsTheAssignmentRule) {
   EXPECT_NE(bad.error().find("assignment greedy"), std::string::npos) << bad.error();
 }
 
+// A field of the wrong type is a bad card with one line naming it, not an exception.
+TEST(MatcherCard, RefusesFieldsOfTheWrongType) {
+  for (const char* bad : {R"({"config": {"d_model": "wide"}})", R"({"config": {"encoder_channels": [16, "x"]}})",
+                          R"({"config": {"use_pos": 3}})", R"({"config": {"pos_mode": 2}})"}) {
+    auto r = ConfigFromModelCard(bad);
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_EQ(r.error().rfind("model card: ", 0), 0u) << r.error();
+    EXPECT_EQ(r.error().find('\n'), std::string::npos) << r.error();
+  }
+}
+
 // config.view_rotations_deg: absent is one view; a list of angles is read; anything else fails
 // naming the key.
 TEST(MatcherCard, ReadsTheViews) {

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <thread>
 
+#include "pipeline/assoc/batch_plan.h"
+#include "pipeline/assoc/results_file.h"
 #include "pipeline/capture/capture.h"
 #include "pipeline/capture/dataset.h"
 #include <nlohmann/json.hpp>
@@ -66,6 +68,68 @@ std::string MakeScanDataset(uint64_t seed) {
 }
 
 size_t Lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+// The library half of `pomona batch` (pipeline/assoc/batch_plan.h, results_file.h).
+TEST(BatchPlan, CoversEveryPairInOrderAndEndsBatchesAtClusters) {
+  // Clusters of 6, 2 and 5 pairs (a capture pair joins its captures' cluster), batch size 4.
+  std::vector<Pair> pairs;
+  auto add = [&](const std::string& cluster, int n) {
+    for (int i = 0; i < n; ++i) pairs.push_back({cluster + std::to_string(i), cluster + std::to_string(i + 1), 1, "test"});
+  };
+  add("a", 6), add("b", 2), add("c", 5);
+  const auto jobs = Batches(pairs, 4);
+  size_t next = 0;
+  for (const auto& [b0, b1] : jobs) {
+    EXPECT_EQ(b0, next);
+    EXPECT_GT(b1, b0);
+    EXPECT_LE(b1 - b0, 6u);  // at most 1.5 x the batch size
+    next = b1;
+  }
+  EXPECT_EQ(next, pairs.size());
+  // Cluster a's 6 pairs fit 1.5 x 4: one batch; b and c: the next ends where c's cluster would pass 6.
+  ASSERT_GE(jobs.size(), 2u);
+  EXPECT_EQ(jobs[0], std::make_pair(size_t{0}, size_t{6}));
+}
+
+TEST(ResultsFileTest, LocksAppendsWholeLinesAndResumesOverATornOne) {
+  const fs::path dir = fs::temp_directory_path() / ("pomona_results_" + std::to_string(getpid()) + "_" +
+                                                     std::to_string(FreshSeed() % 100000));
+  fs::create_directories(dir);
+  const std::string path = (dir / "r.jsonl").string();
+  {
+    ResultsFile f;
+    ASSERT_TRUE(f.Open(path, true).ok());
+    ResultsFile second;
+    const auto st = second.Open(path, false);
+    ASSERT_FALSE(st.ok());
+    EXPECT_NE(st.error().find("another pomona batch"), std::string::npos) << st.error();
+    ASSERT_TRUE(f.Append("{\"a\":\"x\",\"b\":\"y\"}\n{\"a\":\"x\",\"b\":\"z\"}\n").ok());
+  }
+  {  // a torn last line (a killed run) is dropped, the finished ones are read back
+    std::ofstream(path, std::ios::app) << "{\"a\":\"y\",\"b";
+    auto done = FinishedPairs(path);
+    ASSERT_TRUE(done.ok()) << done.error();
+    EXPECT_EQ(*done, (std::set<std::string>{PairKey("x", "y"), PairKey("x", "z")}));
+    std::ifstream in(path);
+    const std::string content((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_EQ(Lines(content), 2u);
+    EXPECT_EQ(content.back(), '\n');
+  }
+  {  // a line that is not a result refuses, naming the file and the line
+    std::ofstream(path, std::ios::app) << "not json\n";
+    auto done = FinishedPairs(path);
+    ASSERT_FALSE(done.ok());
+    EXPECT_NE(done.error().find(path + ": line 3"), std::string::npos) << done.error();
+  }
+  {  // a file this run created and never wrote is removed when the run is abandoned
+    const std::string fresh = (dir / "fresh.jsonl").string();
+    ResultsFile f;
+    ASSERT_TRUE(f.Open(fresh, true).ok());
+    f.Abandon();
+    EXPECT_FALSE(fs::exists(fresh));
+  }
+  fs::remove_all(dir);
+}
 
 TEST(Batch, KilledAndResumedEqualsUninterrupted) {
   const std::string ds = MakeScanDataset(FreshSeed());

@@ -4,6 +4,7 @@
 // pixels each output keeps), reported beside OpenCV ximgproc's WLS disparity filter.
 #include <dlfcn.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -131,7 +132,71 @@ void RunPair(const std::shared_ptr<Context>& ctx, const std::string& name, const
   EXPECT_GT(b.density, 0.5 * a.density) << name << ": refinement removed too much";
 }
 
+// The band the ground truth spans (4 px of slack each side), standing in for the masks' band.
+DisparityBand GroundTruthBand(const cv::Mat1f& gt) {
+  float lo = 1e9f, hi = 0.f;
+  for (float v : gt)
+    if (v > 0 && std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  const int a = std::max(0, int(std::floor(lo)) - 4), b = int(std::ceil(hi)) + 4;
+  return {a, (b - a + 15) / 16 * 16};
+}
+
+// Census SGM against OpenCV's StereoSGBM on the same band, each through the same refinement:
+// the end-point error over the ground-truth pixels both keep (equal density by construction)
+// is no worse, and census SGM keeps at least 90 % as many pixels.
+void CompareMatchers(const std::shared_ptr<Context>& ctx, const std::string& name, const std::string& lpath,
+                     const std::string& rpath, const cv::Mat1f& gt) {
+  cv::Mat left = cv::imread(lpath, cv::IMREAD_COLOR), right = cv::imread(rpath, cv::IMREAD_COLOR);
+  ASSERT_FALSE(left.empty());
+  ASSERT_FALSE(right.empty());
+  const DisparityBand band = GroundTruthBand(gt);
+  const cv::Rect roi(0, 0, left.cols, left.rows);
+  auto refiner = DisparityRefiner::Create(ctx).value();
+  cv::Mat1f out[2];
+  double ms[2];
+  for (int m = 0; m < 2; ++m) {
+    SgbmOptions opt;
+    opt.matcher = m == 0 ? StereoMatcher::kCensus : StereoMatcher::kOpenCv;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto v = MatchBand(left, right, roi, band, opt, true);
+    ms[m] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_TRUE(v.ok()) << v.error();
+    out[m] = refiner.Run({v->left}, {v->right}).value()[0];
+  }
+  cv::Mat1f both[2] = {out[0].clone(), out[1].clone()};
+  for (int y = 0; y < gt.rows; ++y)
+    for (int x = 0; x < gt.cols; ++x)
+      if (!(out[0](y, x) > 0 && out[1](y, x) > 0)) both[0](y, x) = both[1](y, x) = 0.f;
+  const Score census = Evaluate(out[0], gt), opencv = Evaluate(out[1], gt);
+  const Score census_common = Evaluate(both[0], gt), opencv_common = Evaluate(both[1], gt);
+  std::printf("[%s] band %d+%d  census SGM: EPE %.3f px density %.1f %% (%.0f ms)  StereoSGBM: EPE %.3f px density "
+              "%.1f %% (%.0f ms)  on the pixels both keep (%.1f %%): %.3f vs %.3f px\n",
+              name.c_str(), band.min_disparity, band.num_disparities, census.epe, census.density, ms[0], opencv.epe,
+              opencv.density, ms[1], census_common.density, census_common.epe, opencv_common.epe);
+  ::testing::Test::RecordProperty(name + "_census_epe", std::to_string(census_common.epe));
+  ::testing::Test::RecordProperty(name + "_opencv_epe", std::to_string(opencv_common.epe));
+  EXPECT_LE(census_common.epe, opencv_common.epe) << name;
+  EXPECT_GE(census.density, 0.9 * opencv.density) << name;
+}
+
 }  // namespace
+
+TEST_F(DeviceTest, CensusSgmNoWorseThanStereoSgbmOnMiddleburyMotorcycle) {
+  POMONA_REQUIRE_DATA(dir, "stereo/middlebury-motorcycle");
+  cv::Mat1f gt = ReadNpzFloat(dir + "/motorcycle_disp.npz");
+  ASSERT_FALSE(gt.empty()) << "cannot read motorcycle_disp.npz";
+  for (auto& v : gt) v = std::isfinite(v) ? v : 0.f;
+  CompareMatchers(ctx, "middlebury-motorcycle", dir + "/motorcycle_left.png", dir + "/motorcycle_right.png", gt);
+}
+
+TEST_F(DeviceTest, CensusSgmNoWorseThanStereoSgbmOnOpenCvAloe) {
+  POMONA_REQUIRE_DATA(dir, "stereo/opencv-aloe");
+  cv::Mat g = cv::imread(dir + "/aloeGT.png", cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(g.empty());
+  cv::Mat1f gt;
+  g.convertTo(gt, CV_32F);
+  CompareMatchers(ctx, "opencv-aloe", dir + "/aloeL.jpg", dir + "/aloeR.jpg", gt);
+}
 
 TEST_F(DeviceTest, RefinementImprovesMiddleburyMotorcycle) {
   POMONA_REQUIRE_DATA(dir, "stereo/middlebury-motorcycle");

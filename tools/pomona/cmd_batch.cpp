@@ -9,31 +9,25 @@
 // the rest in the same order, so the file ends identical to an uninterrupted run's. A second
 // batch on the same file refuses while the first runs; SIGINT/SIGTERM stop after the batch in
 // flight is written; a failed write (full disk) keeps every finished line.
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <csignal>
-#include <cstring>
-
 #include <cstdio>
 #include <filesystem>
-#include <thread>
-#include <utility>
-#include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <thread>
 
 #include "pipeline/assoc/association_json.h"
-#include "pipeline/methods/methods.h"
+#include "pipeline/assoc/batch_plan.h"
 #include "pipeline/assoc/dataset_clouds.h"
+#include "pipeline/assoc/results_file.h"
+#include "pipeline/methods/evaluate.h"
+#include "pipeline/methods/methods.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
-#include "pipeline/methods/evaluate.h"
 #include "tools/pomona/extract_missing.h"
 #include "tools/pomona/ordered_workers.h"
 #include "tools/pomona/progress.h"
@@ -52,101 +46,6 @@ const char* kUsage =
     "                cores on a Vulkan CPU driver such as lavapipe, else 1)\n"
     "  --stats       one JSON line on stderr at the end: the method's device counters (submits,\n"
     "                host waits, dispatches, barriers, staged bytes; summed over workers) and per pair\n";
-
-std::string Key(const std::string& a, const std::string& b) { return a + "\n" + b; }
-
-// Reads the finished lines of an earlier run; truncates a torn last line.
-Result<std::set<std::string>> FinishedPairs(const std::string& path) {
-  std::set<std::string> done;
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return done;
-  std::string content((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  size_t good = 0, pos = 0;
-  while (pos < content.size()) {
-    const size_t nl = content.find('\n', pos);
-    if (nl == std::string::npos) break;  // torn line: no newline yet
-    try {
-      auto j = nlohmann::json::parse(content.substr(pos, nl - pos));
-      done.insert(Key(j.at("a"), j.at("b")));
-    } catch (const std::exception&) {
-      return Fail(path + ": line " + std::to_string(done.size() + 1) + " is not a result line; not resuming over it");
-    }
-    good = nl + 1;
-    pos = nl + 1;
-  }
-  if (good != content.size()) std::filesystem::resize_file(path, good);
-  return done;
-}
-
-// The results file, held under an exclusive lock for the whole run so that a second batch on
-// the same file refuses instead of interleaving lines. A file this run created is removed if
-// the run ends with nothing written to it, so a failed first pair leaves nothing behind.
-class ResultsFile {
- public:
-  ~ResultsFile() { Close(); }
-  Status Open(const std::string& path, bool creating) {
-    path_ = path, created_ = creating;
-    if (path == "-") {  // stdout: no lock, no fsync (a pipe has neither)
-      stdout_ = true, created_ = false, path_ = "stdout";
-      fd_ = ::dup(STDOUT_FILENO);
-      if (fd_ < 0) return Fail(std::string("stdout: cannot write: ") + std::strerror(errno));
-      return {};
-    }
-    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    if (fd_ < 0) return Fail(path + ": cannot open for writing: " + std::strerror(errno));
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      ::close(fd_), fd_ = -1;
-      return Fail(path + ": another pomona batch is writing it (wait for it, or give another --out)");
-    }
-    return {};
-  }
-  Status Append(const std::string& lines) {
-    const ssize_t n = ::write(fd_, lines.data(), lines.size());
-    if (n != static_cast<ssize_t>(lines.size()))
-      return Fail(path_ + ": write failed: " + (n < 0 ? std::strerror(errno) : "short write (disk full or file-size limit)"));
-    if (!stdout_ && ::fsync(fd_) != 0) return Fail(path_ + ": write failed: " + std::strerror(errno));
-    wrote_ = true;
-    return {};
-  }
-  // Ends the run early: keeps every finished line, drops the file if it holds none of ours.
-  void Abandon() {
-    if (fd_ >= 0 && created_ && !wrote_) ::unlink(path_.c_str());
-    Close();
-  }
-  void Close() {
-    if (fd_ >= 0) ::close(fd_), fd_ = -1;
-  }
-
- private:
-  std::string path_;
-  int fd_ = -1;
-  bool created_ = false, wrote_ = false, stdout_ = false;
-};
-
-// Batches [b0, b1) of about `batch` pairs, each ended where the next pair's cluster (the pairs'
-// connected component of captures) changes, up to 1.5 x batch: a capture's fruitlets are then
-// encoded in one batch only, whichever worker takes it (each worker caches its own).
-std::vector<std::pair<size_t, size_t>> Batches(const std::vector<Pair>& pairs, size_t batch) {
-  std::map<std::string, std::string> parent;
-  auto root = [&](const std::string& c) {
-    std::string r = c;
-    for (auto it = parent.find(r); it != parent.end() && it->second != r; it = parent.find(r)) r = it->second;
-    for (std::string x = c; x != r;) x = std::exchange(parent[x], r);  // path compression
-    return r;
-  };
-  for (const auto& p : pairs) {
-    const std::string ra = root(p.a), rb = root(p.b);
-    if (ra != rb) parent[ra] = rb;
-  }
-  std::vector<std::pair<size_t, size_t>> jobs;
-  for (size_t b0 = 0; b0 < pairs.size();) {
-    size_t b1 = std::min(pairs.size(), b0 + batch);
-    while (b1 < pairs.size() && b1 < b0 + batch + batch / 2 && root(pairs[b1].a) == root(pairs[b1 - 1].a)) ++b1;
-    jobs.emplace_back(b0, b1);
-    b0 = b1;
-  }
-  return jobs;
-}
 
 volatile std::sig_atomic_t g_stop_signal = 0;
 
@@ -252,7 +151,7 @@ int Batch(const std::vector<std::string>& argv) {
   StopOnSignals stop;
   std::vector<Pair> todo;
   for (const auto& p : pairs)
-    if (!done.count(Key(p.a, p.b))) todo.push_back(p);
+    if (!done.count(PairKey(p.a, p.b))) todo.push_back(p);
   const long already = static_cast<long>(pairs.size() - todo.size());
   ProgressBar bar(static_cast<long>(pairs.size()), "pairs");
   size_t written = 0;

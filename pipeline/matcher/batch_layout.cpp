@@ -1,0 +1,106 @@
+#include "pipeline/matcher/batch_layout.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "pipeline/matcher/pca_geometry.h"
+
+namespace pomona {
+
+namespace {
+
+uint64_t Up64(uint64_t n) { return (n + 63) / 64 * 64; }
+
+// RMS distance of an image's points from its origin (model.py image_scale); 1 for no points.
+double ImageScale(const std::vector<Cloud>& side) {
+  double ss = 0;
+  size_t n = 0;
+  for (const auto& c : side)
+    for (const auto& q : c) ss += double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2], ++n;
+  const double s = n ? std::sqrt(ss / double(n)) : 0.0;
+  return s > 0 ? s : 1.0;
+}
+
+}  // namespace
+
+Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t chunk_pairs) {
+  std::vector<std::vector<uint32_t>> by_n(T + 1);
+  for (uint32_t p = 0; p < pairs.size(); ++p) {
+    const size_t n = std::max<size_t>({1, pairs[p].a.size(), pairs[p].b.size()});
+    by_n[std::min<size_t>(n, T)].push_back(p);  // over T: refused by GatherInputs
+  }
+  Layout L;
+  for (uint32_t n = 1; n <= T; ++n)
+    for (size_t i = 0; i < by_n[n].size(); i += chunk_pairs) {
+      Chunk c;
+      c.tokens = n;
+      c.pairs.assign(by_n[n].begin() + i, by_n[n].begin() + std::min(by_n[n].size(), i + chunk_pairs));
+      const uint64_t np = c.pairs.size(), n1 = n + 1;
+      c.row0 = L.rows, c.count0 = L.counts, c.assign0 = L.assign, c.match0 = L.matches, c.score0 = L.scores;
+      L.rows += Up64(c.rows());
+      L.counts += Up64(np * 2);
+      L.assign += Up64(np * n1 * n1);
+      L.matches += Up64(np * 2 * n);
+      L.scores += Up64(np * n);
+      L.chunks.push_back(std::move(c));
+    }
+  return L;
+}
+
+Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout& L, const MatcherConfig& cfg,
+                            FruitletCache& cache) {
+  const uint32_t T = cfg.max_tokens, nc = cfg.corner_values();
+  Inputs in;
+  in.counts.assign(L.counts, 0);
+  in.corners.assign(L.rows * nc, 0.f);
+  for (const Chunk& ch : L.chunks)
+    for (uint32_t q = 0; q < ch.pairs.size(); ++q)
+      for (int g = 0; g < 2; ++g) {
+        const uint32_t p = ch.pairs[q];
+        const auto& side = g ? pairs[p].b : pairs[p].a;
+        if (side.size() > T) return Fail("pair " + std::to_string(p) + " has more than " + std::to_string(T) + " fruitlets");
+        in.counts[ch.count0 + q * 2 + g] = uint32_t(side.size());
+        const double inv_scale = cfg.pos_norm_rms ? 1.0 / ImageScale(side) : 1.0;
+        for (uint32_t t = 0; t < side.size(); ++t) {
+          if (side[t].empty()) return Fail("pair " + std::to_string(p) + ": fruitlet without points");
+          const uint64_t row = ch.row0 + (q * 2 + g) * ch.tokens + t;
+          FruitletCache::Entry& e = cache.Get(side[t]);
+          in.clouds.push_back(&side[t]);
+          in.rows.push_back(uint32_t(row));
+          in.entries.push_back(&e);
+          if (cfg.use_pos) {
+            if (e.corners.empty())
+              for (double v : PositionCorners(side[t], cfg.pos_box)) e.corners.push_back(float(v));
+            for (uint32_t k = 0; k < nc; ++k) in.corners[row * nc + k] = float(e.corners[k] * inv_scale);
+          }
+        }
+      }
+  return in;
+}
+
+std::vector<PairMatches> ReadMatches(const std::vector<ClusterPair>& pairs, const Layout& L,
+                                     const std::vector<int32_t>& m, const std::vector<float>& sc,
+                                     const std::vector<float>& la, bool with_log_assign, uint64_t T) {
+  const uint64_t T1 = T + 1;
+  std::vector<PairMatches> out(pairs.size());
+  for (const Chunk& ch : L.chunks)
+    for (uint64_t q = 0; q < ch.pairs.size(); ++q) {
+      const uint64_t N = ch.tokens, N1 = N + 1;
+      PairMatches& r = out[ch.pairs[q]];
+      const uint64_t na = pairs[ch.pairs[q]].a.size(), nb = pairs[ch.pairs[q]].b.size();
+      const auto m0 = m.begin() + ch.match0 + q * 2 * N, m1 = m0 + N;
+      const auto s0 = sc.begin() + ch.score0 + q * N;
+      r.m0.assign(m0, m0 + na);
+      r.m1.assign(m1, m1 + nb);
+      r.scores0.assign(s0, s0 + na);
+      if (!with_log_assign) continue;
+      r.log_assign.assign(T1 * T1, 0.f);
+      const float* P = la.data() + ch.assign0 + q * N1 * N1;
+      for (uint64_t i = 0; i <= N; ++i)
+        for (uint64_t j = 0; j <= N; ++j) r.log_assign[(i < N ? i : T) * T1 + (j < N ? j : T)] = P[i * N1 + j];
+    }
+  return out;
+}
+
+}  // namespace pomona

@@ -1,0 +1,56 @@
+// The batch layout of Matcher::Run (matcher.h): the batch's pairs in chunks, each chunk's rows
+// in the transformer's buffers, and the host's side of it (token counts, clouds, cache entries,
+// box corners) and of the readback.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "pipeline/matcher/fruitlet_cache.h"
+#include "pipeline/matcher/matcher_config.h"
+#include "runtime/result.h"
+
+namespace pomona {
+
+// The pairs of a batch in chunks, each laid out with N rows per image, N the largest side's
+// fruitlet count among the chunk's pairs: clusters have ~5 fruitlets and the model's T is 12,
+// so the transformer's rows (and every gemm over them) follow the clusters, not T. Padded rows
+// are masked as the model masks them, so the matches and the log assignment do not depend on
+// the layout. Each chunk's slices start on 64-element boundaries (any device's view alignment).
+struct Chunk {
+  uint32_t tokens = 0;         // N
+  std::vector<uint32_t> pairs;  // indices into the batch
+  uint64_t row0 = 0;            // first token row (desc, corners)
+  uint64_t count0 = 0, assign0 = 0, match0 = 0, score0 = 0;  // element offsets
+  uint64_t rows() const { return uint64_t(pairs.size()) * 2 * tokens; }
+};
+
+struct Layout {
+  std::vector<Chunk> chunks;
+  uint64_t rows = 0, counts = 0, assign = 0, matches = 0, scores = 0;  // elements of each buffer
+};
+
+// Pairs grouped by N (1..T), groups split into chunks of at most `chunk_pairs`.
+Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t chunk_pairs);
+
+// The host side of a batch in the chunks' layout: token counts, each fruitlet's cloud, token
+// row and cache entry, and the box corners [rows, corner_values] (zero padding; each cloud's
+// computed once, in the cache).
+struct Inputs {
+  std::vector<uint32_t> counts;
+  std::vector<const Cloud*> clouds;
+  std::vector<uint32_t> rows;
+  std::vector<FruitletCache::Entry*> entries;
+  std::vector<float> corners;
+};
+
+// The inputs of `pairs` in L's layout; refuses a side over T fruitlets or a fruitlet without points.
+Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout& L, const MatcherConfig& cfg,
+                            FruitletCache& cache);
+
+// The pairs' matches, scores and (with_log_assign) log assignments from the chunks' outputs
+// (the log assignment widened to the model's (T+1)^2 layout, invalid entries 0).
+std::vector<PairMatches> ReadMatches(const std::vector<ClusterPair>& pairs, const Layout& L,
+                                     const std::vector<int32_t>& m, const std::vector<float>& sc,
+                                     const std::vector<float>& la, bool with_log_assign, uint64_t T);
+
+}  // namespace pomona
