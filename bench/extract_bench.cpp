@@ -151,6 +151,44 @@ static void BM_stereo_band(benchmark::State& state, StereoMatcher matcher) {
 BENCHMARK_CAPTURE(BM_stereo_band, census, StereoMatcher::kCensus)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_stereo_band, opencv, StereoMatcher::kOpenCv)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// cv::StereoSGBM::compute alone on the same crops (prepared outside the timing: the grey
+// crop, the right crop shifted by the band's minimum, and their mirrors for the right view),
+// the matcher's own time without the wrapper's copies.
+static void BM_stereo_band_sgbm_compute(benchmark::State& state) {
+  Capture* c = BenchCapture();
+  const BandProblem* b = BenchBand();
+  if (!c || !b) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder with a stereo pair");
+  cv::setNumThreads(1);
+  const SgbmOptions o;
+  const int num = b->band.num_disparities, bs = o.block_size;
+  cv::Mat lg, rg;
+  cv::cvtColor(c->left, lg, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(c->right, rg, cv::COLOR_BGR2GRAY);
+  auto crop = [](const cv::Mat& img, int x0, int width, cv::Range rows) {
+    cv::Mat out = cv::Mat::zeros(rows.size(), width, img.type());
+    const int a = std::max(x0, 0), e = std::min(x0 + width, img.cols);
+    if (e > a) img(rows, cv::Range(a, e)).copyTo(out(cv::Range::all(), cv::Range(a - x0, e - x0)));
+    return out;
+  };
+  const cv::Range rows(b->roi.y, b->roi.y + b->roi.height);
+  const int xa = b->roi.x - num, width = b->roi.width + num;
+  const cv::Mat lc = crop(lg, xa, width, rows), rc = crop(rg, xa - b->band.min_disparity, width, rows);
+  cv::Mat lf, rf;
+  cv::flip(rc, lf, 1);
+  cv::flip(lc, rf, 1);
+  auto sgbm = cv::StereoSGBM::create(0, num, bs, 8 * bs * bs, 32 * bs * bs, 0, 0, o.uniqueness, o.speckle_window,
+                                     o.speckle_range, o.mode);
+  cv::Mat dl, dr;
+  for (auto _ : state) {
+    sgbm->compute(lc, rc, dl);
+    sgbm->compute(lf, rf, dr);
+    benchmark::DoNotOptimize(dr.data);
+  }
+  state.counters["disparities"] = num;
+  cv::setNumThreads(NativeBenchThreads());
+}
+BENCHMARK(BM_stereo_band_sgbm_compute)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // census_sgm's CPU paths on the band's crop (the kernel without the crops and the speckle filter).
 static void BM_census_sgm(benchmark::State& state, SgmIsa isa) {
   Capture* c = BenchCapture();

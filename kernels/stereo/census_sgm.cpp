@@ -15,8 +15,8 @@ struct CensusPush {
   static constexpr const char* kFields = "w h";
 };
 struct PathPush {
-  uint32_t w, h, d, p1, p2, dir, warm, first, rows;
-  static constexpr const char* kFields = "w h d p1 p2 dir warm first rows";
+  uint32_t w, h, d, p1, p2, dir, warm, first, rows, ad_cap, adaptive_p2;
+  static constexpr const char* kFields = "w h d p1 p2 dir warm first rows ad_cap adaptive_p2";
 };
 struct SelectPush {
   uint32_t w, d, first, rows, uniqueness;
@@ -24,9 +24,9 @@ struct SelectPush {
   static constexpr const char* kFields = "w d first rows uniqueness min_disparity";
 };
 struct RightPush {
-  uint32_t n;
+  uint32_t w, d, first, rows;
   float min_disparity;
-  static constexpr const char* kFields = "n min_disparity";
+  static constexpr const char* kFields = "w d first rows min_disparity";
 };
 
 // The census offsets (dx, dy) in bit order.
@@ -51,6 +51,7 @@ Status CensusSgm::Check(const SgmProblem& pr, const SgmParams& params) {
     return Fail("census_sgm: " + std::to_string(pr.disparities) + " disparities; 1 to " +
                 std::to_string(kMaxDisparities) + " are supported");
   if (params.uniqueness > 99) return Fail("census_sgm: uniqueness is a percentage below 100");
+  if (params.ad_cap > 64) return Fail("census_sgm: ad_cap is at most 64");
   if (params.p1 > 255 || params.p2 > 255 || params.p1 > params.p2)
     return Fail("census_sgm: penalties must satisfy P1 <= P2 <= 255");
   if (uint64_t{pr.w} * Words(pr.disparities) * 4 > kMaxStripBytes)
@@ -91,7 +92,6 @@ void CensusSgm::Reference(const uint8_t* left, const uint8_t* right, float* out_
   std::vector<uint32_t> cl(size_t(W) * H), cr(size_t(W) * H);
   Census(left, pr.w, pr.h, cl.data());
   Census(right, pr.w, pr.h, cr.data());
-  std::vector<uint32_t> keys(size_t(W) * H, ~0u);
   std::fill(out_left, out_left + size_t(W) * H, 0.f);
   for (const SgmStrip& st : Plan(pr, params)) {
     const int y0 = int(st.warm), n = int(st.first + st.rows) - y0;
@@ -100,7 +100,10 @@ void CensusSgm::Reference(const uint8_t* left, const uint8_t* right, float* out_
     for (int y = y0; y < y0 + n; ++y)
       for (int x = 0; x < W; ++x)
         for (int k = 0; k < D; ++k)
-          C[at(x, y, k)] = k <= x ? __builtin_popcount(cl[y * W + x] ^ cr[y * W + x - k]) : int(kCensusBits);
+          C[at(x, y, k)] = k <= x ? __builtin_popcount(cl[y * W + x] ^ cr[y * W + x - k]) +
+                                        std::min(std::abs(int(left[y * W + x]) - int(right[y * W + x - k])),
+                                                 int(params.ad_cap)) / 4
+                                  : int(MaxCost(params));
     // Path r = (dx, dy): L at p from L at p - r when p - r lies in the strip, in raster order
     // (right->left in reverse).
     const int dirs[5][2] = {{1, 0}, {-1, 0}, {0, 1}, {1, 1}, {-1, 1}};
@@ -124,7 +127,8 @@ void CensusSgm::Reference(const uint8_t* left, const uint8_t* right, float* out_
               L[at(x, y, k)] = c;
               continue;
             }
-            int best = std::min(L[at(px, py, k)], m + int(params.p2));
+            const int p2 = int(P2At(params, left[y * W + x], left[py * W + px]));
+            int best = std::min(L[at(px, py, k)], m + p2);
             if (k > 0) best = std::min(best, L[at(px, py, k - 1)] + int(params.p1));
             if (k + 1 < D) best = std::min(best, L[at(px, py, k + 1)] + int(params.p1));
             L[at(x, y, k)] = c + best - m;
@@ -136,6 +140,13 @@ void CensusSgm::Reference(const uint8_t* left, const uint8_t* right, float* out_
           for (int k = 0; k < D; ++k) S[at(x, y, k)] += L[at(x, y, k)];
     }
     for (int y = int(st.first); y < y0 + n; ++y)
+      for (int xr = 0; xr < W; ++xr) {
+        int best = 0;
+        for (int k = 1; k < D && xr + k < W; ++k)
+          if (S[at(xr + k, y, k)] < S[at(xr + best, y, best)]) best = k;
+        out_right[size_t(y) * W + xr] = float(best) + pr.min_disparity;
+      }
+    for (int y = int(st.first); y < y0 + n; ++y)
       for (int x = D - 1; x < W; ++x) {
         const int* s = &S[at(x, y, 0)];
         int best = 0;
@@ -145,8 +156,6 @@ void CensusSgm::Reference(const uint8_t* left, const uint8_t* right, float* out_
         for (int k = 0; k < D; ++k)
           if (std::abs(k - best) > 1 && uint32_t(s[k]) * (100 - params.uniqueness) < uint32_t(s[best]) * 100) unique = false;
         if (!unique) continue;
-        uint32_t& key = keys[size_t(y) * W + x - best];
-        key = std::min(key, uint32_t(s[best]) << 16 | uint32_t(best));
         int d16 = best * 16;
         if (best > 0 && best < D - 1) {
           const int den = std::max(s[best - 1] + s[best + 1] - 2 * s[best], 1);
@@ -157,8 +166,6 @@ void CensusSgm::Reference(const uint8_t* left, const uint8_t* right, float* out_
         out_left[size_t(y) * W + x] = v > 0.f ? v : 0.f;
       }
   }
-  for (size_t i = 0; i < keys.size(); ++i)
-    out_right[i] = keys[i] == ~0u ? 0.f : float(keys[i] & 0xffffu) + pr.min_disparity;
 }
 
 Result<CensusSgm> CensusSgm::Create(std::shared_ptr<Context> ctx, const SgmParams& params) {
@@ -175,10 +182,11 @@ Result<CensusSgm> CensusSgm::Create(std::shared_ptr<Context> ctx, const SgmParam
   const Launch launch = LaunchFor(*ctx, {op.select_wg_, op.select_per_});
   op.select_wg_ = launch.wg, op.select_per_ = launch.per;
   POMONA_ASSIGN(op.census_, Kernel::Create(ctx, KernelSpec::For<CensusPush>("census_sgm_census", 2, {64u, 4u})));
-  POMONA_ASSIGN(op.path_, Kernel::Create(ctx, KernelSpec::For<PathPush>("census_sgm_path", 3, {op.wg_, op.dpi_})));
-  POMONA_ASSIGN(op.select_, Kernel::Create(ctx, KernelSpec::For<SelectPush>("census_sgm_select", 3,
+  POMONA_ASSIGN(op.path_, Kernel::Create(ctx, KernelSpec::For<PathPush>("census_sgm_path", 5, {op.wg_, op.dpi_})));
+  POMONA_ASSIGN(op.select_, Kernel::Create(ctx, KernelSpec::For<SelectPush>("census_sgm_select", 2,
                                                                              {op.select_wg_, op.select_per_})));
-  POMONA_ASSIGN(op.right_, Kernel::Create(ctx, KernelSpec::For<RightPush>("census_sgm_right", 2, {64u, 4u})));
+  POMONA_ASSIGN(op.right_, Kernel::Create(ctx, KernelSpec::For<RightPush>("census_sgm_right", 2,
+                                                                          {op.select_wg_, op.select_per_})));
   return op;
 }
 
@@ -206,30 +214,31 @@ Status CensusSgm::Record(Stream& s, const Buffer& left, const Buffer& right, Buf
   POMONA_ASSIGN(std::shared_ptr<Buffer> codes_l, Buffer::Create(ctx_, n * 4));
   POMONA_ASSIGN(std::shared_ptr<Buffer> codes_r, Buffer::Create(ctx_, n * 4));
   POMONA_ASSIGN(std::shared_ptr<Buffer> sums, Buffer::Create(ctx_, uint64_t{max_rows} * pr.w * words * 4));
-  POMONA_ASSIGN(std::shared_ptr<Buffer> keys, Buffer::Create(ctx_, n * 4));
-  s.Keep(codes_l), s.Keep(codes_r), s.Keep(sums), s.Keep(keys);
+  s.Keep(codes_l), s.Keep(codes_r), s.Keep(sums);
   const uint64_t census_group = 64 * 4;
   const CensusPush cp{pr.w, pr.h};
   s.Dispatch(*census_, {BufferView(left), BufferView(*codes_l)}, cp, DispatchGroups(n, census_group), 1, 1,
              "census_sgm_census");
   s.Dispatch(*census_, {BufferView(right), BufferView(*codes_r)}, cp, DispatchGroups(n, census_group), 1, 1,
              "census_sgm_census");
-  s.Fill(*keys, ~0u);
   const uint64_t per_group = uint64_t{select_wg_} * select_per_;
   for (const SgmStrip& st : strips) {
     const uint32_t strip_h = st.first + st.rows - st.warm;
     for (uint32_t dir = 0; dir < 5; ++dir) {
       const uint32_t lines = dir < 2 ? st.rows : dir == 2 ? pr.w : pr.w + strip_h - 1;
-      const PathPush pp{pr.w, pr.h, pr.disparities, params_.p1, params_.p2, dir, st.warm, st.first, st.rows};
-      s.Dispatch(*path_, {BufferView(*codes_l), BufferView(*codes_r), BufferView(*sums)}, pp, lines, 1, 1, "census_sgm_path");
+      const PathPush pp{pr.w,    pr.h,     pr.disparities, params_.p1,     params_.p2,
+                        dir,     st.warm,  st.first,       st.rows,        params_.ad_cap,
+                        params_.adaptive_p2 ? 1u : 0u};
+      s.Dispatch(*path_, {BufferView(*codes_l), BufferView(*codes_r), BufferView(left), BufferView(right), BufferView(*sums)},
+                 pp, lines, 1, 1, "census_sgm_path");
     }
     const SelectPush sp{pr.w, pr.disparities, st.first, st.rows, params_.uniqueness, pr.min_disparity};
-    s.Dispatch(*select_, {BufferView(*sums), BufferView(out_left), BufferView(*keys)}, sp,
+    s.Dispatch(*select_, {BufferView(*sums), BufferView(out_left)}, sp,
                DispatchGroups(uint64_t{st.rows} * pr.w, per_group), 1, 1, "census_sgm_select");
+    const RightPush rp{pr.w, pr.disparities, st.first, st.rows, pr.min_disparity};
+    s.Dispatch(*right_, {BufferView(*sums), BufferView(out_right)}, rp,
+               DispatchGroups(uint64_t{st.rows} * pr.w, per_group), 1, 1, "census_sgm_right");
   }
-  const RightPush rp{uint32_t(n), pr.min_disparity};
-  s.Dispatch(*right_, {BufferView(*keys), BufferView(out_right, 0, n * 4)}, rp, DispatchGroups(n, 64 * 4), 1, 1,
-             "census_sgm_right");
   return {};
 }
 

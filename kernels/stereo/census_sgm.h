@@ -4,21 +4,24 @@
 //   census   9x7 centre-symmetric census: bit i = I(p + o_i) > I(p - o_i) over the 31 offsets
 //            o = (dx, dy), |dx| <= 4, |dy| <= 3, after (0, 0) in (dy, dx) order; coordinates
 //            clamped to the image.
-//   cost     C(x, y, k) = popcount(census_L(x, y) ^ census_R(x - k, y)), 31 where x - k < 0.
+//   cost     AD-census: C(x, y, k) = popcount(census_L(x, y) ^ census_R(x - k, y)) +
+//            min(|I_L(x, y) - I_R(x - k, y)|, ad_cap) / 4 (integer division), and the largest
+//            cost, 31 + ad_cap / 4, where x - k < 0.
 //   paths    5 directions, as OpenCV's MODE_SGBM: left->right, right->left, top->bottom and the
 //            two diagonals from the top; along each, L(p, k) = C(p, k) + min(L(p-r, k),
-//            L(p-r, k+-1) + P1, min_j L(p-r, j) + P2) - min_j L(p-r, j), L = C where a path
-//            enters the image; S = the sum of the five.
+//            L(p-r, k+-1) + P1, min_j L(p-r, j) + P2') - min_j L(p-r, j), L = C where a path
+//            enters the image, P2' = P2At(I(p), I(p-r)); S = the sum of the five.
 //   select   k* = argmin S (the lowest on ties); invalid if x < D - 1 or if some k with
 //            |k - k*| > 1 has S_k * (100 - uniqueness) < S_k* * 100; else the subpixel
 //            disparity in 1/16 px, OpenCV's integer parabola: 16 k* + ((S_k*-1 - S_k*+1) * 16 +
 //            den) / (2 den), den = max(S_k*-1 + S_k*+1 - 2 S_k*, 1), at 0 < k* < D - 1.
-//   right    the right view's disparity at x - k*: the k* of the valid left pixel of lowest
-//            (S_k*, k*) that lands there (OpenCV's disp2 for its left-right check).
+//   right    the right view's disparity at x_r: min_disparity + the k of least S(x_r + k, k) over
+//            x_r + k < w (the lowest k on ties), integer px, the same sums seen from the right.
 // Rows go in strips of at most kMaxStripBytes of path sums (the GPU's volume); each strip's
 // vertical and diagonal paths start kWarmRows above it. The plan depends on the problem only,
 // so every device gives the same result.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -30,8 +33,10 @@
 namespace pomona {
 
 struct SgmParams {
-  uint32_t p1 = 7, p2 = 86;   // penalties for a 1-disparity step and for a larger jump (census bits)
+  uint32_t p1 = 4, p2 = 64;   // penalties for a 1-disparity step and for a larger jump (cost units)
   uint32_t uniqueness = 10;   // percent, 0..99
+  uint32_t ad_cap = 32;       // the intensity term's cap, 0..64 (0: census alone)
+  bool adaptive_p2 = true;    // P2 lowered across intensity edges (P2At)
   uint32_t strip_rows = 0;    // output rows per strip; 0: as many as kMaxStripBytes allows
 };
 
@@ -71,6 +76,13 @@ class CensusSgm {
                         const SgmProblem& pr, const SgmParams& params);
 
   static Status Check(const SgmProblem& pr, const SgmParams& params);
+  static uint32_t MaxCost(const SgmParams& params) { return kCensusBits + params.ad_cap / 4; }
+  // The large-jump penalty between pixels of intensities a and b along a path: P2 where they
+  // are alike, less across an intensity edge (where depth edges are): max(P1, P2 * 8 / (8 + |a - b|)).
+  static uint32_t P2At(const SgmParams& params, int a, int b) {
+    const uint32_t d = uint32_t(a > b ? a - b : b - a);
+    return params.adaptive_p2 ? std::max(params.p1, params.p2 * 8 / (8 + d)) : params.p2;
+  }
   static std::vector<SgmStrip> Plan(const SgmProblem& pr, const SgmParams& params);
   static void Census(const uint8_t* img, uint32_t w, uint32_t h, uint32_t* codes);
   const SgmParams& params() const { return params_; }

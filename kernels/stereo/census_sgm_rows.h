@@ -63,10 +63,9 @@ inline uint16_t HorizontalMin(V v) {
 
 // 9x7 centre-symmetric census of a w x h image (CensusSgm::Census), 32 pixels at a time on
 // a copy bordered by replication (clamped coordinates).
-inline void CensusRows(const uint8_t* img, uint32_t w, uint32_t h, uint32_t* codes) {
+inline void CensusRows(const uint8_t* img, uint32_t w, uint32_t h, uint32_t* codes, std::vector<uint8_t>& pad) {
 #ifdef POMONA_SGM_X86
   const int W = int(w), H = int(h), PW = W + 8 + 32;
-  thread_local std::vector<uint8_t> pad;
   pad.resize(size_t(PW) * (H + 6));
   for (int y = -3; y < H + 3; ++y) {
     const uint8_t* src = img + size_t(std::clamp(y, 0, H - 1)) * W;
@@ -108,8 +107,9 @@ inline void CensusRows(const uint8_t* img, uint32_t w, uint32_t h, uint32_t* cod
 #endif
 }
 
-// costs[k] = popcount(code ^ rev[k]) for k < n (a multiple of 16).
-inline void Hamming(uint32_t code, const uint32_t* rev, int n, uint16_t* costs) {
+// costs[k] = popcount(code ^ rev[k]) + min(|i - rev_i[k]|, cap) / 4 for k < n (a multiple of 16).
+inline void Hamming(uint32_t code, const uint32_t* rev, uint16_t i, const uint16_t* rev_i, uint16_t cap, int n,
+                    uint16_t* costs) {
 #ifdef POMONA_SGM_X86
   const __m256i lut = _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2,
                                        3, 2, 3, 3, 4);
@@ -121,12 +121,19 @@ inline void Hamming(uint32_t code, const uint32_t* rev, int n, uint16_t* costs) 
                                       _mm256_shuffle_epi8(lut, _mm256_and_si256(_mm256_srli_epi16(v, 4), low)));
     return _mm256_madd_epi16(_mm256_maddubs_epi16(b, ones8), ones16);
   };
+  const __m256i vi = _mm256_set1_epi16(short(i)), vcap = _mm256_set1_epi16(short(cap));
   for (int k = 0; k < n; k += 16) {
-    const __m256i packed = _mm256_packus_epi32(count(rev + k), count(rev + k + 8));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(costs + k), _mm256_permute4x64_epi64(packed, 0xd8));
+    const __m256i packed = _mm256_permute4x64_epi64(_mm256_packus_epi32(count(rev + k), count(rev + k + 8)), 0xd8);
+    const __m256i r = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rev_i + k));
+    const __m256i ad = _mm256_sub_epi16(_mm256_max_epu16(vi, r), _mm256_min_epu16(vi, r));
+    const __m256i cost = _mm256_add_epi16(packed, _mm256_srli_epi16(_mm256_min_epu16(ad, vcap), 2));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(costs + k), cost);
   }
 #else
-  for (int k = 0; k < n; ++k) costs[k] = uint16_t(__builtin_popcount(code ^ rev[k]));
+  for (int k = 0; k < n; ++k) {
+    const int ad = std::abs(int(i) - int(rev_i[k]));
+    costs[k] = uint16_t(__builtin_popcount(code ^ rev[k]) + std::min(ad, int(cap)) / 4);
+  }
 #endif
 }
 
@@ -143,15 +150,21 @@ class RowSgm {
     lr_[0].assign(P, kBig), lr_[1].assign(P, kBig);
     sum_.assign(Dp + 16, 0xffff);
     rev_.assign(size_t(W) + Dp + 16, 0);
+    rev_i_.assign(size_t(W) + Dp + 16, 0);
+    right_.assign(size_t(W) + Dp + 16, ~0u);
+    for (int d = 0; d < 256; ++d) p2_[d] = uint16_t(CensusSgm::P2At(par_, d, 0));
   }
 
-  // One strip: its rows' left disparities into out_left, the right view's keys into keys.
-  void Strip(const uint32_t* cl, const uint32_t* cr, const SgmStrip& st, float* out_left, uint32_t* keys) {
+  // One strip: its rows' disparities of the left view into out_left, of the right into out_right.
+  void Strip(const uint32_t* cl, const uint32_t* cr, const uint8_t* il, const uint8_t* ir, const SgmStrip& st,
+             float* out_left, float* out_right) {
     const int end = int(st.first + st.rows);
     for (int y = int(st.warm); y < end; ++y) {
       const bool enter = y == int(st.warm), out = y >= int(st.first);
-      CostRow(cl + size_t(y) * W, cr + size_t(y) * W);
-      if (out) RightToLeft();
+      CostRow(cl + size_t(y) * W, cr + size_t(y) * W, il + size_t(y) * W, ir + size_t(y) * W);
+      const uint8_t* I = il + size_t(y) * W;
+      const uint8_t* Iu = enter ? I : I - W;  // the row above (unused where the paths enter)
+      if (out) RightToLeft(I), std::fill(right_.begin(), right_.end(), ~0u);
       const int c = y & 1, p = c ^ 1;
       int lrc = 0;
       float* row_out = out_left + size_t(y) * W;
@@ -163,6 +176,8 @@ class RowSgm {
         const uint16_t* lrp = x == 0 ? zero_.data() + kLanes : lr_[lrc].data() + kLanes;
         const V mtb = Splat(enter ? 0 : mtb_[p][x]), mtl = Splat(enter || x == 0 ? 0 : mtl_[p][x - 1]);
         const V mtr = Splat(enter || x == W - 1 ? 0 : mtr_[p][x + 1]), mlr = Splat(x == 0 ? 0 : mlr_);
+        const V p2tb = Splat(P2(I[x], Iu[x])), p2tl = Splat(P2(I[x], Iu[std::max(x - 1, 0)]));
+        const V p2tr = Splat(P2(I[x], Iu[std::min(x + 1, W - 1)])), p2lr = Splat(P2(I[x], I[std::max(x - 1, 0)]));
         uint16_t* tbo = Data(tb_[c], x);
         uint16_t* tlo = Data(tl_[c], x);
         uint16_t* tro = Data(tr_[c], x);
@@ -172,11 +187,11 @@ class RowSgm {
         for (int v = 0; v < nv; ++v) {
           const int o = v * kLanes;
           const V cv = Load(C + o);
-          const V tb = StepV(cv, tbp + o, mtb), tl = StepV(cv, tlp + o, mtl), tr = StepV(cv, trp + o, mtr);
+          const V tb = StepV(cv, tbp + o, mtb, p2tb), tl = StepV(cv, tlp + o, mtl, p2tl), tr = StepV(cv, trp + o, mtr, p2tr);
           Store(tbo + o, tb), Store(tlo + o, tl), Store(tro + o, tr);
           min_tb = Min(min_tb, tb), min_tl = Min(min_tl, tl), min_tr = Min(min_tr, tr);
           if (out) {
-            const V lr = StepV(cv, lrp + o, mlr);
+            const V lr = StepV(cv, lrp + o, mlr, p2lr);
             Store(lro + o, lr);
             min_lr = Min(min_lr, lr);
             const V s = lr + tb + tl + tr + Load(rl + o);
@@ -188,39 +203,45 @@ class RowSgm {
         if (!out) continue;
         mlr_ = HorizontalMin(min_lr);
         lrc ^= 1;
-        row_out[x] = x >= D - 1 ? Select(HorizontalMin(min_s), keys + size_t(y) * W + x) : 0.f;
+        RightView(x);
+        row_out[x] = x >= D - 1 ? Select(HorizontalMin(min_s)) : 0.f;
       }
+      if (!out) continue;
+      float* right_out = out_right + size_t(y) * W;
+      for (int xr = 0; xr < W; ++xr) right_out[xr] = float(right_[W - 1 - xr] & 0xffffu) + pr_.min_disparity;
     }
   }
 
  private:
   uint16_t* Data(std::vector<uint16_t>& row, int x) { return row.data() + size_t(x) * P + kLanes; }
 
-  V StepV(V c, const uint16_t* lp, V m) const {
+  V StepV(V c, const uint16_t* lp, V m, V p2) const {
     const V a = Load(lp), nb = Min(Load(lp - 1), Load(lp + 1)) + Splat(uint16_t(par_.p1));
-    return c + Min(Min(a, nb), m + Splat(uint16_t(par_.p2))) - m;
+    return c + Min(Min(a, nb), m + p2) - m;
   }
+  uint16_t P2(int a, int b) const { return p2_[a > b ? a - b : b - a]; }
 
-  void CostRow(const uint32_t* cl, const uint32_t* cr) {
-    for (int j = 0; j < W; ++j) rev_[j] = cr[W - 1 - j];
+  void CostRow(const uint32_t* cl, const uint32_t* cr, const uint8_t* il, const uint8_t* ir) {
+    for (int j = 0; j < W; ++j) rev_[j] = cr[W - 1 - j], rev_i_[j] = ir[W - 1 - j];
+    const uint16_t cap = uint16_t(par_.ad_cap), max_cost = uint16_t(CensusSgm::MaxCost(par_));
     for (int x = 0; x < W; ++x) {
       uint16_t* c = Data(cost_, x);
-      Hamming(cl[x], rev_.data() + (W - 1 - x), Dp, c);
-      for (int k = x + 1; k < D; ++k) c[k] = uint16_t(CensusSgm::kCensusBits);
+      Hamming(cl[x], rev_.data() + (W - 1 - x), il[x], rev_i_.data() + (W - 1 - x), cap, Dp, c);
+      for (int k = x + 1; k < D; ++k) c[k] = max_cost;
       for (int k = D; k < Dp; ++k) c[k] = kBig;
     }
   }
 
-  void RightToLeft() {
+  void RightToLeft(const uint8_t* I) {
     for (int x = W - 1; x >= 0; --x) {
       const bool enter = x == W - 1;
       const uint16_t* lp = enter ? zero_.data() + kLanes : Data(rl_, x + 1);
-      const V m = Splat(enter ? 0 : mrl_[x + 1]);
+      const V m = Splat(enter ? 0 : mrl_[x + 1]), p2 = Splat(P2(I[x], I[std::min(x + 1, W - 1)]));
       const uint16_t* C = Data(cost_, x);
       uint16_t* o = Data(rl_, x);
       V mn = Splat(0xffff);
       for (int v = 0; v < nv; ++v) {
-        const V l = StepV(Load(C + v * kLanes), lp + v * kLanes, m);
+        const V l = StepV(Load(C + v * kLanes), lp + v * kLanes, m, p2);
         Store(o + v * kLanes, l);
         mn = Min(mn, l);
       }
@@ -228,8 +249,28 @@ class RowSgm {
     }
   }
 
-  // The pixel's disparity from sum_ (min_s its least), its right-view key updated.
-  float Select(uint16_t min_s, uint32_t* key_row_x) {
+  // Right pixel x - k's least (S(x, k) << 16 | k) so far, k < D; right_ is kept reversed
+  // (right pixel x_r at W - 1 - x_r) so that pixel x's lanes run forward.
+  void RightView(int x) {
+    uint32_t* r = right_.data() + (W - 1 - x);
+    const uint16_t* s = sum_.data();
+#ifdef POMONA_SGM_X86
+    const __m256i step = _mm256_set1_epi32(8);
+    __m256i k = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    for (int j = 0; j < D; j += 8) {
+      const __m256i sv = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(s + j)));
+      const __m256i key = _mm256_or_si256(_mm256_slli_epi32(sv, 16), k);
+      __m256i* rp = reinterpret_cast<__m256i*>(r + j);
+      _mm256_storeu_si256(rp, _mm256_min_epu32(_mm256_loadu_si256(rp), key));
+      k = _mm256_add_epi32(k, step);
+    }
+#else
+    for (int j = 0; j < D; ++j) r[j] = std::min(r[j], uint32_t(s[j]) << 16 | uint32_t(j));
+#endif
+  }
+
+  // The pixel's disparity from sum_ (min_s its least).
+  float Select(uint16_t min_s) {
     const uint16_t* s = sum_.data();
     int best = 0;
 #ifdef POMONA_SGM_X86
@@ -262,8 +303,6 @@ class RowSgm {
         if (std::abs(k - best) > 1 && s[k] < th) return 0.f;
 #endif
     }
-    uint32_t& key = *(key_row_x - best);
-    key = std::min(key, uint32_t(min_s) << 16 | uint32_t(best));
     int d16 = best * 16;
     if (best > 0 && best < D - 1) {
       const int lo = s[best - 1], hi = s[best + 1];
@@ -281,20 +320,34 @@ class RowSgm {
   std::vector<uint16_t> mrl_, mtb_[2], mtl_[2], mtr_[2];
   uint16_t mlr_ = 0;
   std::vector<uint32_t> rev_;
+  std::vector<uint16_t> rev_i_;
+  std::vector<uint32_t> right_;
+  uint16_t p2_[256] = {};  // P2At by intensity difference
 };
+
+// What a thread keeps from problem to problem, reached through one call (a thread_local in a
+// shared library costs a __tls_get_addr wherever the compiler re-derives its address).
+struct Scratch {
+  std::vector<uint32_t> cl, cr;
+  std::vector<uint8_t> pad;
+  RowSgm rows;
+};
+[[gnu::noinline]] inline Scratch* ThreadScratch() {
+  thread_local Scratch s;
+  return &s;
+}
 
 // The whole problem on this instruction set (CensusSgm::Compute).
 inline void ComputeRows(const uint8_t* left, const uint8_t* right, float* out_left, float* out_right, const SgmProblem& pr,
                     const SgmParams& params) {
   const size_t n = size_t(pr.w) * pr.h;
-  thread_local std::vector<uint32_t> cl, cr, keys;
-  thread_local RowSgm rows;
-  cl.resize(n), cr.resize(n), keys.assign(n, ~0u);
-  CensusRows(left, pr.w, pr.h, cl.data());
-  CensusRows(right, pr.w, pr.h, cr.data());
-  rows.Reset(pr, params);
-  for (const SgmStrip& st : CensusSgm::Plan(pr, params)) rows.Strip(cl.data(), cr.data(), st, out_left, keys.data());
-  for (size_t i = 0; i < n; ++i) out_right[i] = keys[i] == ~0u ? 0.f : float(keys[i] & 0xffffu) + pr.min_disparity;
+  Scratch& s = *ThreadScratch();
+  s.cl.resize(n), s.cr.resize(n);
+  CensusRows(left, pr.w, pr.h, s.cl.data(), s.pad);
+  CensusRows(right, pr.w, pr.h, s.cr.data(), s.pad);
+  s.rows.Reset(pr, params);
+  for (const SgmStrip& st : CensusSgm::Plan(pr, params))
+    s.rows.Strip(s.cl.data(), s.cr.data(), left, right, st, out_left, out_right);
 }
 
 }  // namespace pomona::POMONA_SGM_NS

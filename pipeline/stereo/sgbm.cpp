@@ -92,10 +92,15 @@ DisparityBand NarrowBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi
   constexpr int kScale = 4;
   roi &= cv::Rect(0, 0, left.cols, left.rows);
   if (roi.area() <= 0 || pixels.empty() || left.size() != right.size()) return band;
+  // Only the part of the pair the roi's matches can reach: the roi and the band to its left, from
+  // a multiple of kScale so that the quarter-resolution pixels stay the full frame's.
+  const int dmax = band.min_disparity + band.num_disparities;
+  const int x0 = std::max(0, roi.x - dmax) / kScale * kScale, y0 = roi.y / kScale * kScale;
+  const cv::Rect reach(x0, y0, roi.x + roi.width - x0, roi.y + roi.height - y0);
   cv::Mat ls, rs;
-  cv::resize(Gray(left), ls, cv::Size(), 1.0 / kScale, 1.0 / kScale, cv::INTER_AREA);
-  cv::resize(Gray(right), rs, cv::Size(), 1.0 / kScale, 1.0 / kScale, cv::INTER_AREA);
-  const cv::Rect croi(roi.x / kScale, roi.y / kScale, (roi.width + kScale - 1) / kScale,
+  cv::resize(Gray(left(reach)), ls, cv::Size(), 1.0 / kScale, 1.0 / kScale, cv::INTER_AREA);
+  cv::resize(Gray(right(reach)), rs, cv::Size(), 1.0 / kScale, 1.0 / kScale, cv::INTER_AREA);
+  const cv::Rect croi((roi.x - x0) / kScale, (roi.y - y0) / kScale, (roi.width + kScale - 1) / kScale,
                       (roi.height + kScale - 1) / kScale);
   const DisparityBand cband{band.min_disparity / kScale, RoundUp16(band.num_disparities / kScale + 2)};
   SgbmOptions co = opt;
@@ -106,7 +111,7 @@ DisparityBand NarrowBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi
   const cv::Mat1f* coarse = &views->left;
   std::vector<float> d;
   for (const auto& p : pixels) {
-    const int x = p.x / kScale, y = p.y / kScale;
+    const int x = (p.x - x0) / kScale, y = (p.y - y0) / kScale;
     if (x < 0 || y < 0 || x >= coarse->cols || y >= coarse->rows) continue;
     const float v = (*coarse)(y, x);
     if (v > 0) d.push_back(v * kScale);
@@ -160,11 +165,16 @@ Result<StereoViews> CensusDisparity(const cv::Mat& left_in, const cv::Mat& right
   if (!rc.isContinuous()) rc = rc.clone();
   const SgmProblem pr{uint32_t(width), uint32_t(rows.size()), uint32_t(num), float(dmin)};
   SgmParams sp;
-  sp.p1 = opt.p1, sp.p2 = opt.p2, sp.uniqueness = uint32_t(std::clamp(opt.uniqueness, 0, 99));
+  sp.p1 = opt.p1, sp.p2 = opt.p2, sp.ad_cap = opt.ad_cap, sp.uniqueness = uint32_t(std::clamp(opt.uniqueness, 0, 99));
   cv::Mat1f dl(rows.size(), width), dr(rows.size(), width);
   POMONA_TRY(CensusSgm::Compute(lc.ptr<uint8_t>(), rc.ptr<uint8_t>(), dl.ptr<float>(), dr.ptr<float>(), pr, sp));
   const int y0 = roi.y - rows.start;
   cv::Mat1f l = dl(cv::Rect(num - 1, y0, roi.width, roi.height));
+  if (opt.median) {  // salt-and-pepper mismatches, before the speckle filter sees them
+    cv::Mat1f m;
+    cv::medianBlur(l, m, 3);
+    m.copyTo(l);
+  }
   if (opt.speckle_window > 0) {
     // OpenCV's speckle filter on the roi, in its 1/16 px fixed point (exact: census SGM's
     // disparities are sixteenths), as StereoSGBM applies it to its own output.

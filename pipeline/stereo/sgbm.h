@@ -33,7 +33,10 @@ struct SgbmOptions {
   int speckle_window = 100;  // both matchers (cv::filterSpeckles on census SGM's output)
   int speckle_range = 2;
   int mode = 0;  // cv::StereoSGBM::MODE_SGBM
-  uint32_t p1 = SgmParams{}.p1, p2 = SgmParams{}.p2;  // census SGM's penalties
+  // census SGM's penalties and intensity term (kernels/stereo/census_sgm.h), and a 3x3 median of
+  // its left view
+  uint32_t p1 = SgmParams{}.p1, p2 = SgmParams{}.p2, ad_cap = SgmParams{}.ad_cap;
+  bool median = true;
 };
 
 // Left- and right-view disparities (float px, 0 = invalid), full frame.

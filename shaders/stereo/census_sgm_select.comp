@@ -1,15 +1,14 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // census_sgm, pass 3: per pixel of a strip, the disparity of least path sum, the uniqueness
-// test and OpenCV's integer subpixel parabola (kernels/stereo/census_sgm.h); the right view's
-// key (sum << 16 | k) by atomicMin at x - k. Invalid pixels (x < D - 1, not unique) get 0.
+// test and OpenCV's integer subpixel parabola (kernels/stereo/census_sgm.h). Invalid pixels
+// (x < D - 1, not unique) get 0.
 #include "common.glsl"
 
 layout(constant_id = 1) const uint PER = 4;
 
 layout(std430, binding = 0) readonly buffer Sums { uint sums[]; };
 layout(std430, binding = 1) writeonly buffer Out { float outl[]; };
-layout(std430, binding = 2) buffer Keys { uint keys[]; };
 layout(push_constant) uniform P { uint w, d, first, rows, uniqueness; float min_disparity; } p;
 
 uint sum_at(uint base, uint k) { return (sums[base + k / 2u] >> ((k & 1u) * 16u)) & 0xffffu; }
@@ -36,7 +35,6 @@ void main() {
       for (uint k = 0u; k < p.d; ++k)
         if ((k + 1u < best || k > best + 1u) && sum_at(base, k) * (100u - p.uniqueness) < s_best * 100u) unique = false;
       if (unique) {
-        atomicMin(keys[o - best], (s_best << 16u) | best);
         int d16 = int(best) * 16;
         if (best > 0u && best + 1u < p.d) {
           const int lo = int(sum_at(base, best - 1u)), hi = int(sum_at(base, best + 1u));

@@ -1,0 +1,93 @@
+// pomona stereo-eval DATASET [--matcher census|opencv] [--p1 N] [--p2 N] [--uniqueness N]
+//                    [--captures N] [--raw]
+// The stereo front end against the ground-truth disparity (gt_disparity.pfm, which synthetic
+// captures carry) over the masks' pixels: end-point error, bad-1.0 and bad-8.0 (gross errors:
+// a mask's edge matched to the background), density and the pixels within 1 px of the truth
+// disparity (of the matcher's own with --raw), and the front end's time, one line per dataset.
+// The capture's own disparity.pfm is ignored: the matcher runs on its stereo pair.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "pipeline/clouds/capture_clouds.h"
+#include "pipeline/capture/dataset.h"
+#include "tools/pomona/args.h"
+#include "tools/pomona/command.h"
+
+namespace pomona::cli {
+namespace {
+
+const char* kUsage =
+    "usage: pomona stereo-eval DATASET [--matcher census|opencv] [--p1 N] [--p2 N] [--uniqueness N]\n"
+    "                          [--captures N] [--raw]\n"
+    "  the front end's disparity over the masks' pixels against gt_disparity.pfm: EPE, bad-1.0, density\n";
+
+int StereoEval(const std::vector<std::string>& argv) {
+  Args args(argv, {"--matcher", "--p1", "--p2", "--uniqueness", "--captures", "--ad-cap"}, {"--raw"});
+  if (args.has("--help")) return std::printf("%s", kUsage), 0;
+  if (!args.ok() || args.positional().size() != 1) {
+    std::fprintf(stderr, "pomona stereo-eval: %s\n%s", args.ok() ? "expected one DATASET" : args.error().c_str(), kUsage);
+    return kExitUsage;
+  }
+  CaptureCloudOptions opt;
+  const std::string matcher = args.has("--matcher") ? args.get("--matcher") : "census";
+  if (matcher != "census" && matcher != "opencv") {
+    std::fprintf(stderr, "pomona stereo-eval: --matcher is census or opencv, not '%s'\n", matcher.c_str());
+    return kExitUsage;
+  }
+  opt.sgbm.matcher = matcher == "census" ? StereoMatcher::kCensus : StereoMatcher::kOpenCv;
+  const auto p1 = args.integer("--p1", opt.sgbm.p1, 0), p2 = args.integer("--p2", opt.sgbm.p2, 0);
+  const auto ad = args.integer("--ad-cap", opt.sgbm.ad_cap, 0);
+  if (!ad.ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", ad.error().c_str()), kExitUsage;
+  opt.sgbm.ad_cap = uint32_t(*ad);
+  const auto uq = args.integer("--uniqueness", opt.sgbm.uniqueness, 0), most = args.integer("--captures", 1 << 30, 1);
+  for (const auto* r : {&p1, &p2, &uq, &most})
+    if (!r->ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", r->error().c_str()), kExitUsage;
+  opt.sgbm.p1 = uint32_t(*p1), opt.sgbm.p2 = uint32_t(*p2), opt.sgbm.uniqueness = int(*uq);
+  opt.refine_disparity = !args.has("--raw");
+  auto ds = Dataset::Load(args.positional()[0]);
+  if (!ds.ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", ds.error().c_str()), kExitError;
+  auto ctx = Context::Create();
+  if (!ctx.ok()) return std::fprintf(stderr, "pomona: %s\n", ctx.error().c_str()), ExitCodeFor(ctx.code());
+  CaptureFiles files;
+  files.disparity = false;
+  double err = 0, ms = 0;
+  size_t known = 0, valid = 0, bad = 0, gross = 0, captures = 0;
+  for (const auto& name : ds->captures) {
+    if (captures >= size_t(*most)) break;
+    auto c = ds->LoadCapture(name, files);
+    if (!c.ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", c.error().c_str()), kExitError;
+    if (c->IsScan() || c->right.empty()) continue;
+    if (c->gt_disparity.empty())
+      return std::fprintf(stderr, "pomona stereo-eval: %s/%s: no gt_disparity.pfm\n", ds->dir.c_str(), name.c_str()),
+             kExitError;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto d = CaptureDisparity(*ctx, *c, opt);
+    ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (!d.ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", d.error().c_str()), kExitError;
+    ++captures;
+    for (const auto& m : c->masks)
+      for (const auto& p : m.Pixels()) {
+        const float g = c->gt_disparity(p.y, p.x), e = (*d)(p.y, p.x);
+        if (!(g > 0) || !std::isfinite(g)) continue;
+        ++known;
+        if (!(e > 0) || !std::isfinite(e)) continue;
+        ++valid;
+        err += std::abs(double(e) - g);
+        bad += std::abs(double(e) - g) > 1.0;
+        gross += std::abs(double(e) - g) > 8.0;
+      }
+  }
+  auto pct = [](size_t a, size_t b) { return b ? 100.0 * double(a) / double(b) : 0.0; };
+  std::printf("%s p1 %u p2 %u ad_cap %u uniqueness %d%s: %zu captures, EPE %.3f px, bad-1.0 %.2f %%, bad-8.0 %.2f %%, density "
+              "%.1f %% (good: %.1f %% of the known pixels within 1 px), %.1f ms a capture\n",
+              matcher.c_str(), opt.sgbm.p1, opt.sgbm.p2, opt.sgbm.ad_cap, opt.sgbm.uniqueness, opt.refine_disparity ? "" : " (raw)",
+              captures, valid ? err / double(valid) : 0.0, pct(bad, valid), pct(gross, valid), pct(valid, known),
+              pct(valid - bad, known), captures ? ms / double(captures) : 0.0);
+  return kExitOk;
+}
+
+}  // namespace
+}  // namespace pomona::cli
+
+POMONA_COMMAND("stereo-eval", "the stereo front end against ground-truth disparity over the masks' pixels", pomona::cli::StereoEval);
