@@ -8,6 +8,7 @@
 #include "pipeline/capture/file_util.h"
 #include "pipeline/capture/json_util.h"
 #include "pipeline/capture/pfm.h"
+#include "pipeline/capture/png_rows.h"
 
 namespace fs = std::filesystem;
 
@@ -37,7 +38,7 @@ bool ParseDate(const std::string& s, long* days) {
   return true;
 }
 
-Result<cv::Mat3b> ReadPng(const std::string& path) {
+Result<cv::Mat3b> ReadPng(const std::string& path, int rows = -1) {
   if (!fs::exists(path)) return Fail(path + ": missing file");
   // Check the signature and the closing IEND chunk first: a truncated or foreign file then
   // gets our one-line error instead of libpng's own messages on stderr.
@@ -45,6 +46,7 @@ Result<cv::Mat3b> ReadPng(const std::string& path) {
   static const char kSig[] = "\x89PNG\r\n\x1a\n";
   if (bytes.size() < 8 + 12 || bytes.compare(0, 8, kSig, 8) != 0 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0)
     return Fail(path + ": cannot decode image (corrupt or not a PNG)");
+  if (rows >= 0) return DecodePngRows(bytes, rows, path);
   cv::Mat img = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, bytes.data()), cv::IMREAD_COLOR);
   if (img.empty()) return Fail(path + ": cannot decode image (corrupt or not a PNG)");
   return cv::Mat3b(img);
@@ -119,12 +121,21 @@ Result<Capture> Capture::Load(const std::string& dir, const CaptureFiles& files)
   if (c.camera) {
     const int w = c.camera->width, h = c.camera->height;
     const bool has_disparity = fs::exists(file("disparity.pfm"));
-    const bool right = files.right && !(files.right_only_without_disparity && has_disparity);
+    bool right = files.right && !(files.right_only_without_disparity && has_disparity);
+    POMONA_ASSIGN(c.masks, ReadMasks(file("masks.json"), w, h));
+    // The right image down to the masks' band (plus the matcher's margin), where so asked.
+    int right_rows = -1;
+    if (right && files.right_rows_past_masks >= 0) {
+      int bottom = 0;
+      for (const auto& m : c.masks) bottom = std::max(bottom, m.bbox.y + m.bbox.height);
+      right_rows = c.masks.empty() ? 0 : std::min(h, bottom + files.right_rows_past_masks);
+      if (right_rows >= h) right_rows = -1;
+    }
     // The two images decode at once (zlib's inflate is one thread a stream): a stereo capture's
     // read takes one image's time.
     const std::pair<const char*, bool> views[2] = {{"left.png", files.left}, {"right.png", right}};
     std::optional<Result<cv::Mat3b>> decoded[2];
-    auto decode = [&](int v) { decoded[v].emplace(ReadPng(file(views[v].first))); };
+    auto decode = [&](int v) { decoded[v].emplace(ReadPng(file(views[v].first), v == 1 ? right_rows : -1)); };
     if (views[0].second && views[1].second) {
       std::thread right_view(decode, 1);
       decode(0);
@@ -145,7 +156,7 @@ Result<Capture> Capture::Load(const std::string& dir, const CaptureFiles& files)
                     ", camera_info says " + std::to_string(w) + "x" + std::to_string(h));
       (v == 0 ? c.left : c.right) = img;
     }
-    POMONA_ASSIGN(c.masks, ReadMasks(file("masks.json"), w, h));
+    if (!c.right.empty()) c.right_rows = right_rows;
     if (files.disparity && has_disparity) {
       POMONA_ASSIGN(c.disparity, ReadPfm(file("disparity.pfm")));
       if (c.disparity.cols != w || c.disparity.rows != h) return Fail(file("disparity.pfm") + ": size differs from the images");

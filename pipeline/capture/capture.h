@@ -31,10 +31,16 @@ struct CaptureFiles {
   bool ground_truth = true;  // the labels' gt_disparity
   // right.png: always, or only where there is no disparity.pfm (the stereo matcher's input).
   bool right = true, right_only_without_disparity = false;
+  // right.png's rows decoded: all (-1), or down to this many rows below the masks' lowest (the
+  // rest zero; Capture::right_rows says how many were read). No masks: none.
+  int right_rows_past_masks = -1;
+  static constexpr int kMatcherRowsPastMasks = 64;  // the matcher's roi margin (48) + census window
   // What extracting clouds reads (CaptureExtractor): the left image (tag, matcher), the
-  // disparity file, the right image only where there is no disparity file, never the ground
-  // truth. Skipping those saves a 6 MB PFM and a 4.7 MB PNG a capture.
-  static CaptureFiles ForExtraction() { return {.ground_truth = false, .right_only_without_disparity = true}; }
+  // disparity file, the right image only where there is no disparity file and only down to the
+  // masks' band, never the ground truth. Skipping those saves a 6 MB PFM and a 4.7 MB PNG a capture.
+  static CaptureFiles ForExtraction() {
+    return {.ground_truth = false, .right_only_without_disparity = true, .right_rows_past_masks = kMatcherRowsPastMasks};
+  }
   // Nothing but metadata (Load's load_images=false).
   static CaptureFiles None() { return {false, false, false, false, false}; }
 };
@@ -49,6 +55,7 @@ struct Capture {
 
   std::optional<CameraInfo> camera;
   cv::Mat3b left, right;            // BGR (OpenCV order); empty when not loaded
+  int right_rows = -1;              // rows of `right` decoded from its file, the rest zero; -1: all
   std::vector<Mask> masks;
   cv::Mat1f disparity;              // empty when absent or not loaded
   std::optional<Labels> labels;

@@ -9,12 +9,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/capture/capture.h"
 #include "pipeline/capture/dataset.h"
 #include "pipeline/capture/pfm.h"
 #include "pipeline/capture/ply.h"
+#include "pipeline/capture/png_rows.h"
 #include "pipeline/capture/rle.h"
 #include "tests/cli_run.h"
 #include "tests/harness.h"
@@ -118,6 +120,66 @@ TEST(CaptureFormat, SaveLoadRoundTrip) {
   ASSERT_TRUE(meta_only.ok()) << meta_only.error();
   EXPECT_TRUE(meta_only->left.empty());
   EXPECT_EQ(meta_only->masks.size(), 1u);
+}
+
+// DecodePngRows gives cv::imdecode's rows exactly, for each kind of PNG OpenCV writes (BGR,
+// grey, 16-bit), and zeros past them; a truncated stream is one clear line.
+TEST(CapturePngRows, FirstRowsAsOpenCvDecodesThem) {
+  const uint64_t seed = pomona::test::FreshSeed();
+  cv::RNG rng(seed);
+  cv::Mat3b bgr(57, 83);
+  rng.fill(bgr, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat1b grey(57, 83);
+  rng.fill(grey, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat_<cv::Vec3w> deep(57, 83);
+  rng.fill(deep, cv::RNG::UNIFORM, 0, 65536);
+  for (const cv::Mat& img : {cv::Mat(bgr), cv::Mat(grey), cv::Mat(deep)}) {
+    std::vector<uchar> buf;
+    ASSERT_TRUE(cv::imencode(".png", img, buf, {cv::IMWRITE_PNG_COMPRESSION, 1}));
+    const std::string bytes(buf.begin(), buf.end());
+    const cv::Mat3b whole = cv::imdecode(buf, cv::IMREAD_COLOR);
+    for (int rows : {0, 1, 30, 57, 99}) {
+      auto got = DecodePngRows(bytes, rows, "x.png");
+      ASSERT_TRUE(got.ok()) << got.error();
+      ASSERT_EQ(got->size(), whole.size());
+      const int n = std::min(rows, whole.rows);
+      if (n > 0)
+        EXPECT_EQ(cv::countNonZero(got->rowRange(0, n).reshape(1) != whole.rowRange(0, n).reshape(1)), 0)
+            << "depth " << img.depth() << " channels " << img.channels() << " rows " << rows << " seed " << seed;
+      if (n < whole.rows) EXPECT_EQ(cv::countNonZero(got->rowRange(n, whole.rows).reshape(1)), 0);
+    }
+    auto torn = DecodePngRows(bytes.substr(0, bytes.size() / 2), 57, "x.png");
+    ASSERT_FALSE(torn.ok());
+    EXPECT_EQ(torn.error(), "x.png: cannot decode image (corrupt or not a PNG)");
+  }
+}
+
+// Extraction's reading of a capture decodes right.png only down to the masks' band.
+TEST(CaptureFormat, ExtractionReadsTheRightImageDownToTheMasks) {
+  const std::string dir = TempDir("rightrows") + "/cap";
+  Capture c = SmallCapture();
+  // 160 rows, the mask near the top: the band ends well above the last row.
+  c.camera = CameraInfo::FromIntrinsics(64, 160, 100.0, 31.5, 79.5, 0.06);
+  cv::RNG rng(pomona::test::FreshSeed());
+  c.left = cv::Mat3b(160, 64), c.right = cv::Mat3b(160, 64);
+  rng.fill(c.left, cv::RNG::UNIFORM, 0, 256), rng.fill(c.right, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat1b m = cv::Mat1b::zeros(160, 64);
+  c.masks[0].mask.copyTo(m(cv::Rect(0, 0, 64, 48)));
+  c.masks[0].mask = m;
+  c.disparity.release();
+  c.gt_disparity = cv::Mat1f(160, 64, 12.25f);
+  ASSERT_TRUE(c.Save(dir).ok());
+  auto whole = Capture::Load(dir);
+  ASSERT_TRUE(whole.ok()) << whole.error();
+  EXPECT_EQ(whole->right_rows, -1);
+  auto part = Capture::Load(dir, CaptureFiles::ForExtraction());
+  ASSERT_TRUE(part.ok()) << part.error();
+  const cv::Rect box = part->masks[0].bbox;
+  const int rows = std::min(part->right.rows, box.y + box.height + CaptureFiles::kMatcherRowsPastMasks);
+  ASSERT_LT(rows, part->right.rows);
+  EXPECT_EQ(part->right_rows, rows);
+  EXPECT_EQ(cv::countNonZero(part->right.rowRange(rows, part->right.rows).reshape(1)), 0);
+  EXPECT_EQ(cv::countNonZero(part->right.rowRange(0, rows).reshape(1) != whole->right.rowRange(0, rows).reshape(1)), 0);
 }
 
 TEST(CaptureFormat, MissingFileNamesIt) {

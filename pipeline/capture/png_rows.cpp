@@ -1,0 +1,81 @@
+#include "pipeline/capture/png_rows.h"
+
+#include <png.h>
+
+#include <algorithm>
+#include <csetjmp>
+#include <cstring>
+#include <opencv2/imgcodecs.hpp>
+
+namespace pomona {
+namespace {
+
+struct Source {
+  const std::string* bytes;
+  size_t pos;
+};
+
+void ReadFromMemory(png_structp png, png_bytep out, png_size_t n) {
+  auto* s = static_cast<Source*>(png_get_io_ptr(png));
+  if (s->pos + n > s->bytes->size()) png_error(png, "truncated");
+  std::memcpy(out, s->bytes->data() + s->pos, n);
+  s->pos += n;
+}
+
+// libpng reports through longjmp; its messages stay off stderr (the caller's line says it).
+void Quiet(png_structp, png_const_charp) {}
+[[noreturn]] void Abort(png_structp png, png_const_charp) { png_longjmp(png, 1); }
+
+cv::Mat3b DecodeWhole(const std::string& bytes) {
+  cv::Mat img = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
+  return img.empty() ? cv::Mat3b() : cv::Mat3b(img);
+}
+
+}  // namespace
+
+Result<cv::Mat3b> DecodePngRows(const std::string& bytes, int rows, const std::string& path) {
+  const std::string bad = path + ": cannot decode image (corrupt or not a PNG)";
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, Abort, Quiet);
+  if (!png) return Fail(bad);
+  png_infop info = png_create_info_struct(png);
+  if (!info) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    return Fail(bad);
+  }
+  Source src{&bytes, 0};
+  cv::Mat3b out;
+  bool interlaced = false;
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    return Fail(bad);
+  }
+  png_set_read_fn(png, &src, ReadFromMemory);
+  png_read_info(png, info);
+  const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
+  interlaced = png_get_interlace_type(png, info) != PNG_INTERLACE_NONE;
+  if (!interlaced) {
+    // To BGR 8-bit, as OpenCV's PNG decoder does for IMREAD_COLOR.
+    const int type = png_get_color_type(png, info);
+    if (png_get_bit_depth(png, info) == 16) png_set_strip_16(png);
+    if (type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+    if (type == PNG_COLOR_TYPE_GRAY && png_get_bit_depth(png, info) < 8) png_set_expand_gray_1_2_4_to_8(png);
+    if (type == PNG_COLOR_TYPE_GRAY || type == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
+    if (png_get_valid(png, info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(png);
+    png_set_strip_alpha(png);
+    png_set_bgr(png);
+    png_read_update_info(png, info);
+    if (png_get_rowbytes(png, info) != size_t(w) * 3) png_error(png, "unexpected row layout");
+    out = cv::Mat3b(int(h), int(w));
+    const int n = std::clamp(rows, 0, int(h));
+    for (int y = 0; y < n; ++y) png_read_row(png, out.ptr<uint8_t>(y), nullptr);
+    if (n < int(h)) std::memset(out.ptr<uint8_t>(n), 0, size_t(int(h) - n) * w * 3);
+  }
+  png_destroy_read_struct(&png, &info, nullptr);
+  if (interlaced) {
+    out = DecodeWhole(bytes);
+    if (out.empty()) return Fail(bad);
+  }
+  return out;
+}
+
+}  // namespace pomona
