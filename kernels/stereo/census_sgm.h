@@ -58,7 +58,7 @@ const char* ToString(SgmIsa isa);
 
 class CensusSgm {
  public:
-  static constexpr uint32_t kCensusBits = 31, kWarmRows = 32, kMaxDisparities = 512;
+  static constexpr uint32_t kCensusBits = 31, kWarmRows = 32, kMaxDisparities = 1024;
   static constexpr uint64_t kMaxStripBytes = 96ull << 20;
   static Result<CensusSgm> Create(std::shared_ptr<Context> ctx, const SgmParams& params = {});
 

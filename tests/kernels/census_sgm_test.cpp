@@ -146,7 +146,7 @@ TEST(CensusSgmCpu, RejectsWhatItCannotRun) {
     return CensusSgm::Compute(img.data(), img.data(), out.data(), out.data(), pr, params);
   };
   EXPECT_NE(run({64, 8, 0}).error().find("disparities"), std::string::npos);
-  EXPECT_NE(run({64, 8, 513}).error().find("1 to 512"), std::string::npos);
+  EXPECT_NE(run({64, 8, 1025}).error().find("1 to 1024"), std::string::npos);
   EXPECT_NE(run({0, 8, 16}).error().find("empty"), std::string::npos);
   SgmParams bad;
   bad.uniqueness = 100;

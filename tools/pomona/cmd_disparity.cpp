@@ -1,4 +1,4 @@
-// pomona disparity LEFT RIGHT --out D.pfm [--camera-info F] [--no-refine]
+// pomona disparity LEFT RIGHT --out D.pfm [--camera-info F] [--no-refine] [--matcher census|opencv]
 //   [--min-disparity N --num-disparities N]: the semi-global front end on a rectified pair,
 //   refined on the device (bilateral, left-right check, discontinuity filter).
 #include <cstdio>
@@ -17,17 +17,18 @@ namespace {
 
 const char* kUsage =
     "usage: pomona disparity LEFT RIGHT --out D.pfm [--camera-info F] [--no-refine]\n"
-    "                        [--min-disparity N] [--num-disparities N]\n";
+    "                        [--matcher census|opencv] [--min-disparity N] [--num-disparities N]\n";
 
 int Disparity(const std::vector<std::string>& argv) {
   using namespace pomona;
-  cli::Args args(argv, {"--out", "--camera-info", "--min-disparity", "--num-disparities"}, {"--no-refine"});
+  cli::Args args(argv, {"--out", "--camera-info", "--min-disparity", "--num-disparities", "--matcher"}, {"--no-refine"});
   if (args.has("--help")) {
     std::printf(
         "%s"
-        "Semi-global matching of a rectified pair, then bilateral filter, left-right check and\n"
-        "depth-discontinuity filter on the Vulkan device. With --camera-info the search band\n"
-        "covers 0.15-0.5 m; without it [0, width/6). Writes a PFM, 0 = invalid.\n",
+        "Semi-global matching of a rectified pair (census SGM, or OpenCV's StereoSGBM with\n"
+        "--matcher opencv, whose --num-disparities is a multiple of 16), then bilateral filter,\n"
+        "left-right check and depth-discontinuity filter on the Vulkan device. With --camera-info\n"
+        "the search band covers 0.15-0.5 m; without it [0, width/6). Writes a PFM, 0 = invalid.\n",
         kUsage);
     return 0;
   }
@@ -42,6 +43,13 @@ int Disparity(const std::vector<std::string>& argv) {
   const std::string out = args.get("--out"), cam_file = args.get("--camera-info");
   const bool refine = !args.has("--no-refine");
   const int min_d = static_cast<int>(*min_opt), num_d = static_cast<int>(*num_opt);
+  SgbmOptions sopt;
+  const std::string matcher = args.has("--matcher") ? args.get("--matcher") : "census";
+  if (matcher != "census" && matcher != "opencv") {
+    std::fprintf(stderr, "pomona disparity: --matcher is census or opencv, not '%s'\n%s", matcher.c_str(), kUsage);
+    return cli::kExitUsage;
+  }
+  sopt.matcher = matcher == "census" ? StereoMatcher::kCensus : StereoMatcher::kOpenCv;
   cv::Mat left = cv::imread(pos[0], cv::IMREAD_COLOR), right = cv::imread(pos[1], cv::IMREAD_COLOR);
   if (left.empty() || right.empty()) {
     std::fprintf(stderr, "pomona disparity: %s: cannot read image\n", (left.empty() ? pos[0] : pos[1]).c_str());
@@ -64,18 +72,13 @@ int Disparity(const std::vector<std::string>& argv) {
   if (min_d >= 0) band.min_disparity = min_d;
   if (num_d > 0) band.num_disparities = num_d;
   const cv::Rect roi(0, 0, left.cols, left.rows);
-  auto dl = SgbmDisparity(left, right, roi, band);
-  if (!dl.ok()) {
-    std::fprintf(stderr, "pomona disparity: %s\n", dl.error().c_str());
+  auto views = MatchBand(left, right, roi, band, sopt, refine);
+  if (!views.ok()) {
+    std::fprintf(stderr, "pomona disparity: %s\n", views.error().c_str());
     return cli::kExitError;
   }
-  cv::Mat1f result = *dl;
+  cv::Mat1f result = views->left;
   if (refine) {
-    auto dr = SgbmRightDisparity(left, right, roi, band);
-    if (!dr.ok()) {
-      std::fprintf(stderr, "pomona disparity: %s\n", dr.error().c_str());
-      return cli::kExitError;
-    }
     auto ctx = Context::Create();
     if (!ctx.ok()) {
       std::fprintf(stderr, "pomona: %s\n", ctx.error().c_str());
@@ -86,7 +89,7 @@ int Disparity(const std::vector<std::string>& argv) {
       std::fprintf(stderr, "pomona disparity: %s\n", refiner.error().c_str());
       return cli::kExitError;
     }
-    auto r = refiner->Run({*dl}, {*dr});
+    auto r = refiner->Run({views->left}, {views->right});
     if (!r.ok()) {
       std::fprintf(stderr, "pomona disparity: %s\n", r.error().c_str());
       return cli::kExitError;
