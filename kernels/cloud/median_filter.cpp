@@ -10,6 +10,15 @@ struct MedianPush {
   float r2;
   static constexpr const char* kFields = "nseg r2";
 };
+struct SelectPush {
+  uint32_t nseg;
+  static constexpr const char* kFields = "nseg";
+};
+struct ApplyPush {
+  uint32_t n;
+  float r2;
+  static constexpr const char* kFields = "n r2";
+};
 }  // namespace
 
 Result<MedianFilter> MedianFilter::Create(std::shared_ptr<Context> ctx, double radius) {
@@ -17,7 +26,14 @@ Result<MedianFilter> MedianFilter::Create(std::shared_ptr<Context> ctx, double r
   MedianFilter op;
   op.ctx_ = ctx;
   op.r2_ = static_cast<float>(radius * radius);
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<MedianPush>("median_filter", 7, {op.wg_, op.per_})));
+  if (ctx->native()) return op;
+  if (ctx->gpu_schedule()) {
+    // A GPU's schedule: a workgroup per (segment, axis) for the medians, then every point at once.
+    POMONA_ASSIGN(op.select_, Kernel::Create(ctx, KernelSpec::For<SelectPush>("median_filter_select", 5, {op.wg_, 1u})));
+    POMONA_ASSIGN(op.apply_, Kernel::Create(ctx, KernelSpec::For<ApplyPush>("median_filter_apply", 8, {op.wg_, 4u})));
+  } else {
+    POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<MedianPush>("median_filter", 7, {op.wg_, op.per_})));
+  }
   return op;
 }
 
@@ -29,6 +45,19 @@ Status MedianFilter::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer
   if (kept.bytes() < L.nsegs * 4ull || medians.bytes() < L.nsegs * 16ull || keep_out.bytes() < L.slots * 4ull)
     return Fail("median_filter: buffers smaller than the layout");
   if (s.native()) return RecordNative(s, L, pts, counts, keep_in, keep_out, kept, medians);
+  if (select_) {
+    if (uint64_t{L.nsegs} * 3 > ctx_->caps().max_workgroup_count[0])
+      return Fail("median_filter: too many segments for one dispatch");
+    s.Fill(kept, 0u, L.nsegs * 4ull);
+    s.Dispatch(*select_,
+               {BufferView(*L.segs), BufferView(pts), BufferView(counts), BufferView(keep_in), BufferView(medians)},
+               SelectPush{L.nsegs}, L.nsegs * 3, 1, 1, "median_filter_select");
+    s.Dispatch(*apply_,
+               {BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pts), BufferView(counts), BufferView(keep_in),
+                BufferView(medians), BufferView(keep_out), BufferView(kept)},
+               ApplyPush{L.slots, r2_}, DispatchGroups(L.slots, wg_, 4), 1, 1, "median_filter_apply");
+    return {};
+  }
   const MedianPush push{L.nsegs, r2_};
   s.Dispatch(*kernel_,
              {BufferView(*L.segs), BufferView(pts), BufferView(counts), BufferView(keep_in), BufferView(keep_out),

@@ -1,5 +1,6 @@
-// MedianFilter: the paper's median distance filter per segment (one workgroup each, every
-// segment of a batch in one dispatch): m = per-axis median of the points still kept (numpy's
+// MedianFilter: the paper's median distance filter per segment (every segment of a batch in one
+// dispatch, a workgroup each; on a GPU's schedule a workgroup per segment and axis, then a
+// dispatch over every point): m = per-axis median of the points still kept (numpy's
 // median: the mean of the two middle values for an even count), then a point stays when its
 // squared distance to m, ((dx^2 + dy^2) + dz^2) in float, is <= float(radius^2) (inclusive).
 #pragma once
@@ -27,7 +28,7 @@ class MedianFilter {
   Status RecordNative(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts, const Buffer& counts,
                       const Buffer& keep_in, Buffer& keep_out, Buffer& kept, Buffer& medians) const;
   std::shared_ptr<Context> ctx_;
-  std::shared_ptr<Kernel> kernel_;
+  std::shared_ptr<Kernel> kernel_, select_, apply_;
   float r2_ = 0;
   uint32_t wg_ = 128, per_ = 8;
 };

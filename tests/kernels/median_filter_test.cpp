@@ -29,7 +29,7 @@ TEST_F(DeviceTest, MedianFilterMatchesDirectMedian) {
          med = PoisonedBuffer(ctx, LB.nsegs * 4);
     auto s = Stream::Create(ctx).value();
     ASSERT_TRUE(op.Record(*s, LB, *pts, *dcounts, *dkeep, *keep_out, *kept, *med).ok());
-    EXPECT_EQ(s->dispatches(), 1u);
+    EXPECT_EQ(s->dispatches(), ctx->native() || !ctx->gpu_schedule() ? 1u : 2u);
     ASSERT_TRUE(s->Run().ok());
     auto got = ReadVec<uint32_t>(*keep_out, L.slots);
     auto gkept = ReadVec<uint32_t>(*kept, LB.nsegs);
@@ -55,6 +55,34 @@ TEST_F(DeviceTest, MedianFilterMatchesDirectMedian) {
     }
     EXPECT_GT(removed, 0u);
   });
+}
+
+// The median filter on a GPU's schedule: a workgroup per segment and axis, then every point.
+TEST_F(DeviceTest, MedianFilterGpuScheduleIsTheOneThatRuns) {
+  auto gpu = SharedContext()->gpu_schedule() ? SharedContext() : OtherScheduleContext();
+  if (!gpu->caps().timestamps) POMONA_SKIP_LACKING("timestamp queries on the compute queue");
+  const uint64_t seed = FreshSeed();
+  auto data = RandomSegments(seed, {{300, 0, 2}, {500, 1, 3}});
+  CloudLayout L = CloudLayout::Build(data.segs_per_image, data.capacity, data.ids);
+  std::vector<uint32_t> counts(data.capacity.begin(), data.capacity.end()), keep_in(L.slots, 1u);
+  auto LB = CloudLayoutBuffers::Upload(gpu, L).value();
+  auto op = MedianFilter::Create(gpu).value();
+  auto pts = Upload(gpu, data.pts4);
+  auto dcounts = UploadVec(gpu, counts), dkeep = UploadVec(gpu, keep_in);
+  auto keep_out = PoisonedBuffer(gpu, L.slots), kept = PoisonedBuffer(gpu, LB.nsegs), med = PoisonedBuffer(gpu, LB.nsegs * 4);
+  auto s = Stream::Create(gpu, {.timestamps = true}).value();
+  ASSERT_TRUE(op.Record(*s, LB, *pts, *dcounts, *dkeep, *keep_out, *kept, *med).ok());
+  ASSERT_TRUE(s->Run().ok());
+  std::vector<std::string> labels;
+  for (const auto& t : s->timings()) labels.push_back(t.label);
+  EXPECT_EQ(labels, (std::vector<std::string>{"median_filter_select", "median_filter_apply"}));
+  const auto got = ReadVec<uint32_t>(*keep_out, L.slots);
+  for (uint32_t j = 0; j < LB.nsegs; ++j) {
+    const auto ref = MedianFilter::Reference(data.pts4.data() + 4 * L.segs[j].start, keep_in.data() + L.segs[j].start,
+                                             L.segs[j].capacity, 0.02);
+    for (uint32_t e = 0; e < L.segs[j].capacity; ++e)
+      ASSERT_EQ(got[L.segs[j].start + e], uint32_t(ref[e])) << "segment " << j << " slot " << e << " seed " << seed;
+  }
 }
 
 }  // namespace pomona::test
