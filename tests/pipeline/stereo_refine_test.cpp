@@ -185,40 +185,53 @@ void CompareMatchers(const std::shared_ptr<Context>& ctx, const std::string& nam
   EXPECT_GE(census.density, 0.9 * opencv.density) << name;
 }
 
+// The two pairs with ground truth: (name, left, right, disparity; unknown pixels 0).
+struct GroundTruthPair {
+  std::string name, left, right;
+  cv::Mat1f gt;
+};
+
+GroundTruthPair Motorcycle(const std::string& dir) {
+  cv::Mat1f gt = ReadNpzFloat(dir + "/motorcycle_disp.npz");
+  for (auto& v : gt) v = std::isfinite(v) ? v : 0.f;
+  return {"middlebury-motorcycle", dir + "/motorcycle_left.png", dir + "/motorcycle_right.png", gt};
+}
+
+GroundTruthPair Aloe(const std::string& dir) {
+  cv::Mat g = cv::imread(dir + "/aloeGT.png", cv::IMREAD_GRAYSCALE);
+  cv::Mat1f gt;
+  if (!g.empty()) g.convertTo(gt, CV_32F);
+  return {"opencv-aloe", dir + "/aloeL.jpg", dir + "/aloeR.jpg", gt};
+}
+
 }  // namespace
 
 TEST_F(DeviceTest, CensusSgmNearStereoSgbmOnMiddleburyMotorcycle) {
   POMONA_REQUIRE_DATA(dir, "stereo/middlebury-motorcycle");
-  cv::Mat1f gt = ReadNpzFloat(dir + "/motorcycle_disp.npz");
-  ASSERT_FALSE(gt.empty()) << "cannot read motorcycle_disp.npz";
-  for (auto& v : gt) v = std::isfinite(v) ? v : 0.f;
-  CompareMatchers(ctx, "middlebury-motorcycle", dir + "/motorcycle_left.png", dir + "/motorcycle_right.png", gt);
+  const auto p = Motorcycle(dir);
+  ASSERT_FALSE(p.gt.empty()) << "cannot read motorcycle_disp.npz";
+  CompareMatchers(ctx, p.name, p.left, p.right, p.gt);
 }
 
 TEST_F(DeviceTest, CensusSgmNearStereoSgbmOnOpenCvAloe) {
   POMONA_REQUIRE_DATA(dir, "stereo/opencv-aloe");
-  cv::Mat g = cv::imread(dir + "/aloeGT.png", cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(g.empty());
-  cv::Mat1f gt;
-  g.convertTo(gt, CV_32F);
-  CompareMatchers(ctx, "opencv-aloe", dir + "/aloeL.jpg", dir + "/aloeR.jpg", gt);
+  const auto p = Aloe(dir);
+  ASSERT_FALSE(p.gt.empty()) << "cannot read aloeGT.png";
+  CompareMatchers(ctx, p.name, p.left, p.right, p.gt);
 }
 
 TEST_F(DeviceTest, RefinementImprovesMiddleburyMotorcycle) {
   POMONA_REQUIRE_DATA(dir, "stereo/middlebury-motorcycle");
-  cv::Mat1f gt = ReadNpzFloat(dir + "/motorcycle_disp.npz");
-  ASSERT_FALSE(gt.empty()) << "cannot read motorcycle_disp.npz";
-  for (auto& v : gt) v = std::isfinite(v) ? v : 0.f;
-  RunPair(ctx, "middlebury-motorcycle", dir + "/motorcycle_left.png", dir + "/motorcycle_right.png", gt);
+  const auto p = Motorcycle(dir);
+  ASSERT_FALSE(p.gt.empty()) << "cannot read motorcycle_disp.npz";
+  RunPair(ctx, p.name, p.left, p.right, p.gt);
 }
 
 TEST_F(DeviceTest, RefinementImprovesOpenCvAloe) {
   POMONA_REQUIRE_DATA(dir, "stereo/opencv-aloe");
-  cv::Mat g = cv::imread(dir + "/aloeGT.png", cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(g.empty());
-  cv::Mat1f gt;
-  g.convertTo(gt, CV_32F);
-  RunPair(ctx, "opencv-aloe", dir + "/aloeL.jpg", dir + "/aloeR.jpg", gt);
+  const auto p = Aloe(dir);
+  ASSERT_FALSE(p.gt.empty()) << "cannot read aloeGT.png";
+  RunPair(ctx, p.name, p.left, p.right, p.gt);
 }
 
 }  // namespace pomona::test

@@ -60,4 +60,11 @@ AssociatorOptions MethodOptions(const Args& args) {
   return o;
 }
 
+Result<StereoMatcher> MatcherOption(const Args& args) {
+  const std::string m = args.has("--matcher") ? args.get("--matcher") : "census";
+  if (m == "census") return StereoMatcher::kCensus;
+  if (m == "opencv") return StereoMatcher::kOpenCv;
+  return Fail("--matcher is census or opencv, not '" + m + "'");
+}
+
 }  // namespace pomona::cli

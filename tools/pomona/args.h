@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "pipeline/methods/methods.h"
+#include "pipeline/stereo/sgbm.h"
 #include "runtime/result.h"
 
 namespace pomona::cli {
@@ -31,5 +32,8 @@ class Args {
 
 // --method, --model, --ablation, --params, --threads as every association command takes them.
 AssociatorOptions MethodOptions(const Args& args);
+
+// --matcher census|opencv (census when absent): the stereo front end's semi-global matcher.
+Result<StereoMatcher> MatcherOption(const Args& args);
 
 }  // namespace pomona::cli

@@ -44,12 +44,9 @@ int Disparity(const std::vector<std::string>& argv) {
   const bool refine = !args.has("--no-refine");
   const int min_d = static_cast<int>(*min_opt), num_d = static_cast<int>(*num_opt);
   SgbmOptions sopt;
-  const std::string matcher = args.has("--matcher") ? args.get("--matcher") : "census";
-  if (matcher != "census" && matcher != "opencv") {
-    std::fprintf(stderr, "pomona disparity: --matcher is census or opencv, not '%s'\n%s", matcher.c_str(), kUsage);
-    return cli::kExitUsage;
-  }
-  sopt.matcher = matcher == "census" ? StereoMatcher::kCensus : StereoMatcher::kOpenCv;
+  const auto matcher = cli::MatcherOption(args);
+  if (!matcher.ok()) return std::fprintf(stderr, "pomona disparity: %s\n%s", matcher.error().c_str(), kUsage), cli::kExitUsage;
+  sopt.matcher = *matcher;
   cv::Mat left = cv::imread(pos[0], cv::IMREAD_COLOR), right = cv::imread(pos[1], cv::IMREAD_COLOR);
   if (left.empty() || right.empty()) {
     std::fprintf(stderr, "pomona disparity: %s: cannot read image\n", (left.empty() ? pos[0] : pos[1]).c_str());

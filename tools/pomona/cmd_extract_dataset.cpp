@@ -30,12 +30,9 @@ int ExtractDataset(const std::vector<std::string>& argv) {
   const auto batch_opt = args.integer("--batch", 8, 1);
   if (!batch_opt.ok()) return std::fprintf(stderr, "pomona extract-dataset: %s\n", batch_opt.error().c_str()), kExitUsage;
   CaptureCloudOptions opt;
-  const std::string matcher = args.has("--matcher") ? args.get("--matcher") : "census";
-  if (matcher != "census" && matcher != "opencv") {
-    std::fprintf(stderr, "pomona extract-dataset: --matcher is census or opencv, not '%s'\n%s", matcher.c_str(), kUsage);
-    return kExitUsage;
-  }
-  opt.sgbm.matcher = matcher == "census" ? StereoMatcher::kCensus : StereoMatcher::kOpenCv;
+  const auto matcher = MatcherOption(args);
+  if (!matcher.ok()) return std::fprintf(stderr, "pomona extract-dataset: %s\n%s", matcher.error().c_str(), kUsage), kExitUsage;
+  opt.sgbm.matcher = *matcher;
   std::shared_ptr<Context> ctx;
   const std::string err = ExtractClouds(*ds, todo, ctx, static_cast<size_t>(*batch_opt), opt);
   if (!err.empty()) return std::fprintf(stderr, "\npomona extract-dataset: %s\n", err.c_str()), ExitCodeFor(err);

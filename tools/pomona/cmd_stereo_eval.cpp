@@ -1,9 +1,9 @@
-// pomona stereo-eval DATASET [--matcher census|opencv] [--p1 N] [--p2 N] [--uniqueness N]
-//                    [--captures N] [--raw]
+// pomona stereo-eval DATASET [--matcher census|opencv] [--p1 N] [--p2 N] [--ad-cap N]
+//                    [--uniqueness N] [--captures N] [--raw]
 // The stereo front end against the ground-truth disparity (gt_disparity.pfm, which synthetic
-// captures carry) over the masks' pixels: end-point error, bad-1.0 and bad-8.0 (gross errors:
-// a mask's edge matched to the background), density and the pixels within 1 px of the truth
-// disparity (of the matcher's own with --raw), and the front end's time, one line per dataset.
+// captures carry) over the masks' pixels, of the refined disparity (the matcher's own with
+// --raw): end-point error, bad-1.0, bad-8.0 (gross errors: a mask's edge matched to the
+// background), density, the known pixels within 1 px of the truth, and the front end's time.
 // The capture's own disparity.pfm is ignored: the matcher runs on its stereo pair.
 #include <chrono>
 #include <cmath>
@@ -18,9 +18,10 @@ namespace pomona::cli {
 namespace {
 
 const char* kUsage =
-    "usage: pomona stereo-eval DATASET [--matcher census|opencv] [--p1 N] [--p2 N] [--uniqueness N]\n"
-    "                          [--captures N] [--raw]\n"
-    "  the front end's disparity over the masks' pixels against gt_disparity.pfm: EPE, bad-1.0, density\n";
+    "usage: pomona stereo-eval DATASET [--matcher census|opencv] [--p1 N] [--p2 N] [--ad-cap N]\n"
+    "                          [--uniqueness N] [--captures N] [--raw]\n"
+    "  the front end's disparity over the masks' pixels against gt_disparity.pfm: EPE, bad-1.0,\n"
+    "  bad-8.0, density (census SGM's P1, P2 and AD cap, both matchers' uniqueness)\n";
 
 int StereoEval(const std::vector<std::string>& argv) {
   Args args(argv, {"--matcher", "--p1", "--p2", "--uniqueness", "--captures", "--ad-cap"}, {"--raw"});
@@ -30,12 +31,10 @@ int StereoEval(const std::vector<std::string>& argv) {
     return kExitUsage;
   }
   CaptureCloudOptions opt;
-  const std::string matcher = args.has("--matcher") ? args.get("--matcher") : "census";
-  if (matcher != "census" && matcher != "opencv") {
-    std::fprintf(stderr, "pomona stereo-eval: --matcher is census or opencv, not '%s'\n", matcher.c_str());
-    return kExitUsage;
-  }
-  opt.sgbm.matcher = matcher == "census" ? StereoMatcher::kCensus : StereoMatcher::kOpenCv;
+  const auto matcher = MatcherOption(args);
+  if (!matcher.ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n%s", matcher.error().c_str(), kUsage), kExitUsage;
+  opt.sgbm.matcher = *matcher;
+  const char* matcher_name = *matcher == StereoMatcher::kCensus ? "census" : "opencv";
   const auto p1 = args.integer("--p1", opt.sgbm.p1, 0), p2 = args.integer("--p2", opt.sgbm.p2, 0);
   const auto ad = args.integer("--ad-cap", opt.sgbm.ad_cap, 0);
   if (!ad.ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", ad.error().c_str()), kExitUsage;
@@ -81,7 +80,7 @@ int StereoEval(const std::vector<std::string>& argv) {
   auto pct = [](size_t a, size_t b) { return b ? 100.0 * double(a) / double(b) : 0.0; };
   std::printf("%s p1 %u p2 %u ad_cap %u uniqueness %d%s: %zu captures, EPE %.3f px, bad-1.0 %.2f %%, bad-8.0 %.2f %%, density "
               "%.1f %% (good: %.1f %% of the known pixels within 1 px), %.1f ms a capture\n",
-              matcher.c_str(), opt.sgbm.p1, opt.sgbm.p2, opt.sgbm.ad_cap, opt.sgbm.uniqueness, opt.refine_disparity ? "" : " (raw)",
+              matcher_name, opt.sgbm.p1, opt.sgbm.p2, opt.sgbm.ad_cap, opt.sgbm.uniqueness, opt.refine_disparity ? "" : " (raw)",
               captures, valid ? err / double(valid) : 0.0, pct(bad, valid), pct(gross, valid), pct(valid, known),
               pct(valid - bad, known), captures ? ms / double(captures) : 0.0);
   return kExitOk;
