@@ -1,5 +1,7 @@
 #include "kernels/cloud/centre.h"
 
+#include <algorithm>
+
 namespace pomona {
 
 namespace {
@@ -7,13 +9,30 @@ struct CentrePush {
   uint32_t nimages, min_points;
   static constexpr const char* kFields = "nimages min_points";
 };
+struct SumsPush {
+  uint32_t nseg, min_points;
+  static constexpr const char* kFields = "nseg min_points";
+};
+struct PackPush {
+  uint32_t nseg;
+  static constexpr const char* kFields = "nseg";
+};
 }  // namespace
 
 Result<Centre> Centre::Create(std::shared_ptr<Context> ctx, uint32_t min_points) {
   Centre op;
   op.ctx_ = ctx;
   op.min_points_ = min_points;
-  POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<CentrePush>("centre", 9, {op.wg_, op.per_, 4096u})));
+  if (ctx->native()) return op;
+  if (ctx->gpu_schedule()) {
+    // A GPU's schedule: a workgroup per segment for the sums and the packing, an invocation per
+    // image between them, instead of a workgroup per image for everything.
+    POMONA_ASSIGN(op.sums_, Kernel::Create(ctx, KernelSpec::For<SumsPush>("centre_sums", 5, {op.wg_})));
+    POMONA_ASSIGN(op.offsets_, Kernel::Create(ctx, KernelSpec::For<CentrePush>("centre_offsets", 5, {64u, 4096u})));
+    POMONA_ASSIGN(op.pack_, Kernel::Create(ctx, KernelSpec::For<PackPush>("centre_pack", 7, {op.wg_, op.per_})));
+  } else {
+    POMONA_ASSIGN(op.kernel_, Kernel::Create(ctx, KernelSpec::For<CentrePush>("centre", 9, {op.wg_, op.per_, 4096u})));
+  }
   return op;
 }
 
@@ -26,6 +45,21 @@ Status Centre::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts,
       image_out.bytes() < L.nimages * 16ull)
     return Fail("centre: buffers smaller than the layout");
   if (s.native()) return RecordNative(s, L, pts, keep, kept, out_pts, out_inst, seg_out, image_out);
+  if (sums_) {
+    if (L.nsegs > ctx_->caps().max_workgroup_count[0]) return Fail("centre: too many segments for one dispatch");
+    POMONA_ASSIGN(std::shared_ptr<Buffer> sums, Buffer::Create(ctx_, std::max(L.nsegs, 1u) * 16ull));
+    s.Keep(sums);
+    s.Dispatch(*sums_, {BufferView(*L.segs), BufferView(pts), BufferView(keep), BufferView(kept), BufferView(*sums)},
+               SumsPush{L.nsegs, min_points_}, L.nsegs, 1, 1, "centre_sums");
+    s.Dispatch(*offsets_,
+               {BufferView(*L.images), BufferView(kept), BufferView(*sums), BufferView(seg_out), BufferView(image_out)},
+               CentrePush{L.nimages, min_points_}, DispatchGroups(L.nimages, 64), 1, 1, "centre_offsets");
+    s.Dispatch(*pack_,
+               {BufferView(*L.segs), BufferView(pts), BufferView(keep), BufferView(seg_out), BufferView(image_out),
+                BufferView(out_pts), BufferView(out_inst)},
+               PackPush{L.nsegs}, L.nsegs, 1, 1, "centre_pack");
+    return {};
+  }
   const CentrePush push{L.nimages, min_points_};
   s.Dispatch(*kernel_,
              {BufferView(*L.images), BufferView(*L.segs), BufferView(pts), BufferView(keep), BufferView(kept),

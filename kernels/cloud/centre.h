@@ -1,5 +1,7 @@
 // Centre: the minimum point count and the per-image centring (one workgroup per image, every
-// image of a batch in one dispatch). A segment with fewer than min_points kept points has no
+// image of a batch in one dispatch; on a GPU's schedule three dispatches: a workgroup per
+// segment for its sum, an invocation per image for the offset and the layout, a workgroup per
+// segment for the packing). A segment with fewer than min_points kept points has no
 // cloud (it stays a detection); the image's offset is the mean of all kept points of the
 // segments with a cloud, subtracted from them; they are packed from the image's first slot,
 // segment after segment, with their mask id.
@@ -36,7 +38,7 @@ class Centre {
   Status RecordNative(Stream& s, const CloudLayoutBuffers& L, const Buffer& pts, const Buffer& keep, const Buffer& kept,
                       Buffer& out_pts, Buffer& out_inst, Buffer& seg_out, Buffer& image_out) const;
   std::shared_ptr<Context> ctx_;
-  std::shared_ptr<Kernel> kernel_;
+  std::shared_ptr<Kernel> kernel_, sums_, offsets_, pack_;
   uint32_t min_points_ = 50;
   uint32_t wg_ = 128, per_ = 8;
 };

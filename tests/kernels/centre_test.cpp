@@ -25,7 +25,7 @@ TEST_F(DeviceTest, CentreMatchesReferenceAndDropsSmallFruitlets) {
          segout = PoisonedBuffer(ctx, LB.nsegs * 4), imgout = PoisonedBuffer(ctx, LB.nimages * 4);
     auto s = Stream::Create(ctx).value();
     ASSERT_TRUE(op.Record(*s, LB, *pts, *dkeep, *dkept, *opts, *oinst, *segout, *imgout).ok());
-    EXPECT_EQ(s->dispatches(), 1u);
+    EXPECT_EQ(s->dispatches(), ctx->native() || !ctx->gpu_schedule() ? 1u : 3u);
     ASSERT_TRUE(s->Run().ok());
     auto gp = Download(*opts, L.slots * 4);
     auto gi = ReadVec<int32_t>(*oinst, L.slots);
@@ -48,6 +48,36 @@ TEST_F(DeviceTest, CentreMatchesReferenceAndDropsSmallFruitlets) {
     EXPECT_EQ(gs[4 * 5 + 2], 0u);
     EXPECT_EQ(gimg[4 * 1 + 3], 0.f);
   });
+}
+
+// On a GPU's schedule the three passes are the ones that run (timestamp labels), and they agree
+// with the reference as the one-pass kernel does.
+TEST_F(DeviceTest, CentreGpuScheduleIsTheOneThatRuns) {
+  auto gpu = SharedContext()->gpu_schedule() ? SharedContext() : OtherScheduleContext();
+  if (!gpu->caps().timestamps) POMONA_SKIP_LACKING("timestamp queries on the compute queue");
+  const uint64_t seed = FreshSeed();
+  auto data = RandomSegments(seed, {{700, 20, 90}, {300}});
+  CloudLayout L = CloudLayout::Build(data.segs_per_image, data.capacity, data.ids);
+  std::vector<uint32_t> keep(L.slots, 1u), kept(L.segs.size());
+  for (uint32_t j = 0; j < L.segs.size(); ++j) kept[j] = L.segs[j].capacity;
+  auto LB = CloudLayoutBuffers::Upload(gpu, L).value();
+  auto op = Centre::Create(gpu, 50).value();
+  auto pts = Upload(gpu, data.pts4);
+  auto dkeep = UploadVec(gpu, keep), dkept = UploadVec(gpu, kept);
+  auto opts = PoisonedBuffer(gpu, L.slots * 4), oinst = PoisonedBuffer(gpu, L.slots),
+       segout = PoisonedBuffer(gpu, LB.nsegs * 4), imgout = PoisonedBuffer(gpu, LB.nimages * 4);
+  auto s = Stream::Create(gpu, {.timestamps = true}).value();
+  ASSERT_TRUE(op.Record(*s, LB, *pts, *dkeep, *dkept, *opts, *oinst, *segout, *imgout).ok());
+  ASSERT_TRUE(s->Run().ok());
+  std::vector<std::string> labels;
+  for (const auto& t : s->timings()) labels.push_back(t.label);
+  EXPECT_EQ(labels, (std::vector<std::string>{"centre_sums", "centre_offsets", "centre_pack"}));
+  const auto gimg = Download(*imgout, LB.nimages * 4);
+  for (uint32_t im = 0; im < LB.nimages; ++im) {
+    const auto& I = L.images[im];
+    const auto ref = Centre::Reference(L.segs, I.first_seg, I.seg_count, data.pts4.data(), keep.data(), 50);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(gimg[4 * im + a], ref.offset[a], 1e-6) << "image " << im << " seed " << seed;
+  }
 }
 
 }  // namespace pomona::test
