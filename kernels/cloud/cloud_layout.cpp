@@ -23,6 +23,9 @@ CloudLayout CloudLayout::Build(const std::vector<uint32_t>& segs_per_image, cons
       while (ts < 2u * s.capacity) ts <<= 1;
       s.table_off = table;
       s.table_size = ts;
+      s.first_chunk = uint32_t(L.chunk_seg.size());
+      s.chunks = (s.capacity + kCloudChunk - 1) / kCloudChunk;
+      L.chunk_seg.insert(L.chunk_seg.end(), s.chunks, seg);
       table += ts;
       slot += s.capacity;
       L.seg_of.insert(L.seg_of.end(), s.capacity, seg);
@@ -34,6 +37,7 @@ CloudLayout CloudLayout::Build(const std::vector<uint32_t>& segs_per_image, cons
   L.slots = slot;
   L.table_slots = table;
   if (L.seg_of.empty()) L.seg_of.push_back(0);  // keep buffers non-empty
+  if (L.chunk_seg.empty()) L.chunk_seg.push_back(0);
   if (L.segs.empty()) L.segs.push_back({});
   return L;
 }
@@ -47,10 +51,12 @@ Result<CloudLayoutBuffers> CloudLayoutBuffers::Upload(const std::shared_ptr<Cont
   POMONA_ASSIGN(b.segs, Buffer::Create(ctx, L.segs.size() * sizeof(CloudSegmentGpu)));
   POMONA_TRY(b.segs->Upload(L.segs.data(), L.segs.size() * sizeof(CloudSegmentGpu)));
   POMONA_ASSIGN(b.seg_of, Buffer::FromHost<uint32_t>(ctx, L.seg_of));
+  POMONA_ASSIGN(b.chunk_seg, Buffer::FromHost<uint32_t>(ctx, L.chunk_seg));
   b.nimages = static_cast<uint32_t>(L.images.size());
   b.nsegs = 0;
   for (const auto& im : L.images) b.nsegs += im.seg_count;
   b.slots = L.slots;
+  for (const auto& s : L.segs) b.chunks += s.chunks;
   b.table_slots = L.table_slots;
   return b;
 }

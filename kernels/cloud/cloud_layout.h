@@ -22,14 +22,19 @@ static_assert(sizeof(CloudImageGpu) == 64);
 
 struct CloudSegmentGpu {
   uint32_t start = 0, capacity = 0, image = 0, table_off = 0;
-  uint32_t table_size = 0, id = 0, pad0 = 0, pad1 = 0;
+  uint32_t table_size = 0, id = 0, first_chunk = 0, chunks = 0;  // chunks: kCloudChunk slots each
 };
 static_assert(sizeof(CloudSegmentGpu) == 32);
+
+// Slots of a segment's chunk: the unit of the GPU schedules that give a segment several
+// workgroups (voxel compact).
+constexpr uint32_t kCloudChunk = 1024;
 
 struct CloudLayout {
   std::vector<CloudImageGpu> images;
   std::vector<CloudSegmentGpu> segs;
-  std::vector<uint32_t> seg_of;  // segment of every slot
+  std::vector<uint32_t> seg_of;     // segment of every slot
+  std::vector<uint32_t> chunk_seg;  // segment of every chunk
   uint32_t slots = 0;
   uint32_t table_slots = 0;
 
@@ -41,8 +46,8 @@ struct CloudLayout {
 
 // The layout on the device.
 struct CloudLayoutBuffers {
-  std::unique_ptr<Buffer> images, segs, seg_of;
-  uint32_t nimages = 0, nsegs = 0, slots = 0, table_slots = 0;
+  std::unique_ptr<Buffer> images, segs, seg_of, chunk_seg;
+  uint32_t nimages = 0, nsegs = 0, slots = 0, table_slots = 0, chunks = 0;
   static Result<CloudLayoutBuffers> Upload(const std::shared_ptr<Context>& ctx, const CloudLayout& layout);
 };
 

@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 
+#include "runtime/schedule.h"
+
 namespace pomona {
 
 namespace {
@@ -22,6 +24,20 @@ struct CompactPush {
   float inv, leaf;
   static constexpr const char* kFields = "nseg inv leaf";
 };
+struct ChunkCountPush {
+  uint32_t nchunks;
+  float inv;
+  static constexpr const char* kFields = "nchunks inv";
+};
+struct ChunkScanPush {
+  uint32_t nseg;
+  static constexpr const char* kFields = "nseg";
+};
+struct ChunkWritePush {
+  uint32_t nchunks;
+  float inv, leaf;
+  static constexpr const char* kFields = "nchunks inv leaf";
+};
 }  // namespace
 
 Result<VoxelGrid> VoxelGrid::Create(std::shared_ptr<Context> ctx, float leaf) {
@@ -32,7 +48,16 @@ Result<VoxelGrid> VoxelGrid::Create(std::shared_ptr<Context> ctx, float leaf) {
   op.leaf_ = leaf;
   POMONA_ASSIGN(op.bounds_, Kernel::Create(ctx, KernelSpec::For<BoundsPush>("voxel_bounds", 4, {op.wg_, op.per_})));
   POMONA_ASSIGN(op.insert_, Kernel::Create(ctx, KernelSpec::For<InsertPush>("voxel_insert", 8, {op.wg_, op.per_})));
-  POMONA_ASSIGN(op.compact_, Kernel::Create(ctx, KernelSpec::For<CompactPush>("voxel_compact", 9, {op.cwg_, op.cper_})));
+  if (ctx->gpu_schedule()) {
+    // A GPU's schedule for pass 3: a workgroup per chunk of kCloudChunk slots, not per segment.
+    static_assert(kCloudChunk == 128 * 8);
+    if (WorkgroupLimit(*ctx, 128) < 128) return Fail("voxel_grid: the device's workgroups are under 128 invocations");
+    POMONA_ASSIGN(op.chunk_count_, Kernel::Create(ctx, KernelSpec::For<ChunkCountPush>("voxel_compact_count", 9, {128u, 8u})));
+    POMONA_ASSIGN(op.chunk_scan_, Kernel::Create(ctx, KernelSpec::For<ChunkScanPush>("voxel_compact_scan", 4, {64u})));
+    POMONA_ASSIGN(op.chunk_write_, Kernel::Create(ctx, KernelSpec::For<ChunkWritePush>("voxel_compact_write", 10, {128u, 8u})));
+  } else {
+    POMONA_ASSIGN(op.compact_, Kernel::Create(ctx, KernelSpec::For<CompactPush>("voxel_compact", 9, {op.cwg_, op.cper_})));
+  }
   return op;
 }
 
@@ -70,6 +95,25 @@ Status VoxelGrid::Record(Stream& s, const CloudLayoutBuffers& L, VoxelWorkspace&
              {BufferView(*L.segs), BufferView(*L.seg_of), BufferView(pts_in), BufferView(*ws.bmin), BufferView(*ws.bmax),
               BufferView(*ws.tkey), BufferView(*ws.tacc), BufferView(*ws.slot_of)},
              push, groups, 1, 1, "voxel_insert");
+  if (chunk_count_) {
+    if (L.chunks > ctx_->caps().max_workgroup_count[0]) return Fail("voxel_grid: too many chunks for one dispatch");
+    POMONA_ASSIGN(std::shared_ptr<Buffer> chunk_count, Buffer::Create(ctx_, std::max(L.chunks, 1u) * 4ull));
+    POMONA_ASSIGN(std::shared_ptr<Buffer> chunk_base, Buffer::Create(ctx_, std::max(L.chunks, 1u) * 4ull));
+    s.Keep(chunk_count), s.Keep(chunk_base);
+    s.Dispatch(*chunk_count_,
+               {BufferView(*L.segs), BufferView(*L.chunk_seg), BufferView(pts_in), BufferView(*ws.bmin),
+                BufferView(*ws.bmax), BufferView(*ws.tkey), BufferView(*ws.tacc), BufferView(*ws.slot_of),
+                BufferView(*chunk_count)},
+               ChunkCountPush{L.chunks, inv_}, L.chunks, 1, 1, "voxel_compact_count");
+    s.Dispatch(*chunk_scan_, {BufferView(*L.segs), BufferView(*chunk_count), BufferView(*chunk_base), BufferView(counts)},
+               ChunkScanPush{L.nsegs}, DispatchGroups(L.nsegs, 64), 1, 1, "voxel_compact_scan");
+    s.Dispatch(*chunk_write_,
+               {BufferView(*L.segs), BufferView(*L.chunk_seg), BufferView(pts_in), BufferView(*ws.bmin),
+                BufferView(*ws.bmax), BufferView(*ws.tkey), BufferView(*ws.tacc), BufferView(*ws.slot_of),
+                BufferView(*chunk_base), BufferView(pts_out)},
+               ChunkWritePush{L.chunks, inv_, leaf_}, L.chunks, 1, 1, "voxel_compact_write");
+    return {};
+  }
   const CompactPush cpush{L.nsegs, inv_, leaf_};
   s.Dispatch(*compact_,
              {BufferView(*L.segs), BufferView(pts_in), BufferView(*ws.bmin), BufferView(*ws.bmax), BufferView(*ws.tkey),

@@ -42,7 +42,7 @@ class VoxelGrid {
   Status RecordNative(Stream& s, const CloudLayoutBuffers& L, VoxelWorkspace& ws, const Buffer& pts_in, Buffer& pts_out,
                       Buffer& counts) const;
   std::shared_ptr<Context> ctx_;
-  std::shared_ptr<Kernel> bounds_, insert_, compact_;
+  std::shared_ptr<Kernel> bounds_, insert_, compact_, chunk_count_, chunk_scan_, chunk_write_;
   float inv_ = 2000.f, leaf_ = 5e-4f;  // centroids multiply by leaf_ (voxel_compact.comp)
   uint32_t wg_ = 64, per_ = 16, cwg_ = 128, cper_ = 8;
 };

@@ -1,11 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Voxel grid, pass 3: one workgroup per segment writes one centroid per voxel, in the order
-// of each voxel's leader (its lowest slot), to the segment's first slots of `outp`, and the
-// voxel count to counts[segment]. Centroid = (floor(p * inv) + mean fixed-point offset) * leaf:
-// the host's leaf size, not a division by inv (which Vulkan may round by 2.5 ulp); the mean
-// divides by the voxel's count, the one division left (kernels/cloud/voxel_grid_native.cpp does the same).
-// A segment whose index range overflows int32 is copied through unchanged, as PCL does.
+// Voxel grid, pass 3: one workgroup per segment writes one centroid per voxel (voxel_emit.glsl),
+// in the order of each voxel's leader (its lowest slot), to the segment's first slots of
+// `outp`, and the voxel count to counts[segment].
 #include "common.glsl"
 #include "cloud.glsl"
 #include "voxel.glsl"
@@ -23,18 +20,15 @@ layout(std430, binding = 7) writeonly buffer Out { vec4 outp[]; };
 layout(std430, binding = 8) writeonly buffer Counts { uint counts[]; };
 layout(push_constant) uniform P { uint nseg; float inv; float leaf; } p;
 
-shared uint scan[gl_WorkGroupSize.x];
+#include "voxel_emit.glsl"
 
-const float FIX = 524288.0;
+shared uint scan[gl_WorkGroupSize.x];
 
 void main() {
   uint s = gl_WorkGroupID.x;
   if (s >= p.nseg) return;
   uint start = segs[s].a.x, cap = segs[s].a.y;
-  vec3 mn = vec3(float_unorder(bmin[4 * s]), float_unorder(bmin[4 * s + 1]), float_unorder(bmin[4 * s + 2]));
-  vec3 mx = vec3(float_unorder(bmax[4 * s]), float_unorder(bmax[4 * s + 1]), float_unorder(bmax[4 * s + 2]));
-  bool any_live = bmin[4 * s] != 0xffffffffu;
-  bool copy = any_live && voxel_overflow(mn, mx, p.inv);
+  bool copy = segment_copies(s, p.inv);
   uint lid = gl_LocalInvocationID.x;
   uint total = 0u;
   uint round_size = gl_WorkGroupSize.x * PER;
@@ -44,12 +38,7 @@ void main() {
     uint mine = 0u;
     [[unroll]] for (uint k = 0; k < PER; ++k) {
       uint e = first + k;
-      if (e >= cap) continue;
-      uint i = start + e;
-      bool live = pts[i].w != 0.0;
-      uint sl = slot_of[i];
-      bool emit = copy ? live : (live && sl != 0xffffffffu && tkey[2u * sl + 1u] == i);
-      mine += emit ? 1u : 0u;
+      if (e < cap && emits(start + e, copy)) ++mine;
     }
     scan[lid] = mine;
     barrier();
@@ -63,20 +52,7 @@ void main() {
     uint round_total = scan[gl_WorkGroupSize.x - 1u];
     [[unroll]] for (uint k = 0; k < PER; ++k) {
       uint e = first + k;
-      if (e >= cap) continue;
-      uint i = start + e;
-      vec4 q = pts[i];
-      bool live = q.w != 0.0;
-      uint sl = slot_of[i];
-      if (copy) {
-        if (live) outp[start + pos++] = vec4(q.xyz, 1.0);
-      } else if (live && sl != 0xffffffffu && tkey[2u * sl + 1u] == i) {
-        float c = float(tacc[4u * sl]);
-        vec3 f = floor(q.xyz * p.inv);
-        precise vec3 sum = vec3(float(tacc[4u * sl + 1u]), float(tacc[4u * sl + 2u]), float(tacc[4u * sl + 3u]));
-        precise vec3 cen = (f + sum * (1.0 / FIX) / c) * p.leaf;  // 1 / FIX: a power of two, exact
-        outp[start + pos++] = vec4(cen, 1.0);
-      }
+      if (e < cap && emits(start + e, copy)) outp[start + pos++] = emitted(start + e, copy, p.inv, p.leaf);
     }
     total += round_total;
     barrier();

@@ -12,7 +12,7 @@ struct CloudImage {
 
 struct CloudSegment {
   uvec4 a;  // start, capacity, image, table offset
-  uvec4 b;  // table size (power of two), mask id, unused, unused
+  uvec4 b;  // table size (power of two), mask id, first chunk, chunks (kCloudChunk slots each)
 };
 
 // Order-preserving map of floats onto uints (for atomicMin/atomicMax and radix selection).

@@ -21,7 +21,8 @@ TEST_F(DeviceTest, VoxelGridMatchesReferenceForABatch) {
     auto out = PoisonedBuffer(ctx, L.slots * 4), counts = PoisonedBuffer(ctx, LB.nsegs);
     auto s = Stream::Create(ctx).value();
     ASSERT_TRUE(op.Record(*s, LB, ws, *in, *out, *counts).ok());
-    EXPECT_EQ(s->dispatches(), ctx->native() ? 1u : 3u);  // native: one host task
+    // native: one host task; a GPU's schedule compacts in three passes over chunks
+    EXPECT_EQ(s->dispatches(), ctx->native() ? 1u : ctx->gpu_schedule() ? 5u : 3u);
     ASSERT_TRUE(s->Run().ok());
     auto got = Download(*out, L.slots * 4);
     auto cnt = ReadVec<uint32_t>(*counts, LB.nsegs);
@@ -65,6 +66,32 @@ TEST_F(DeviceTest, VoxelGridNativeMatchesVulkanSlotForSlot) {
       const float tol = std::max(1e-7f, 2.f * (std::nextafter(std::fabs(out[0][i]), INFINITY) - std::fabs(out[0][i])));
       ASSERT_NEAR(out[1][i], out[0][i], tol) << "segment " << j << " voxel " << k / 4 << " seed " << seed;
     }
+  }
+}
+
+// On a GPU's schedule the compaction's chunk passes are the ones that run (timestamp labels).
+TEST_F(DeviceTest, VoxelGridGpuScheduleIsTheOneThatRuns) {
+  auto gpu = SharedContext()->gpu_schedule() ? SharedContext() : OtherScheduleContext();
+  if (!gpu->caps().timestamps) POMONA_SKIP_LACKING("timestamp queries on the compute queue");
+  const uint64_t seed = FreshSeed();
+  auto data = RandomSegments(seed, {{2500, 30}}, 0.1f);
+  CloudLayout L = CloudLayout::Build(data.segs_per_image, data.capacity, data.ids);
+  auto LB = CloudLayoutBuffers::Upload(gpu, L).value();
+  auto op = VoxelGrid::Create(gpu).value();
+  auto ws = op.MakeWorkspace(LB).value();
+  auto in = Upload(gpu, data.pts4);
+  auto out = PoisonedBuffer(gpu, L.slots * 4), counts = PoisonedBuffer(gpu, LB.nsegs);
+  auto s = Stream::Create(gpu, {.timestamps = true}).value();
+  ASSERT_TRUE(op.Record(*s, LB, ws, *in, *out, *counts).ok());
+  ASSERT_TRUE(s->Run().ok());
+  std::vector<std::string> labels;
+  for (const auto& t : s->timings()) labels.push_back(t.label);
+  EXPECT_EQ(labels, (std::vector<std::string>{"voxel_bounds", "voxel_insert", "voxel_compact_count", "voxel_compact_scan",
+                                              "voxel_compact_write"}));
+  const auto cnt = ReadVec<uint32_t>(*counts, LB.nsegs);
+  for (uint32_t j = 0; j < LB.nsegs; ++j) {
+    const auto ref = VoxelGrid::Reference(data.pts4.data() + 4 * L.segs[j].start, L.segs[j].capacity, 0.0005f);
+    EXPECT_EQ(cnt[j], ref.size()) << "segment " << j << " seed " << seed;
   }
 }
 
