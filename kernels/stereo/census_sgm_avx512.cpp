@@ -9,8 +9,12 @@
 
 #if defined(__x86_64__) && defined(__GNUC__) && defined(__AVX2__)
 #include <immintrin.h>
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx512f,avx512bw"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512bw")
+#endif
 #define POMONA_SGM_NS sgm_avx512
 #define POMONA_SGM_LANES 32
 #include "kernels/stereo/census_sgm_rows.h"
@@ -21,7 +25,11 @@ void Compute(const uint8_t* left, const uint8_t* right, float* out_left, float* 
   ComputeRows(left, right, out_left, out_right, pr, params);
 }
 }  // namespace pomona::sgm_avx512
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 
 namespace pomona::sgm_avx512 {
 bool Compiled() { return true; }  // outside the target: called before the CPU is known to have it
