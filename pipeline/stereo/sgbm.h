@@ -63,8 +63,8 @@ Result<cv::Mat1f> SgbmDisparity(const cv::Mat& left, const cv::Mat& right, cv::R
 // same matcher on the mirrored pair.
 Result<cv::Mat1f> SgbmRightDisparity(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
                                      const SgbmOptions& opt = {});
-// Census SGM on the host's fastest CPU path: the left view inside `roi` and, with want_right,
-// the right view's disparities for the pixels the roi's matches land on (integer px).
+// Census SGM on the host's CPU rows (CensusSgm::Compute): the left view inside `roi` and, with
+// want_right, the right view over the columns the roi's band reaches, the roi's rows (integer px).
 Result<StereoViews> CensusDisparity(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
                                     const SgbmOptions& opt = {}, bool want_right = true);
 // The matcher `opt` names, both views (right only with want_right).
