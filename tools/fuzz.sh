@@ -30,7 +30,7 @@
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-ALL_READERS=(camera_info capture_json labels masks pairs pfm ply safetensors synth_params trackplant)
+ALL_READERS=(camera_info capture_json labels masks pairs pfm ply png_rows safetensors synth_params trackplant)
 
 is_reader() {
   local r

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <csetjmp>
 #include <cstring>
+#include <string>
 #include <opencv2/imgcodecs.hpp>
 
 namespace pomona {
@@ -52,6 +53,11 @@ Result<cv::Mat3b> DecodePngRows(const std::string& bytes, int rows, const std::s
   png_set_read_fn(png, &src, ReadFromMemory);
   png_read_info(png, info);
   const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
+  // OpenCV's own reader stops at 2^30 pixels; a capture's image is far below 2^28.
+  if (uint64_t{w} * h > (uint64_t{1} << 28)) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    return Fail(path + ": image of " + std::to_string(w) + "x" + std::to_string(h) + " pixels is too large");
+  }
   interlaced = png_get_interlace_type(png, info) != PNG_INTERLACE_NONE;
   if (!interlaced) {
     // To BGR 8-bit, as OpenCV's PNG decoder does for IMREAD_COLOR.

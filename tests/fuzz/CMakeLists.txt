@@ -12,6 +12,7 @@ if(POMONA_FUZZ)
   find_package(nlohmann_json 3 REQUIRED)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
   find_package(yaml-cpp REQUIRED)
+  find_package(PNG REQUIRED)
 
   set(POMONA_FUZZ_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 
@@ -27,6 +28,7 @@ if(POMONA_FUZZ)
     ${CMAKE_SOURCE_DIR}/pipeline/capture/labels.cpp
     ${CMAKE_SOURCE_DIR}/pipeline/capture/mask.cpp
     ${CMAKE_SOURCE_DIR}/pipeline/capture/pfm.cpp
+    ${CMAKE_SOURCE_DIR}/pipeline/capture/png_rows.cpp
     ${CMAKE_SOURCE_DIR}/pipeline/capture/ply.cpp
     ${CMAKE_SOURCE_DIR}/pipeline/capture/rle.cpp
     ${CMAKE_SOURCE_DIR}/pipeline/capture/trackplant_import.cpp
@@ -35,14 +37,14 @@ if(POMONA_FUZZ)
   target_include_directories(pomona_fuzz_readers PUBLIC ${CMAKE_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
   target_compile_options(pomona_fuzz_readers PUBLIC ${POMONA_FUZZ_SANITIZE} -g -O1
     PRIVATE -fsanitize=fuzzer-no-link)
-  target_link_libraries(pomona_fuzz_readers PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json ${YAML_CPP_LIBRARIES})
+  target_link_libraries(pomona_fuzz_readers PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json ${YAML_CPP_LIBRARIES} PNG::PNG)
   set(POMONA_FUZZ_LINK pomona_fuzz_readers)
 else()
   set(POMONA_FUZZ_LINK pomona nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 endif()
 
 set(POMONA_FUZZ_READERS
-  camera_info capture_json labels masks pairs pfm ply safetensors synth_params trackplant)
+  camera_info capture_json labels masks pairs pfm ply png_rows safetensors synth_params trackplant)
 
 foreach(reader IN LISTS POMONA_FUZZ_READERS)
   add_executable(fuzz_${reader} fuzz_${reader}.cpp fuzz_util.h)

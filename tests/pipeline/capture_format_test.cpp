@@ -151,6 +151,20 @@ TEST(CapturePngRows, FirstRowsAsOpenCvDecodesThem) {
     auto torn = DecodePngRows(bytes.substr(0, bytes.size() / 2), 57, "x.png");
     ASSERT_FALSE(torn.ok());
     EXPECT_EQ(torn.error(), "x.png: cannot decode image (corrupt or not a PNG)");
+    // A header claiming 2^30 pixels (with a valid CRC) is refused before any allocation.
+    std::string huge = bytes;
+    const uint32_t side = 1u << 15;
+    for (int k = 0; k < 4; ++k) huge[16 + k] = char(side >> (24 - 8 * k)), huge[20 + k] = char(side >> (24 - 8 * k));
+    uint32_t crc = ~0u;  // PNG's CRC-32 of the chunk type and data
+    for (int i = 12; i < 29; ++i) {
+      crc ^= uint8_t(huge[i]);
+      for (int b = 0; b < 8; ++b) crc = crc & 1u ? (crc >> 1) ^ 0xedb88320u : crc >> 1;
+    }
+    crc = ~crc;
+    for (int k = 0; k < 4; ++k) huge[29 + k] = char(crc >> (24 - 8 * k));
+    auto big = DecodePngRows(huge, 10, "x.png");
+    ASSERT_FALSE(big.ok());
+    EXPECT_EQ(big.error(), "x.png: image of 32768x32768 pixels is too large");
   }
 }
 
