@@ -164,15 +164,9 @@ static void BM_stereo_band_sgbm_compute(benchmark::State& state) {
   cv::Mat lg, rg;
   cv::cvtColor(c->left, lg, cv::COLOR_BGR2GRAY);
   cv::cvtColor(c->right, rg, cv::COLOR_BGR2GRAY);
-  auto crop = [](const cv::Mat& img, int x0, int width, cv::Range rows) {
-    cv::Mat out = cv::Mat::zeros(rows.size(), width, img.type());
-    const int a = std::max(x0, 0), e = std::min(x0 + width, img.cols);
-    if (e > a) img(rows, cv::Range(a, e)).copyTo(out(cv::Range::all(), cv::Range(a - x0, e - x0)));
-    return out;
-  };
   const cv::Range rows(b->roi.y, b->roi.y + b->roi.height);
   const int xa = b->roi.x - num, width = b->roi.width + num;
-  const cv::Mat lc = crop(lg, xa, width, rows), rc = crop(rg, xa - b->band.min_disparity, width, rows);
+  const cv::Mat lc = CropPadded(lg, xa, width, rows), rc = CropPadded(rg, xa - b->band.min_disparity, width, rows);
   cv::Mat lf, rf;
   cv::flip(rc, lf, 1);
   cv::flip(lc, rf, 1);
@@ -196,14 +190,13 @@ static void BM_census_sgm(benchmark::State& state, SgmIsa isa) {
   if (!c || !b) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder with a stereo pair");
   if (!SgmIsaAvailable(isa)) return state.SkipWithError((std::string("this CPU has no ") + ToString(isa)).c_str());
   const int num = b->band.num_disparities;
-  const cv::Rect crop(std::max(b->roi.x - num + 1, 0), b->roi.y, b->roi.width + num - 1, b->roi.height);
   cv::Mat lg, rg;
   cv::cvtColor(c->left, lg, cv::COLOR_BGR2GRAY);
   cv::cvtColor(c->right, rg, cv::COLOR_BGR2GRAY);
-  const cv::Rect rcrop = cv::Rect(crop.x - b->band.min_disparity, crop.y, crop.width, crop.height) & cv::Rect(0, 0, lg.cols, lg.rows);
-  const cv::Mat l = lg(crop & cv::Rect(0, 0, lg.cols, lg.rows)).clone();
-  cv::Mat r = cv::Mat::zeros(l.size(), CV_8U);
-  rg(rcrop).copyTo(r(cv::Rect(0, 0, std::min(rcrop.width, r.cols), std::min(rcrop.height, r.rows))));
+  // The front end's crops (CensusDisparity): num - 1 columns left of the roi, the right one shifted.
+  const cv::Range rows(b->roi.y, b->roi.y + b->roi.height);
+  const int xa = b->roi.x - (num - 1), width = b->roi.width + num - 1;
+  const cv::Mat l = CropPadded(lg, xa, width, rows), r = CropPadded(rg, xa - b->band.min_disparity, width, rows);
   const SgmProblem pr{uint32_t(l.cols), uint32_t(l.rows), uint32_t(num), float(b->band.min_disparity)};
   std::vector<float> ol(l.total()), orr(l.total());
   for (auto _ : state) {

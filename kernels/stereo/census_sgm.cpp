@@ -1,7 +1,6 @@
 #include "kernels/stereo/census_sgm.h"
 
 #include <algorithm>
-#include <array>
 #include <string>
 
 #include "runtime/schedule.h"
@@ -28,16 +27,6 @@ struct RightPush {
   float min_disparity;
   static constexpr const char* kFields = "w d first rows min_disparity";
 };
-
-// The census offsets (dx, dy) in bit order.
-constexpr std::array<std::array<int, 2>, CensusSgm::kCensusBits> Offsets() {
-  std::array<std::array<int, 2>, CensusSgm::kCensusBits> o{};
-  int i = 0;
-  for (int dy = 0; dy <= 3; ++dy)
-    for (int dx = -4; dx <= 4; ++dx)
-      if (dy > 0 || dx > 0) o[i++] = {dx, dy};
-  return o;
-}
 
 uint32_t Words(uint32_t d) { return (d + 1) / 2; }
 
@@ -156,14 +145,8 @@ void CensusSgm::Reference(const uint8_t* left, const uint8_t* right, float* out_
         for (int k = 0; k < D; ++k)
           if (std::abs(k - best) > 1 && uint32_t(s[k]) * (100 - params.uniqueness) < uint32_t(s[best]) * 100) unique = false;
         if (!unique) continue;
-        int d16 = best * 16;
-        if (best > 0 && best < D - 1) {
-          const int den = std::max(s[best - 1] + s[best + 1] - 2 * s[best], 1);
-          const int num = (s[best - 1] - s[best + 1]) * 16 + den;  // C++ division truncates, as the shader's
-          d16 += num / (2 * den);
-        }
-        const float v = float(d16) * 0.0625f + pr.min_disparity;
-        out_left[size_t(y) * W + x] = v > 0.f ? v : 0.f;
+        const int lo = best > 0 ? s[best - 1] : 0, hi = best + 1 < D ? s[best + 1] : 0;
+        out_left[size_t(y) * W + x] = Disparity(best, lo, s[best], hi, D, pr.min_disparity);
       }
   }
 }
@@ -210,7 +193,7 @@ Status CensusSgm::Record(Stream& s, const Buffer& left, const Buffer& right, Buf
   uint32_t max_rows = 0;
   for (const auto& st : strips) max_rows = std::max(max_rows, st.rows);
   const uint64_t words = Words(pr.disparities);
-  // Scratch: both images' census codes, the strip's path sums (uint16 pairs) and the right view's keys.
+  // Scratch: both images' census codes and the strip's path sums (uint16 pairs).
   POMONA_ASSIGN(std::shared_ptr<Buffer> codes_l, Buffer::Create(ctx_, n * 4));
   POMONA_ASSIGN(std::shared_ptr<Buffer> codes_r, Buffer::Create(ctx_, n * 4));
   POMONA_ASSIGN(std::shared_ptr<Buffer> sums, Buffer::Create(ctx_, uint64_t{max_rows} * pr.w * words * 4));

@@ -22,6 +22,7 @@
 // so every device gives the same result.
 #pragma once
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -59,6 +60,16 @@ const char* ToString(SgmIsa isa);
 class CensusSgm {
  public:
   static constexpr uint32_t kCensusBits = 31, kWarmRows = 32, kMaxDisparities = 1024;
+  static constexpr int kWindowRows = 3;  // the census window's reach above and below a pixel
+  // The census offsets (dx, dy) in bit order: |dx| <= 4, |dy| <= kWindowRows, after (0, 0).
+  static constexpr std::array<std::array<int, 2>, kCensusBits> Offsets() {
+    std::array<std::array<int, 2>, kCensusBits> o{};
+    int i = 0;
+    for (int dy = 0; dy <= kWindowRows; ++dy)
+      for (int dx = -4; dx <= 4; ++dx)
+        if (dy > 0 || dx > 0) o[i++] = {dx, dy};
+    return o;
+  }
   static constexpr uint64_t kMaxStripBytes = 96ull << 20;
   static Result<CensusSgm> Create(std::shared_ptr<Context> ctx, const SgmParams& params = {});
 
@@ -77,6 +88,17 @@ class CensusSgm {
 
   static Status Check(const SgmProblem& pr, const SgmParams& params);
   static uint32_t MaxCost(const SgmParams& params) { return kCensusBits + params.ad_cap / 4; }
+  // The selected disparity from the sums at k* - 1, k*, k* + 1 (lo, mid, hi; 0 < k* < D - 1 for
+  // the parabola, else k* itself): min_disparity + sixteenths / 16, 0 where not positive.
+  static float Disparity(int best, int lo, int mid, int hi, int d, float min_disparity) {
+    int d16 = best * 16;
+    if (best > 0 && best < d - 1) {
+      const int den = std::max(lo + hi - 2 * mid, 1);
+      d16 += ((lo - hi) * 16 + den) / (2 * den);  // C++ division truncates, as the shader's div_trunc
+    }
+    const float v = float(d16) * 0.0625f + min_disparity;
+    return v > 0.f ? v : 0.f;
+  }
   // The large-jump penalty between pixels of intensities a and b along a path: P2 where they
   // are alike, less across an intensity edge (where depth edges are): max(P1, P2 * 8 / (8 + |a - b|)).
   static uint32_t P2At(const SgmParams& params, int a, int b) {

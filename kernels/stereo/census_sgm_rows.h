@@ -72,6 +72,8 @@ inline void CensusRows(const uint8_t* img, uint32_t w, uint32_t h, uint32_t* cod
     uint8_t* dst = pad.data() + size_t(y + 3) * PW;
     for (int x = -4; x < W + 36; ++x) dst[x + 4] = src[std::clamp(x, 0, W - 1)];
   }
+  static_assert(CensusSgm::kWindowRows == 3, "the bordered copy holds 3 rows and 4 columns either side");
+  static constexpr auto kOffsets = CensusSgm::Offsets();
   const __m256i flip = _mm256_set1_epi8(char(0x80));
   alignas(32) uint32_t tmp[32];
   for (int y = 0; y < H; ++y)
@@ -79,17 +81,15 @@ inline void CensusRows(const uint8_t* img, uint32_t w, uint32_t h, uint32_t* cod
       __m256i group[4] = {_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256(),
                           _mm256_setzero_si256()};
       int bit = 0;
-      for (int dy = 0; dy <= 3; ++dy)
-        for (int dx = -4; dx <= 4; ++dx) {
-          if (dy == 0 && dx <= 0) continue;
-          const uint8_t* a = pad.data() + size_t(y + 3 + dy) * PW + (x + 4 + dx);
-          const uint8_t* b = pad.data() + size_t(y + 3 - dy) * PW + (x + 4 - dx);
-          const __m256i va = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(a)), flip);
-          const __m256i vb = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(b)), flip);
-          const __m256i gt = _mm256_cmpgt_epi8(va, vb);
-          group[bit / 8] = _mm256_or_si256(group[bit / 8], _mm256_and_si256(gt, _mm256_set1_epi8(char(1 << (bit % 8)))));
-          ++bit;
-        }
+      for (const auto& [dx, dy] : kOffsets) {
+        const uint8_t* a = pad.data() + size_t(y + 3 + dy) * PW + (x + 4 + dx);
+        const uint8_t* b = pad.data() + size_t(y + 3 - dy) * PW + (x + 4 - dx);
+        const __m256i va = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(a)), flip);
+        const __m256i vb = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(b)), flip);
+        const __m256i gt = _mm256_cmpgt_epi8(va, vb);
+        group[bit / 8] = _mm256_or_si256(group[bit / 8], _mm256_and_si256(gt, _mm256_set1_epi8(char(1 << (bit % 8)))));
+        ++bit;
+      }
       // Bytes of 4 groups -> 32-bit codes, pixels back in order.
       const __m256i t0 = _mm256_unpacklo_epi8(group[0], group[1]), t1 = _mm256_unpackhi_epi8(group[0], group[1]);
       const __m256i t2 = _mm256_unpacklo_epi8(group[2], group[3]), t3 = _mm256_unpackhi_epi8(group[2], group[3]);
@@ -303,14 +303,8 @@ class RowSgm {
         if (std::abs(k - best) > 1 && s[k] < th) return 0.f;
 #endif
     }
-    int d16 = best * 16;
-    if (best > 0 && best < D - 1) {
-      const int lo = s[best - 1], hi = s[best + 1];
-      const int den = std::max(lo + hi - 2 * int(min_s), 1);
-      d16 += ((lo - hi) * 16 + den) / (2 * den);
-    }
-    const float v = float(d16) * 0.0625f + pr_.min_disparity;
-    return v > 0.f ? v : 0.f;
+    const int lo = best > 0 ? s[best - 1] : 0, hi = best + 1 < D ? s[best + 1] : 0;
+    return CensusSgm::Disparity(best, lo, min_s, hi, D, pr_.min_disparity);
   }
 
   SgmProblem pr_;

@@ -121,7 +121,7 @@ Result<Capture> Capture::Load(const std::string& dir, const CaptureFiles& files)
   if (c.camera) {
     const int w = c.camera->width, h = c.camera->height;
     const bool has_disparity = fs::exists(file("disparity.pfm"));
-    bool right = files.right && !(files.right_only_without_disparity && has_disparity);
+    const bool right = files.right && !(files.right_only_without_disparity && has_disparity);
     POMONA_ASSIGN(c.masks, ReadMasks(file("masks.json"), w, h));
     // The right image down to the masks' band (plus the matcher's margin), where so asked.
     int right_rows = -1;

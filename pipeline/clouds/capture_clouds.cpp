@@ -78,7 +78,8 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
     if (c.left.empty() || c.right.empty()) return Fail(who + ": no disparity.pfm and no stereo pair to compute one");
     if (hs.roi.area() == 0) {
       hs.left = cv::Mat1f(h, w, 0.f);
-    } else if (const int need = std::min(h, hs.roi.y + hs.roi.height + 3); c.right_rows >= 0 && c.right_rows < need) {
+    } else if (const int need = std::min(h, hs.roi.y + hs.roi.height + CensusSgm::kWindowRows);
+               c.right_rows >= 0 && c.right_rows < need) {
       return Fail(who + "/right.png: decoded to row " + std::to_string(c.right_rows) + ", the matcher needs " +
                   std::to_string(need) + " (CaptureFiles::right_rows_past_masks is below the roi margin)");
     } else {

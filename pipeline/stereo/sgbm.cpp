@@ -18,15 +18,15 @@ cv::Mat Gray(const cv::Mat& m) {
   return g;
 }
 
-// Columns [x0, x0 + width) and rows `rows` of `img`, zero outside the image.
+
+}  // namespace
+
 cv::Mat CropPadded(const cv::Mat& img, int x0, int width, cv::Range rows) {
   cv::Mat out = cv::Mat::zeros(rows.size(), width, img.type());
   const int a = std::max(x0, 0), b = std::min(x0 + width, img.cols);
   if (b > a) img(rows, cv::Range(a, b)).copyTo(out(cv::Range::all(), cv::Range(a - x0, b - x0)));
   return out;
 }
-
-}  // namespace
 
 DisparityBand BandFromRig(double f, double baseline, double z_near, double z_far) {
   DisparityBand b;
@@ -155,10 +155,10 @@ Result<StereoViews> CensusDisparity(const cv::Mat& left_in, const cv::Mat& right
   StereoViews out{cv::Mat1f(left_in.size(), 0.f), want_right ? cv::Mat1f(left_in.size(), 0.f) : cv::Mat1f()};
   if (roi.area() <= 0) return out;
   const int num = band.num_disparities, dmin = band.min_disparity;
-  // Census SGM's first valid column is num - 1: the crop starts that far left of the roi; 3 rows
-  // above and below give the roi's edge rows their whole census window. Cropped, then grey.
-  const int xa = roi.x - (num - 1), width = roi.width + num - 1;
-  const cv::Range rows(std::max(roi.y - 3, 0), std::min(roi.y + roi.height + 3, left_in.rows));
+  // Census SGM's first valid column is num - 1: the crop starts that far left of the roi; the
+  // window's rows above and below give the roi's edge rows their whole census. Cropped, then grey.
+  const int xa = roi.x - (num - 1), width = roi.width + num - 1, reach = CensusSgm::kWindowRows;
+  const cv::Range rows(std::max(roi.y - reach, 0), std::min(roi.y + roi.height + reach, left_in.rows));
   cv::Mat lc = Gray(CropPadded(left_in, xa, width, rows)), rc = Gray(CropPadded(right_in, xa - dmin, width, rows));
   if (lc.depth() != CV_8U) lc.convertTo(lc, CV_8U), rc.convertTo(rc, CV_8U);
   if (!lc.isContinuous()) lc = lc.clone();

@@ -44,6 +44,9 @@ struct StereoViews {
   cv::Mat1f left, right;  // right empty unless asked for
 };
 
+// Columns [x0, x0 + width) and rows `rows` of `img`, zero outside the image (a matcher's crop).
+cv::Mat CropPadded(const cv::Mat& img, int x0, int width, cv::Range rows);
+
 // The union of the masks' boxes grown by `margin`, clipped to the image; empty when no masks.
 cv::Rect MaskRegion(const std::vector<cv::Rect>& boxes, int margin, cv::Size size);
 

@@ -9,8 +9,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "pipeline/clouds/capture_clouds.h"
+#include "kernels/stereo/image_batch.h"
 #include "pipeline/capture/dataset.h"
+#include "pipeline/clouds/capture_clouds.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 
@@ -37,12 +38,11 @@ int StereoEval(const std::vector<std::string>& argv) {
   const char* matcher_name = *matcher == StereoMatcher::kCensus ? "census" : "opencv";
   const auto p1 = args.integer("--p1", opt.sgbm.p1, 0), p2 = args.integer("--p2", opt.sgbm.p2, 0);
   const auto ad = args.integer("--ad-cap", opt.sgbm.ad_cap, 0);
-  if (!ad.ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", ad.error().c_str()), kExitUsage;
-  opt.sgbm.ad_cap = uint32_t(*ad);
   const auto uq = args.integer("--uniqueness", opt.sgbm.uniqueness, 0), most = args.integer("--captures", 1 << 30, 1);
-  for (const auto* r : {&p1, &p2, &uq, &most})
+  for (const auto* r : {&p1, &p2, &ad, &uq, &most})
     if (!r->ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", r->error().c_str()), kExitUsage;
-  opt.sgbm.p1 = uint32_t(*p1), opt.sgbm.p2 = uint32_t(*p2), opt.sgbm.uniqueness = int(*uq);
+  opt.sgbm.p1 = uint32_t(*p1), opt.sgbm.p2 = uint32_t(*p2), opt.sgbm.ad_cap = uint32_t(*ad);
+  opt.sgbm.uniqueness = int(*uq);
   opt.refine_disparity = !args.has("--raw");
   auto ds = Dataset::Load(args.positional()[0]);
   if (!ds.ok()) return std::fprintf(stderr, "pomona stereo-eval: %s\n", ds.error().c_str()), kExitError;
@@ -68,9 +68,9 @@ int StereoEval(const std::vector<std::string>& argv) {
     for (const auto& m : c->masks)
       for (const auto& p : m.Pixels()) {
         const float g = c->gt_disparity(p.y, p.x), e = (*d)(p.y, p.x);
-        if (!(g > 0) || !std::isfinite(g)) continue;
+        if (!ValidDisparity(g)) continue;
         ++known;
-        if (!(e > 0) || !std::isfinite(e)) continue;
+        if (!ValidDisparity(e)) continue;
         ++valid;
         err += std::abs(double(e) - g);
         bad += std::abs(double(e) - g) > 1.0;
