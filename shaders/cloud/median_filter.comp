@@ -19,46 +19,7 @@ layout(std430, binding = 5) writeonly buffer Kept { uint kept[]; };
 layout(std430, binding = 6) writeonly buffer Medians { vec4 medians[]; };
 layout(push_constant) uniform P { uint nseg; float r2; } p;
 
-shared uint hist[256];
-shared uint sh_k, sh_digit, sh_count, sh_min_gt, sh_le;
-
-uint seg_start, seg_cnt;
-
-float axis_of(vec4 q, uint a) { return a == 0u ? q.x : (a == 1u ? q.y : q.z); }
-
-// k-th smallest (0-based) of axis a over live points, as order-preserving bits.
-uint select_kth(uint a, uint k) {
-  uint lid = gl_LocalInvocationID.x;
-  uint prefix = 0u, mask = 0u;
-  if (lid == 0u) sh_k = k;
-  barrier();
-  for (uint pass = 0u; pass < 4u; ++pass) {
-    uint shift = 24u - 8u * pass;
-    for (uint b = lid; b < 256u; b += gl_WorkGroupSize.x) hist[b] = 0u;
-    barrier();
-    for (uint e = lid; e < seg_cnt; e += gl_WorkGroupSize.x) {
-      uint i = seg_start + e;
-      if (keep_in[i] == 0u) continue;
-      uint u = float_order(axis_of(pts[i], a));
-      if ((u & mask) == prefix) atomicAdd(hist[(u >> shift) & 255u], 1u);
-    }
-    barrier();
-    if (lid == 0u) {
-      uint kk = sh_k, cum = 0u, digit = 255u;
-      for (uint b = 0u; b < 256u; ++b) {
-        if (cum + hist[b] > kk) { digit = b; break; }
-        cum += hist[b];
-      }
-      sh_k = kk - cum;
-      sh_digit = digit;
-    }
-    barrier();
-    prefix |= sh_digit << shift;
-    mask |= 255u << shift;
-    barrier();
-  }
-  return prefix;
-}
+#include "median_select.glsl"
 
 void main() {
   uint s = gl_WorkGroupID.x;
@@ -76,28 +37,7 @@ void main() {
   vec3 med = vec3(0.0);
   for (uint a = 0u; a < 3u; ++a) {
     if (m == 0u) break;
-    uint k = (m - 1u) / 2u;
-    uint lo = select_kth(a, k);
-    float v = float_unorder(lo);
-    if ((m & 1u) == 0u) {
-      // the next order statistic: lo again if it repeats, else the smallest value above lo
-      if (lid == 0u) { sh_le = 0u; sh_min_gt = 0xffffffffu; }
-      barrier();
-      uint le = 0u, mgt = 0xffffffffu;
-      for (uint e = lid; e < seg_cnt; e += gl_WorkGroupSize.x) {
-        uint i = seg_start + e;
-        if (keep_in[i] == 0u) continue;
-        uint u = float_order(axis_of(pts[i], a));
-        if (u <= lo) ++le; else mgt = min(mgt, u);
-      }
-      atomicAdd(sh_le, le);
-      atomicMin(sh_min_gt, mgt);
-      barrier();
-      uint hi = sh_le >= k + 2u ? lo : sh_min_gt;
-      precise float sum = v + float_unorder(hi);
-      v = sum * 0.5;
-      barrier();
-    }
+    const float v = axis_median(a, m);
     if (a == 0u) med.x = v; else if (a == 1u) med.y = v; else med.z = v;
   }
   if (lid == 0u) sh_count = 0u;
