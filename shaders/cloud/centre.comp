@@ -26,6 +26,8 @@ layout(push_constant) uniform P { uint nimages; uint min_points; } p;
 shared vec3 red[gl_WorkGroupSize.x];
 shared uint scan[gl_WorkGroupSize.x];
 
+#include "centre_pack.glsl"
+
 void main() {
   uint img = gl_WorkGroupID.x;
   if (img >= p.nimages) return;
@@ -58,37 +60,7 @@ void main() {
     bool has = kept[s] >= p.min_points;
     if (lid == 0u) seg_out[s] = uvec4(out_pos, has ? kept[s] : 0u, has ? 1u : 0u, 0u);
     if (!has) continue;
-    uint start = segs[s].a.x, cap = segs[s].a.y;
-    int id = int(segs[s].b.y);
-    uint round_size = gl_WorkGroupSize.x * PER;
-    uint rounds = (cap + round_size - 1u) / round_size;
-    for (uint r = 0u; r < rounds; ++r) {
-      uint first = r * round_size + lid * PER;
-      uint mine = 0u;
-      [[unroll]] for (uint k = 0; k < PER; ++k)
-        if (first + k < cap && keep[start + first + k] != 0u) ++mine;
-      scan[lid] = mine;
-      barrier();
-      for (uint off = 1u; off < gl_WorkGroupSize.x; off <<= 1u) {
-        uint v = lid >= off ? scan[lid - off] : 0u;
-        barrier();
-        scan[lid] += v;
-        barrier();
-      }
-      uint pos = out_pos + scan[lid] - mine;
-      uint round_total = scan[gl_WorkGroupSize.x - 1u];
-      [[unroll]] for (uint k = 0; k < PER; ++k) {
-        uint e = first + k;
-        if (e < cap && keep[start + e] != 0u) {
-          precise vec3 c = pts[start + e].xyz - offset;
-          outp[pos] = vec4(c, 1.0);
-          out_inst[pos] = id;
-          ++pos;
-        }
-      }
-      out_pos += round_total;
-      barrier();
-    }
+    out_pos = pack_segment(s, out_pos, offset);
   }
   if (lid == 0u) image_out[img] = vec4(offset, float(npts));
 }

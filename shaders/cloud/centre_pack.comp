@@ -18,40 +18,10 @@ layout(push_constant) uniform P { uint nseg; } p;
 
 shared uint scan[gl_WorkGroupSize.x];
 
+#include "centre_pack.glsl"
+
 void main() {
-  const uint s = gl_WorkGroupID.x, lid = gl_LocalInvocationID.x;
+  const uint s = gl_WorkGroupID.x;
   if (s >= p.nseg || seg_out[s].z == 0u) return;
-  const uint start = segs[s].a.x, cap = segs[s].a.y;
-  const int id = int(segs[s].b.y);
-  const vec3 offset = image_out[segs[s].a.z].xyz;
-  uint out_pos = seg_out[s].x;
-  const uint round_size = gl_WorkGroupSize.x * PER;
-  const uint rounds = (cap + round_size - 1u) / round_size;
-  for (uint r = 0u; r < rounds; ++r) {
-    const uint first = r * round_size + lid * PER;
-    uint mine = 0u;
-    [[unroll]] for (uint k = 0; k < PER; ++k)
-      if (first + k < cap && keep[start + first + k] != 0u) ++mine;
-    scan[lid] = mine;
-    barrier();
-    for (uint off = 1u; off < gl_WorkGroupSize.x; off <<= 1u) {
-      uint v = lid >= off ? scan[lid - off] : 0u;
-      barrier();
-      scan[lid] += v;
-      barrier();
-    }
-    uint pos = out_pos + scan[lid] - mine;
-    const uint round_total = scan[gl_WorkGroupSize.x - 1u];
-    [[unroll]] for (uint k = 0; k < PER; ++k) {
-      const uint e = first + k;
-      if (e < cap && keep[start + e] != 0u) {
-        precise vec3 c = pts[start + e].xyz - offset;
-        outp[pos] = vec4(c, 1.0);
-        out_inst[pos] = id;
-        ++pos;
-      }
-    }
-    out_pos += round_total;
-    barrier();
-  }
+  pack_segment(s, seg_out[s].x, image_out[segs[s].a.z].xyz);
 }
