@@ -45,17 +45,18 @@ void BM_sparse_conv(benchmark::State& state, ContextFn make_ctx, bool tiles) {
   const std::vector<uint32_t> count_words = {uint32_t(kRows), 0};
   auto counts = Buffer::FromHost<uint32_t>(ctx, count_words).value();
   auto out = Buffer::Create(ctx, kRows * l.cout * 4).value();
+  const SparseLevel level{nullptr, nullptr, counts.get(), 0, kRows};  // the map is given: no coordinates needed
   auto op = SparseConv::Create(ctx, l.cin, l.cout, l.kv, true, tile).value();
   op.SetWeights(RandomVec(uint64_t{l.kv} * l.cin * l.cout, 3, -0.1f, 0.1f), RandomVec(l.cout, 4)).value();
   auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   // Warm-up: llvmpipe compiles a pipeline at its first dispatch, which is no kernel time.
   s->Reset().value();
-  op.Record(*s, *x, *nbr, *counts, 0, kRows, *out).value();
+  op.Record(*s, *x, *nbr, level, *out).value();
   s->Run().value();
   DeviceTimer timer;
   for (auto _ : state) {
     s->Reset().value();
-    op.Record(*s, *x, *nbr, *counts, 0, kRows, *out).value();
+    op.Record(*s, *x, *nbr, level, *out).value();
     s->Run().value();
     timer.Add(*s);
   }

@@ -76,6 +76,8 @@ Buffer::~Buffer() {
     std::free(mapped_);
     return;
   }
+  // An open upload batch may hold a copy into this buffer: run it before the memory goes.
+  if (!mapped_ && ctx_->upload_batch()) (void)ctx_->FlushUploads();
   VkDevice dev = ctx_->device();
   if (mapped_) vkUnmapMemory(dev, memory_);
   if (buffer_) vkDestroyBuffer(dev, buffer_, nullptr);
@@ -112,6 +114,10 @@ Status Buffer::Upload(const void* src, uint64_t n, uint64_t offset) {
     std::memcpy(static_cast<char*>(mapped_) + offset, src, n);
     return {};
   }
+  if (Stream* batch = ctx_->upload_batch()) {  // runtime/upload_batch.h
+    batch->Upload(src, n, *this, offset);
+    return {};
+  }
   return InPieces(ctx_, n, MemoryUse::kUpload, [&](Stream& s, Buffer& staging, uint64_t done, uint64_t len) -> Status {
     std::memcpy(staging.host(), static_cast<const char*>(src) + done, len);
     s.Copy(staging, 0, *this, offset + done, len);
@@ -126,6 +132,7 @@ Status Buffer::Download(void* dst, uint64_t n, uint64_t offset) const {
     std::memcpy(dst, static_cast<const char*>(mapped_) + offset, n);
     return {};
   }
+  POMONA_TRY(ctx_->FlushUploads());  // what an open upload batch recorded lands first
   return InPieces(ctx_, n, MemoryUse::kReadback, [&](Stream& s, Buffer& staging, uint64_t done, uint64_t len) -> Status {
     s.Copy(*this, offset + done, staging, 0, len);
     POMONA_TRY(s.Run());
@@ -139,6 +146,10 @@ Status Buffer::Fill(uint32_t word) {
   if (mapped_) {
     auto* p = static_cast<uint32_t*>(mapped_);
     std::fill(p, p + bytes_ / 4, word);
+    return {};
+  }
+  if (Stream* batch = ctx_->upload_batch()) {
+    batch->Fill(*this, word);
     return {};
   }
   POMONA_ASSIGN(auto s, Stream::Create(ctx_));

@@ -48,6 +48,8 @@ struct Capabilities {
   double timestamp_period_ns = 0.0;
 };
 
+class Stream;  // runtime/stream.h
+
 struct ContextOptions {
   // Index or case-insensitive name substring; empty means $POMONA_DEVICE, then the best device.
   std::string device;
@@ -139,12 +141,19 @@ class Context {
   uint64_t submits() const { return submits_.load(); }
   uint64_t host_waits() const { return host_waits_.load(); }
 
+  // The stream staged uploads and fills are recorded into while an UploadBatch is open
+  // (runtime/upload_batch.h), or null; FlushUploads runs what it holds so far.
+  Stream* upload_batch() const { return upload_batch_; }
+  Status FlushUploads();
+
   // Validation messages seen so far (warnings and errors); tests assert this stays empty.
   std::vector<std::string> validation_messages() const;
   void clear_validation_messages();
 
  private:
   friend class Kernel;  // its cache below
+  friend class UploadBatch;
+  Stream* upload_batch_ = nullptr;
   Context() = default;
   static VKAPI_ATTR VkBool32 VKAPI_CALL OnMessage(VkDebugUtilsMessageSeverityFlagBitsEXT,
                                                   VkDebugUtilsMessageTypeFlagsEXT,

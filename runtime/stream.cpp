@@ -40,6 +40,12 @@ Result<std::unique_ptr<Stream>> Stream::Create(std::shared_ptr<Context> ctx, Str
     qci.queryCount = s->opts_.max_timestamps;
     POMONA_VK(vkCreateQueryPool(dev, &qci, nullptr, &s->queries_), "vkCreateQueryPool");
   }
+  if (ctx->caps().timestamps) {
+    VkQueryPoolCreateInfo qci{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+    qci.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    qci.queryCount = kMaxPhases + 1;
+    POMONA_VK(vkCreateQueryPool(dev, &qci, nullptr, &s->phase_queries_), "vkCreateQueryPool");
+  }
   POMONA_TRY(s->Begin());
   return s;
 }
@@ -51,6 +57,7 @@ Stream::~Stream() {
   DestroyViews();
   for (auto p : set_pools_) vkDestroyDescriptorPool(dev, p, nullptr);
   if (queries_) vkDestroyQueryPool(dev, queries_, nullptr);
+  if (phase_queries_) vkDestroyQueryPool(dev, phase_queries_, nullptr);
   if (fence_) vkDestroyFence(dev, fence_, nullptr);
   if (pool_) vkDestroyCommandPool(dev, pool_, nullptr);
 }
@@ -67,6 +74,7 @@ Status Stream::Begin() {
     vkCmdResetQueryPool(cmd_, queries_, 0, opts_.max_timestamps);
     Stamp(nullptr);
   }
+  if (phase_queries_) vkCmdResetQueryPool(cmd_, phase_queries_, 0, kMaxPhases + 1);
   return {};
 }
 
@@ -78,6 +86,8 @@ void Stream::ClearRecorded() {
   uploads_.block = readbacks_.block = 0;
   uploads_.used = readbacks_.used = 0;
   pending_reads_.clear();
+  phase_names_.clear();
+  phase_starts_.clear();
   timings_.clear();
   problem_.clear();
 }
@@ -157,6 +167,37 @@ void Stream::Order(const std::vector<Range>& reads, const std::vector<Range>& wr
   }
   reads_.insert(reads_.end(), reads.begin(), reads.end());
   writes_.insert(writes_.end(), writes.begin(), writes.end());
+}
+
+void Stream::Phase(const char* name) {
+  if (!recording_) return Note("Stream::Phase after Submit without Reset");
+  if (phase_names_.size() >= kMaxPhases) return Note("Stream::Phase: more than " + std::to_string(kMaxPhases) + " phases");
+  const size_t i = phase_names_.size();
+  phase_names_.push_back(name);
+  if (ctx_->native()) {
+    phase_starts_.resize(kMaxPhases + 1);
+    tasks_.push_back({[this, i] { phase_starts_[i] = std::chrono::steady_clock::now(); }, nullptr});
+  } else if (phase_queries_) {
+    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, phase_queries_, uint32_t(i));
+  }
+}
+
+void Stream::EndPhases() {
+  const uint32_t n = uint32_t(phase_names_.size());
+  if (!n) return;
+  if (ctx_->native()) {
+    phase_starts_[n] = std::chrono::steady_clock::now();
+    for (uint32_t i = 0; i < n; ++i)
+      phase_ms_.push_back({phase_names_[i], std::chrono::duration<double, std::milli>(phase_starts_[i + 1] - phase_starts_[i]).count()});
+    return;
+  }
+  if (!phase_queries_) return;
+  uint64_t t[kMaxPhases + 1];
+  if (vkGetQueryPoolResults(ctx_->device(), phase_queries_, 0, n + 1, sizeof(t), t, 8,
+                            VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) != VK_SUCCESS)
+    return;
+  const double period = ctx_->caps().timestamp_period_ns;
+  for (uint32_t i = 0; i < n; ++i) phase_ms_.push_back({phase_names_[i], double(t[i + 1] - t[i]) * period * 1e-6});
 }
 
 void Stream::Stamp(const char* label) {
@@ -400,6 +441,7 @@ void Stream::Download(const Buffer& src, uint64_t offset, uint64_t bytes, void* 
 Status Stream::Submit() {
   if (!problem_.empty()) return Fail(problem_);
   if (!recording_) return Fail("Stream::Submit: nothing recorded (call Reset first)");
+  phase_ms_.clear();
   if (ctx_->native()) {  // tasks run here, in order: Wait has nothing left to wait for
     recording_ = false;
     for (auto& t : tasks_) {
@@ -409,8 +451,11 @@ Status Stream::Submit() {
         timings_.push_back({t.label, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()});
     }
     tasks_.clear();
+    EndPhases();
     return {};
   }
+  if (phase_queries_ && !phase_names_.empty())
+    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, phase_queries_, uint32_t(phase_names_.size()));
   // Make results visible to host reads of mapped memory.
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -437,6 +482,7 @@ Status Stream::Wait() {
   for (const auto& r : pending_reads_)
     std::memcpy(r.dst, static_cast<const char*>(r.block->host()) + r.offset, r.bytes);
   pending_reads_.clear();
+  EndPhases();
   if (queries_ && stamps_ > 1) {
     std::vector<uint64_t> t(stamps_);
     POMONA_VK(vkGetQueryPoolResults(ctx_->device(), queries_, 0, stamps_, t.size() * 8, t.data(), 8,

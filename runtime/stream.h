@@ -24,6 +24,7 @@
 #pragma once
 #include <vulkan/vulkan.h>
 
+#include <chrono>
 #include <functional>
 #include <initializer_list>
 #include <memory>
@@ -122,6 +123,15 @@ class Stream {
   // After Wait(): device time of each labelled dispatch, in recording order.
   std::vector<KernelTiming> timings() const { return timings_; }
 
+  // Names the commands recorded from here on (until the next Phase, or Submit) as one phase,
+  // for a time split of a stream that carries several stages (the matcher's encoder and
+  // transformer): on the native backend the host clock around its tasks, on Vulkan two
+  // timestamps around its commands (devices without timestamps report no phases). At most
+  // kMaxPhases; after Wait(), phases() gives each one's milliseconds in recording order.
+  static constexpr uint32_t kMaxPhases = 8;
+  void Phase(const char* name);
+  const std::vector<KernelTiming>& phases() const { return phase_ms_; }
+
  private:
   Stream() = default;
   Status Begin();
@@ -152,6 +162,7 @@ class Stream {
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
   VkQueryPool queries_ = VK_NULL_HANDLE;
+  VkQueryPool phase_queries_ = VK_NULL_HANDLE;  // kMaxPhases + 1 timestamps (Phase)
   std::vector<VkDescriptorPool> set_pools_;
   std::vector<VkBufferView> views_;  // texel bindings' views, kept until the stream is reset
   size_t set_pool_in_use_ = 0;
@@ -177,6 +188,11 @@ class Stream {
   uint32_t stamps_ = 0;
   std::vector<std::string> stamp_labels_;  // label of the dispatch ending at stamp i (i >= 1)
   std::vector<KernelTiming> timings_;
+  std::vector<std::string> phase_names_;
+  std::vector<std::chrono::steady_clock::time_point> phase_starts_;  // native: set by the phases' tasks
+  std::vector<KernelTiming> phase_ms_;
+  // Phase bookkeeping at Submit (the end of the last phase) and Wait (the durations).
+  void EndPhases();
   std::string problem_;
   struct HostTask {
     std::function<void()> run;

@@ -30,9 +30,16 @@ Status ConvTranspose::SetWeights(const std::vector<float>& W, const std::vector<
   return {};
 }
 
-Status ConvTranspose::Record(Stream& s, const Buffer& x, const Buffer& in_coords, Buffer& counts, uint32_t in_slot,
-                           uint64_t max_in, int32_t out_stride, uint32_t out_slot, Buffer& out,
-                           Buffer& out_coords) const {
+Status ConvTranspose::Record(Stream& s, const Buffer& x, const SparseLevel& in, const SparseLevel& out_level,
+                             Buffer& out) const {
+  POMONA_TRY(CheckLevel(in, false, "conv_transpose", "input"));
+  POMONA_TRY(CheckLevel(out_level, false, "conv_transpose", "output"));
+  if (in.counts != out_level.counts) return Fail("conv_transpose: the levels' counts must share one buffer");
+  const Buffer& in_coords = *in.coords;
+  Buffer &counts = *in.counts, &out_coords = *out_level.coords;
+  const uint32_t in_slot = in.slot, out_slot = out_level.slot;
+  const uint64_t max_in = in.capacity;
+  const int32_t out_stride = out_level.stride;
   if (s.native()) { RecordNative(s, x, in_coords, counts, in_slot, max_in, out_stride, out_slot, out, out_coords); return {}; }
   const CtPush push{in_slot, out_slot, out_stride};
   s.Dispatch(*kernel_, {x, in_coords, *w_, *b_, out, out_coords, counts}, push,

@@ -14,9 +14,9 @@ class ConvTranspose {
  public:
   static Result<ConvTranspose> Create(std::shared_ptr<Context> ctx, uint32_t cin, uint32_t cout, bool relu);
   Status SetWeights(const std::vector<float>& W, const std::vector<float>& b);
-  // out: 8*max_in rows of cout floats; out_coords: 8*max_in rows. out_stride = S.
-  Status Record(Stream& s, const Buffer& x, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, uint64_t max_in,
-              int32_t out_stride, uint32_t out_slot, Buffer& out, Buffer& out_coords) const;
+  // in: the input level (its capacity max_in); out_level: the children (the same counts buffer,
+  // stride S, coordinates of 8 * max_in rows) filled; out: 8 * max_in rows of cout floats.
+  Status Record(Stream& s, const Buffer& x, const SparseLevel& in, const SparseLevel& out_level, Buffer& out) const;
 
   static void Reference(const std::vector<float>& x, const std::vector<Coord>& in_coords, int32_t out_stride,
                         const std::vector<float>& W, const std::vector<float>& b, uint32_t cin, uint32_t cout,

@@ -5,6 +5,12 @@
 
 namespace pomona {
 
+Status CheckLevel(const SparseLevel& l, bool table, const char* op, const char* which) {
+  if (!l.coords || !l.counts || (table && !l.table))
+    return Fail(std::string(op) + ": the " + which + " level needs coordinates, counts" + (table ? " and a hash table" : ""));
+  return {};
+}
+
 uint64_t HashCapacity(uint64_t n) {
   uint64_t c = 64;
   while (c < 2 * n) c <<= 1;

@@ -54,6 +54,23 @@ inline uint32_t HashCoord(const Coord& c) {
 struct CoordHasher {
   size_t operator()(const Coord& c) const { return HashCoord(c); }
 };
+// One level of a sparse tensor on the device, as the sparse ops take and fill it: the
+// coordinates (rows of Coord, `capacity` of them), their hash table (HashCapacity(capacity)
+// slots; null where no op of the level needs one), the row count in slot `slot` of `counts`
+// (known to the device only: ops size their dispatches by it), and the tensor stride.
+// Buffers are borrowed; a level on the input side is read, one on the output side written.
+struct SparseLevel {
+  Buffer* coords = nullptr;
+  Buffer* table = nullptr;
+  Buffer* counts = nullptr;
+  uint32_t slot = 0;
+  uint64_t capacity = 0;
+  int32_t stride = 1;
+};
+
+// A level an op can use: coordinates and counts present, and a table where `table` is asked.
+Status CheckLevel(const SparseLevel& l, bool table, const char* op, const char* which);
+
 // Table slots for `n` keys: a power of two >= 2n (load <= 0.5), at least 64.
 uint64_t HashCapacity(uint64_t n);
 // Kernel offset k (dx fastest) in units of the stride: odd K centred, even K one-sided.

@@ -23,8 +23,14 @@ Result<Downsample> Downsample::Create(std::shared_ptr<Context> ctx, uint64_t max
   return d;
 }
 
-Status Downsample::Record(Stream& s, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, int32_t out_stride,
-                        uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const {
+Status Downsample::Record(Stream& s, const SparseLevel& in, const SparseLevel& out, const Buffer& status) const {
+  POMONA_TRY(CheckLevel(in, false, "downsample", "input"));
+  POMONA_TRY(CheckLevel(out, true, "downsample", "output"));
+  if (in.counts != out.counts) return Fail("downsample: the levels' counts must share one buffer");
+  const Buffer& in_coords = *in.coords;
+  Buffer &counts = *in.counts, &out_coords = *out.coords, &out_table = *out.table;
+  const uint32_t in_slot = in.slot, out_slot = out.slot;
+  const int32_t out_stride = out.stride;
   if (s.native()) { RecordNative(s, in_coords, counts, in_slot, out_stride, out_slot, out_coords, out_table, status); return {}; }
   const UniqueCoords& u = *unique_;
   POMONA_TRY(u.RecordClear(s));

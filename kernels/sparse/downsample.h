@@ -9,9 +9,9 @@ namespace pomona {
 class Downsample {
  public:
   static Result<Downsample> Create(std::shared_ptr<Context> ctx, uint64_t max_in);
-  // in_coords: rows 0 .. counts[in_slot]; out_coords: max_in rows; out_table: HashCapacity(max_in).
-  Status Record(Stream& s, const Buffer& in_coords, Buffer& counts, uint32_t in_slot, int32_t out_stride,
-              uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const;
+  // in: the level's rows 0 .. its count; out (the same counts buffer, its stride the output
+  // tensor stride): coordinates of max_in rows and a table of HashCapacity(max_in) slots, filled.
+  Status Record(Stream& s, const SparseLevel& in, const SparseLevel& out, const Buffer& status) const;
   static std::vector<Coord> Reference(const std::vector<Coord>& in, int32_t out_stride);
 
  private:

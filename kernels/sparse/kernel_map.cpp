@@ -30,9 +30,14 @@ Result<KernelMap> KernelMap::Create(std::shared_ptr<Context> ctx, uint32_t K) {
   return m;
 }
 
-Status KernelMap::Record(Stream& s, const Buffer& out_coords, const Buffer& counts, uint32_t out_slot, uint64_t max_out,
-                       const Buffer& in_coords, uint32_t in_slot, const Buffer& in_table, int32_t in_stride,
-                       Buffer& nbr) const {
+Status KernelMap::Record(Stream& s, const SparseLevel& out, const SparseLevel& in, Buffer& nbr) const {
+  POMONA_TRY(CheckLevel(out, false, "kernel_map", "output"));
+  POMONA_TRY(CheckLevel(in, true, "kernel_map", "input"));
+  if (in.counts != out.counts) return Fail("kernel_map: the levels' counts must share one buffer");
+  const Buffer &out_coords = *out.coords, &counts = *out.counts, &in_coords = *in.coords, &in_table = *in.table;
+  const uint32_t out_slot = out.slot, in_slot = in.slot;
+  const uint64_t max_out = out.capacity;
+  const int32_t in_stride = in.stride;
   if (s.native()) { RecordNative(s, out_coords, counts, out_slot, max_out, in_coords, in_slot, in_table, in_stride, nbr); return {}; }
   const uint32_t mask = static_cast<uint32_t>(in_table.bytes() / 4 - 1), kv = volume();
   auto pass = [&](uint32_t mode, uint32_t per_row, uint32_t entry) -> Status {

@@ -11,9 +11,10 @@ class KernelMap {
  public:
   static Result<KernelMap> Create(std::shared_ptr<Context> ctx, uint32_t K);
   uint32_t volume() const { return K_ * K_ * K_; }
-  // nbr: max_out * K^3 uint32.
-  Status Record(Stream& s, const Buffer& out_coords, const Buffer& counts, uint32_t out_slot, uint64_t max_out,
-              const Buffer& in_coords, uint32_t in_slot, const Buffer& in_table, int32_t in_stride, Buffer& nbr) const;
+  // nbr: out.capacity * K^3 uint32. Offsets are in units of in.stride; the levels share one
+  // counts buffer, and `in` needs its table. out == in (same coordinates and slot, odd K) is a
+  // submanifold map.
+  Status Record(Stream& s, const SparseLevel& out, const SparseLevel& in, Buffer& nbr) const;
   static std::vector<uint32_t> Reference(const std::vector<Coord>& out_coords, const std::vector<Coord>& in_coords,
                                          uint32_t K, int32_t in_stride);
 

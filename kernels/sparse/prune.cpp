@@ -32,8 +32,14 @@ Status Prune::SetWeights(const std::vector<float>& w, float c) {
   return {};
 }
 
-Status Prune::Record(Stream& s, const Buffer& x, const Buffer& coords, Buffer& counts, uint32_t in_slot,
-                   uint32_t out_slot, Buffer& logits, Buffer& out_coords, Buffer& out_feat) const {
+Status Prune::Record(Stream& s, const Buffer& x, const SparseLevel& in, const SparseLevel& out, Buffer& logits,
+                     Buffer& out_feat) const {
+  POMONA_TRY(CheckLevel(in, false, "prune", "input"));
+  POMONA_TRY(CheckLevel(out, false, "prune", "output"));
+  if (in.counts != out.counts) return Fail("prune: the levels' counts must share one buffer");
+  const Buffer& coords = *in.coords;
+  Buffer &counts = *in.counts, &out_coords = *out.coords;
+  const uint32_t in_slot = in.slot, out_slot = out.slot;
   if (s.native()) {
     RecordClassifyNative(s, x, counts, in_slot, logits);
   } else {

@@ -13,8 +13,10 @@ class Prune {
   static Result<Prune> Create(std::shared_ptr<Context> ctx, uint32_t channels, uint64_t max_in);
   // w: C weights, c: the bias.
   Status SetWeights(const std::vector<float>& w, float c);
-  Status Record(Stream& s, const Buffer& x, const Buffer& coords, Buffer& counts, uint32_t in_slot, uint32_t out_slot,
-              Buffer& logits, Buffer& out_coords, Buffer& out_feat) const;
+  // in: the level classified; out: the kept voxels' level (the same counts buffer), its
+  // coordinates filled, their features in out_feat; logits: one per input voxel.
+  Status Record(Stream& s, const Buffer& x, const SparseLevel& in, const SparseLevel& out, Buffer& logits,
+                Buffer& out_feat) const;
   const Buffer& ranks() const { return *ranks_; }
 
   // Returns the kept count; fills logits (one per input), kept coordinates and features.

@@ -115,8 +115,11 @@ Status SparseConv::SetWeights(const std::vector<float>& W, const std::vector<flo
   return {};
 }
 
-Status SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
-                        uint64_t max_out, Buffer& out) const {
+Status SparseConv::Record(Stream& s, const Buffer& x, const Buffer& nbr, const SparseLevel& level, Buffer& out) const {
+  if (!level.counts) return Fail(label_ + ": the output level needs counts");
+  const Buffer& counts = *level.counts;
+  const uint32_t out_slot = level.slot;
+  const uint64_t max_out = level.capacity;
   if (s.native()) { RecordNative(s, x, nbr, counts, out_slot, max_out, out); return {}; }
   if (schedule_ != SparseConvSchedule::kFused) return RecordOffsets(s, x, nbr, counts, out_slot, max_out, out);
   POMONA_TRY(grid_.Record(s, counts, out_slot, max_out, Shape(), 0));

@@ -45,8 +45,9 @@ class SparseConv {
                                    SparseConvTile tile = {});
   // W: kv*cin*cout floats, b: cout floats.
   Status SetWeights(const std::vector<float>& W, const std::vector<float>& b);
-  Status Record(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
-              uint64_t max_out, Buffer& out) const;
+  // x: the input level's features; nbr: the kernel map onto `level`, the output level (its
+  // count and capacity size the work); out: level.capacity rows of cout.
+  Status Record(Stream& s, const Buffer& x, const Buffer& nbr, const SparseLevel& level, Buffer& out) const;
   uint32_t cin() const { return cin_; }
   uint32_t cout() const { return cout_; }
   uint32_t kv() const { return kv_; }

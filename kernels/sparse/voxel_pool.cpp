@@ -17,8 +17,11 @@ Result<VoxelPool> VoxelPool::Create(std::shared_ptr<Context> ctx, uint32_t chann
   return p;
 }
 
-Status VoxelPool::Record(Stream& s, const Buffer& x, const Buffer& coords, const Buffer& counts, uint32_t slot,
-                       uint32_t F, const Buffer& rows, Buffer& out) const {
+Status VoxelPool::Record(Stream& s, const Buffer& x, const SparseLevel& level, uint32_t F, const Buffer& rows,
+                         Buffer& out) const {
+  POMONA_TRY(CheckLevel(level, false, "voxel_pool", "input"));
+  const Buffer &coords = *level.coords, &counts = *level.counts;
+  const uint32_t slot = level.slot;
   if (s.native()) { RecordNative(s, x, coords, counts, slot, F, rows, out); return {}; }
   s.Dispatch(*kernel_, {x, coords, rows, out, counts}, PoolPush{slot, F}, GridFor(uint64_t{F} * channels_, wg_), "voxel_pool");
   return {};

@@ -10,8 +10,8 @@ namespace pomona {
 class VoxelPool {
  public:
   static Result<VoxelPool> Create(std::shared_ptr<Context> ctx, uint32_t channels);
-  Status Record(Stream& s, const Buffer& x, const Buffer& coords, const Buffer& counts, uint32_t slot, uint32_t F,
-              const Buffer& rows, Buffer& out) const;
+  // x: the features of `level`'s voxels (batch = fruitlet); out[rows[f]] for f < F.
+  Status Record(Stream& s, const Buffer& x, const SparseLevel& level, uint32_t F, const Buffer& rows, Buffer& out) const;
   static void Reference(const std::vector<float>& x, const std::vector<Coord>& coords, uint32_t C, uint32_t F,
                         const std::vector<uint32_t>& rows, std::vector<float>& out);
 

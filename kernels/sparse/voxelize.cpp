@@ -28,8 +28,11 @@ Result<Voxelize> Voxelize::Create(std::shared_ptr<Context> ctx, uint64_t max_poi
   return v;
 }
 
-Status Voxelize::Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts,
-                      uint32_t out_slot, Buffer& out_coords, Buffer& out_table, const Buffer& status) const {
+Status Voxelize::Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, const SparseLevel& out,
+                        const Buffer& status) const {
+  POMONA_TRY(CheckLevel(out, true, "voxelize", "output"));
+  Buffer &counts = *out.counts, &out_coords = *out.coords, &out_table = *out.table;
+  const uint32_t out_slot = out.slot;
   if (s.native()) { RecordNative(s, points, lo, n, counts, out_slot, out_coords, out_table, status); return {}; }
   const Buffer& l = lo ? *lo : *zero_lo_;
   const UniqueCoords& u = *unique_;

@@ -14,10 +14,10 @@ class Voxelize {
   // voxel: the voxel size as a double (its float hi + lo parts become spec constants).
   static Result<Voxelize> Create(std::shared_ptr<Context> ctx, uint64_t max_points, double voxel);
   // points: vec4 rows (x, y, z, batch), the first n used; lo: their low parts (x, y, z, 0)
-  // (double = hi + lo), or null for plain float points. out_coords: max_points rows;
-  // out_table: HashCapacity(max_points) uint32.
-  Status Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, Buffer& counts, uint32_t out_slot,
-              Buffer& out_coords, Buffer& out_table, const Buffer& status) const;
+  // (double = hi + lo), or null for plain float points. out: coordinates of max_points rows and
+  // a table of HashCapacity(max_points) slots, filled (stride 1).
+  Status Record(Stream& s, const Buffer& points, const Buffer* lo, uint32_t n, const SparseLevel& out,
+                const Buffer& status) const;
   uint64_t max_points() const { return max_points_; }
   double voxel() const { return voxel_; }
 

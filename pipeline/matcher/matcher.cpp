@@ -16,6 +16,7 @@
 #include "pipeline/matcher/positional_encoder.h"
 #include "pipeline/matcher/shape_encoder.h"
 #include "pipeline/matcher/transformer_layer.h"
+#include "runtime/upload_batch.h"
 
 namespace pomona {
 
@@ -70,25 +71,53 @@ struct Matcher::FruitletMatcher {
     return {};
   }
 
-  // Shape descriptors of the fruitlets whose cache entry has none, each distinct cloud once,
-  // in one encoder stream of their own (read back into the cache).
-  Status EncodeMissing(const Inputs& in, const MatcherRunOptions& o, std::vector<KernelTiming>& timings) {
+  // The cache's shape descriptors on the device, row FruitletCache::Entry::row (grow-only).
+  Tensor descriptors;
+
+  // Records into `s` the shape descriptors of the fruitlets whose cache entry has none, each
+  // distinct cloud once, into new rows of `descriptors`.
+  Status EncodeMissing(Stream& s, const Inputs& in, const MatcherRunOptions& o, std::vector<Tensor>& keep) {
     std::vector<const Cloud*> clouds;
-    std::vector<FruitletCache::Entry*> entries;
-    std::unordered_set<const FruitletCache::Entry*> seen;
+    std::vector<uint32_t> rows;
     for (size_t i = 0; i < in.clouds.size(); ++i) {
       FruitletCache::Entry* e = in.entries[i];
-      if (!e->descriptor.empty() || !seen.insert(e).second) continue;
+      if (e->row >= 0) continue;
+      cache.GiveRow(*e);
       clouds.push_back(in.clouds[i]);
-      entries.push_back(e);
+      rows.push_back(uint32_t(e->row));
     }
     stats.fruitlets_reused += in.clouds.size() - clouds.size();
     if (clouds.empty()) return {};
-    POMONA_ASSIGN(auto d, Encode(clouds, o, timings));
-    for (size_t i = 0; i < entries.size(); ++i)
-      entries[i]->descriptor.assign(d.begin() + i * cfg.shape_dim, d.begin() + (i + 1) * cfg.shape_dim);
+    POMONA_TRY(GrowDescriptors(s, cache.rows()));
+    POMONA_TRY(shape_encoder->Record(s, clouds, rows, descriptors.buffer(), o.chunk_points, keep));
     stats.fruitlets_encoded += clouds.size();
     return {};
+  }
+
+  // At least `rows` rows of descriptors, the ones before copied over in the stream.
+  Status GrowDescriptors(Stream& s, uint64_t rows) {
+    const uint64_t have = descriptors.empty() ? 0 : descriptors.dim(0);
+    if (rows <= have) return {};
+    const uint64_t n = std::min<uint64_t>(cache.capacity(), std::max<uint64_t>({rows, 2 * have, 256}));
+    POMONA_ASSIGN(auto grown, Tensor::Create(ctx, DType::kF32, {n, cfg.shape_dim}));
+    if (have) {
+      s.Copy(descriptors.buffer(), descriptors.offset(), grown.buffer(), grown.offset(), descriptors.bytes());
+      s.Keep(std::make_shared<Tensor>(descriptors));
+    }
+    descriptors = std::move(grown);
+    return {};
+  }
+
+  // Records the copy of each fruitlet's cached descriptor into its token row of desc (rows
+  // without a fruitlet zero).
+  void PlaceDescriptors(Stream& s, const Inputs& in, Tensor& desc) {
+    const uint64_t row_bytes = uint64_t{cfg.shape_dim} * sizeof(float);
+    std::vector<Stream::CopyRegion> regions(in.clouds.size());
+    for (size_t i = 0; i < in.clouds.size(); ++i)
+      regions[i] = {descriptors.offset() + uint64_t(in.entries[i]->row) * row_bytes,
+                    desc.offset() + uint64_t{in.rows[i]} * row_bytes, row_bytes};
+    s.Fill(desc.buffer(), 0);
+    s.Copy(descriptors.buffer(), desc.buffer(), regions);
   }
 
   // Shape descriptors [clouds, shape_dim] of `clouds`, in one encoder stream of their own.
@@ -137,6 +166,12 @@ MatcherStats Matcher::stats() const {
   return s;
 }
 void Matcher::ClearCache() { model_->cache.Clear(); }
+void Matcher::SetCacheCapacity(size_t fruitlets) {
+  const uint64_t binding = model_->ctx->storage_range() / (uint64_t{cfg_.shape_dim} * sizeof(float));
+  // One pair's fruitlets always fit: a slice is at least one pair.
+  model_->cache = FruitletCache(size_t(std::max<uint64_t>(2 * cfg_.max_tokens, std::min<uint64_t>(fruitlets, binding))));
+}
+size_t Matcher::cache_capacity() const { return model_->cache.capacity(); }
 
 Result<std::unique_ptr<Matcher>> Matcher::Load(std::shared_ptr<Context> ctx, const std::string& path,
                                                const MatcherConfig* cfg) {
@@ -155,6 +190,8 @@ Result<std::unique_ptr<Matcher>> Matcher::FromWeights(std::shared_ptr<Context> c
                                                       const MatcherConfig& cfg) {
   if (cfg.encoder_channels.size() < 2) return Fail("config: encoder_channels must have at least 2 entries");
   if (cfg.encoder_channels.back() != cfg.shape_dim) return Fail("config: last encoder channel != shape_dim");
+  // Every weight's upload in one submission (runtime/upload_batch.h).
+  UploadBatch uploads(ctx);
   std::unique_ptr<Matcher> m(new Matcher());
   m->cfg_ = cfg;
   m->model_ = std::make_unique<FruitletMatcher>();
@@ -175,6 +212,9 @@ Result<std::unique_ptr<Matcher>> Matcher::FromWeights(std::shared_ptr<Context> c
   }
   const std::string head = "match_assignment." + std::to_string(cfg.n_layers - 1);
   POMONA_ASSIGN(fm.match_assignment, MatchAssignment::Load(ctx, w, head, cfg));
+  // The descriptor cache binds whole as one storage buffer (the encoder's pooling writes it).
+  m->SetCacheCapacity(FruitletCache::kDefaultCapacity);
+  POMONA_TRY(uploads.Finish());
   return m;
 }
 
@@ -226,27 +266,46 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   if (!P) return std::vector<PairMatches>{};
   using Clock = std::chrono::steady_clock;
   auto ms_since = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  // Every fruitlet of one stream has a row in the device's descriptor cache: more pairs than it
+  // holds run as slices.
+  const uint64_t slice = std::max<uint64_t>(1, fm.cache.capacity() / (2 * T));
+  if (P > slice) {
+    std::vector<PairMatches> out;
+    for (uint64_t p0 = 0; p0 < P; p0 += slice) {
+      const std::vector<ClusterPair> part(pairs.begin() + p0, pairs.begin() + std::min(P, p0 + slice));
+      POMONA_ASSIGN(auto r, RunView(part, o));
+      for (auto& x : r) out.push_back(std::move(x));
+    }
+    return out;
+  }
   const auto t_host = Clock::now();
   fm.cache.MakeRoom(P * 2 * T);
   const uint32_t cp = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(o.chunk_pairs, P)));
   const Layout L = PlanChunks(pairs, uint32_t(T), cp);
   POMONA_ASSIGN(auto in, GatherInputs(pairs, L, cfg_, fm.cache));
   fm.stats.host_ms += ms_since(t_host);
-  const auto t_enc = Clock::now();
-  std::vector<float> shape(fm.shape_encoder ? L.rows * cfg_.shape_dim : 0, 0.f);
-  if (fm.shape_encoder) {
-    POMONA_TRY(fm.EncodeMissing(in, o, timings_));
-    for (size_t i = 0; i < in.clouds.size(); ++i)
-      std::copy(in.entries[i]->descriptor.begin(), in.entries[i]->descriptor.end(),
-                shape.begin() + uint64_t(in.rows[i]) * cfg_.shape_dim);
-  }
-  fm.stats.encoder_ms += ms_since(t_enc);
-  const auto t_tf = Clock::now();
-  // One stream: the inputs' uploads, every chunk's layers and the outputs' readback, one submit
-  // and one wait.
+  const auto t_record = Clock::now();
+  // Rows handed out below hold descriptors only once the stream ran: forget them otherwise.
+  struct ForgetUnlessRan {
+    FruitletCache& cache;
+    bool ran = false;
+    ~ForgetUnlessRan() {
+      if (!ran) cache.Clear();
+    }
+  } forget{fm.cache};
+  // One stream: the shape encoder for the fruitlets the cache lacks, the descriptors placed in
+  // the token layout on the device, the inputs' uploads, every chunk's layers and the outputs'
+  // readback: one submit and one wait.
   POMONA_ASSIGN(auto s, Stream::Create(fm.ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
+  std::vector<Tensor> keep;  // the encoder's uploads, until the stream ran
   POMONA_ASSIGN(auto desc, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.shape_dim}));
-  if (fm.shape_encoder) POMONA_TRY(desc.Upload(*s, shape));
+  const uint64_t encoded = fm.stats.fruitlets_encoded;
+  if (fm.shape_encoder) {
+    s->Phase("encoder");
+    POMONA_TRY(fm.EncodeMissing(*s, in, o, keep));
+    fm.PlaceDescriptors(*s, in, desc);
+  }
+  s->Phase("transformer");
   POMONA_ASSIGN(auto corners, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.corner_values()}));
   POMONA_TRY(corners.Upload(*s, in.corners));
   POMONA_ASSIGN(auto counts, Tensor::Create(fm.ctx, DType::kU32, {in.counts.size()}));
@@ -273,7 +332,21 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   POMONA_TRY(scores.Download(*s, sc));
   if (with_log_assign) POMONA_TRY(log_assign.Download(*s, la));
   fm.CountStream(*s);
+  fm.stats.host_ms += ms_since(t_record);
+  const auto t_run = Clock::now();
   POMONA_TRY(s->Run());
+  if (fm.stats.fruitlets_encoded > encoded) POMONA_TRY(fm.shape_encoder->CheckStatus());
+  forget.ran = true;
+  // The stream's wall time, split as its phases' device (native: host) times split it.
+  const double run_ms = ms_since(t_run);
+  double enc = 0, all = 0;
+  for (const auto& p : s->phases()) {
+    all += p.ms;
+    if (p.label == "encoder") enc += p.ms;
+  }
+  const double enc_ms = all > 0 ? run_ms * enc / all : 0;
+  fm.stats.encoder_ms += enc_ms;
+  fm.stats.transformer_ms += run_ms - enc_ms;
   for (const auto& t : s->timings()) timings_.push_back(t);
   auto out = ReadMatches(pairs, L, m, sc, la, with_log_assign, T);
   if (optimal)
@@ -281,7 +354,6 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
       OptimalMatches(r, T, cfg_.threshold);
       if (!o.log_assign) r.log_assign.clear();
     }
-  fm.stats.transformer_ms += ms_since(t_tf);
   return out;
 }
 

@@ -39,12 +39,15 @@ struct MatcherRunOptions {
 };
 
 // Where Run's time went, summed over the calls so far (wall clock): the host's gathering of
-// inputs (box corners), the shape encoder (only for fruitlets not encoded before: a capture's
-// fruitlets are encoded once, whatever the pairs and calls they recur in) and the transformer.
+// inputs (box corners, shape normalisation) and recording, then the one stream's run, split
+// between the shape encoder (only for fruitlets not encoded before: a capture's fruitlets are
+// encoded once, whatever the pairs and calls they recur in) and the transformer as the
+// stream's phases measured them (Stream::Phase; all of it transformer on a device without
+// timestamps).
 struct MatcherStats {
   double host_ms = 0, encoder_ms = 0, transformer_ms = 0;
   uint64_t fruitlets_encoded = 0, fruitlets_reused = 0, pairs = 0;
-  // The device work of the encoder's and the transformer's streams: their submissions,
+  // The device work of Run's streams (and ShapeDescriptors'): their submissions,
   // dispatches (host tasks on the native backend), barriers (runtime/stream.h's rule), commands
   // (dispatches, copies and fills: a stream that ordered every command after the one before
   // would put commands - streams barriers) and bytes through the staging area.
@@ -70,6 +73,12 @@ class Matcher {
   MatcherStats stats() const;
   // Forgets every fruitlet's cached descriptor and corners (benchmarks of one repeated batch).
   void ClearCache();
+  // How many fruitlets' shape descriptors the device keeps between runs (65536 by default; at
+  // most what one storage binding holds, at least one pair's 2 * max_tokens): a bound on the
+  // cache's device memory, shape_dim floats a fruitlet. A run with more fruitlets than that goes
+  // in slices of pairs. Clears the cache.
+  void SetCacheCapacity(size_t fruitlets);
+  size_t cache_capacity() const;
 
   // Host geometry, float64 as tools/train/model.py (pca_geometry.h).
   static std::vector<std::array<double, 3>> ShapeNormalize(const Cloud& c) { return pomona::ShapeNormalize(c); }

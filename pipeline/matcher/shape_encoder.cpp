@@ -129,23 +129,24 @@ Status ShapeEncoder::Reserve(const std::vector<uint64_t>& caps) {
 
 Status ShapeEncoder::RecordChunk(Stream& s, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo,
                                const Tensor& rows, Buffer& desc) {
-  Buffer &counts = counts_.buffer(), &nbr = nbr_.buffer(), &fa = features_[0].buffer(), &fb = features_[1].buffer();
-  auto coords = [&](uint32_t level) -> Buffer& { return coords_[level % 2].buffer(); };
-  auto table = [&](uint32_t level) -> Buffer& { return tables_[level % 2].buffer(); };
+  Buffer &nbr = nbr_.buffer(), &fa = features_[0].buffer(), &fb = features_[1].buffer();
+  // Level l: coordinates and table ping-pong between two buffers, its count in slot l, stride 2^l.
+  auto level = [&](uint32_t l) {
+    return SparseLevel{&coords_[l % 2].buffer(), &tables_[l % 2].buffer(), &counts_.buffer(), l, ch.caps[l], 1 << l};
+  };
   const auto n = uint32_t(ch.hi.size() / 4), F = uint32_t(ch.f1 - ch.f0);
-  POMONA_TRY(voxelize_.Record(s, hi.buffer(), &lo.buffer(), n, counts, 0, coords(0), table(0), *status_));
-  POMONA_TRY(map3_.Record(s, coords(0), counts, 0, ch.caps[0], coords(0), 0, table(0), 1, nbr));
-  POMONA_TRY(stem_.Record(s, ones_.buffer(), nbr, counts, 0, ch.caps[0], fa));
+  POMONA_TRY(voxelize_.Record(s, hi.buffer(), &lo.buffer(), n, level(0), *status_));
+  POMONA_TRY(map3_.Record(s, level(0), level(0), nbr));
+  POMONA_TRY(stem_.Record(s, ones_.buffer(), nbr, level(0), fa));
   for (uint32_t i = 0; i + 1 < levels(); ++i) {
-    const int32_t s_in = 1 << i, s_out = 2 << i;
-    const uint32_t o = i + 1;
-    POMONA_TRY(downsample_[i].Record(s, coords(i), counts, i, s_out, o, coords(o), table(o), *status_));
-    POMONA_TRY(map2_.Record(s, coords(o), counts, o, ch.caps[o], coords(i), i, table(i), s_in, nbr));
-    POMONA_TRY(down_[i].Record(s, fa, nbr, counts, o, ch.caps[o], fb));
-    POMONA_TRY(map3_.Record(s, coords(o), counts, o, ch.caps[o], coords(o), o, table(o), s_out, nbr));
-    POMONA_TRY(conv_[i].Record(s, fb, nbr, counts, o, ch.caps[o], fa));
+    const SparseLevel in = level(i), out = level(i + 1);
+    POMONA_TRY(downsample_[i].Record(s, in, out, *status_));
+    POMONA_TRY(map2_.Record(s, out, in, nbr));  // K=2 stride-2 convolution: offsets at the input's stride
+    POMONA_TRY(down_[i].Record(s, fa, nbr, out, fb));
+    POMONA_TRY(map3_.Record(s, out, out, nbr));
+    POMONA_TRY(conv_[i].Record(s, fb, nbr, out, fa));
   }
-  POMONA_TRY(pool_.Record(s, fa, coords(levels() - 1), counts, levels() - 1, F, rows.buffer(), desc));
+  POMONA_TRY(pool_.Record(s, fa, level(levels() - 1), F, rows.buffer(), desc));
   return {};
 }
 

@@ -21,7 +21,8 @@ TEST_F(DeviceTest, ConvTransposeMatchesReferenceAndTorch) {
     auto out = PoisonedBuffer(ctx, in.size() * 8 * cout);
     auto oc = Buffer::Create(ctx, in.size() * 8 * 16).value();
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dx, *din, *counts, 0, in.size(), s_in / 2, 2, *out, *oc).value();
+    const SparseLevel parents{din.get(), nullptr, counts.get(), 0, in.size(), s_in};
+    op.Record(*s, *dx, parents, SparseLevel{oc.get(), nullptr, counts.get(), 2, in.size() * 8, s_in / 2}, *out).value();
     ASSERT_TRUE(s->Run().ok());
     ASSERT_EQ(ReadVec<uint32_t>(*counts, 3)[2], in.size() * 8);
     std::vector<float> rf;

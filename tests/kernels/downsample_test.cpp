@@ -20,7 +20,8 @@ TEST_P(DownsampleTest, MatchesReference) {
     auto table = Buffer::Create(ctx, HashCapacity(in.size()) * 4).value();
     auto status = CoordHash::CreateStatus(ctx).value();
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dc, *counts, 0, s_out, 1, *oc, *table, *status).value();
+    op.Record(*s, SparseLevel{dc.get(), nullptr, counts.get(), 0, in.size()},
+              SparseLevel{oc.get(), table.get(), counts.get(), 1, in.size(), s_out}, *status).value();
     ASSERT_TRUE(s->Run().ok());
     ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
     const uint32_t m = ReadVec<uint32_t>(*counts, 2)[1];

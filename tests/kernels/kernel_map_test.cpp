@@ -29,8 +29,9 @@ void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat, int32_t ra
   n2->Fill(0x1234).value();
   auto s = Stream::Create(ctx).value();
   hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
-  m3.Record(*s, *din, *counts, 0, in.size(), *din, 0, *table, 2, *n3).value();
-  m2.Record(*s, *dout, *counts, 1, down.size(), *din, 0, *table, 2, *n2).value();
+  const SparseLevel fine{din.get(), table.get(), counts.get(), 0, in.size(), 2};
+  m3.Record(*s, fine, fine, *n3).value();
+  m2.Record(*s, SparseLevel{dout.get(), nullptr, counts.get(), 1, down.size(), 4}, fine, *n2).value();
   ASSERT_TRUE(s->Run().ok());
   ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
   EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, 2)) << "seed " << seed;
@@ -75,7 +76,8 @@ TEST_F(DeviceTest, KernelMapStopsAtTheDeviceCount) {
     nbr->Fill(0x1234).value();
     auto s = Stream::Create(ctx).value();
     hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
-    m2.Record(*s, *din, *counts, 1, in.size(), *din, 0, *table, 1, *nbr).value();
+    m2.Record(*s, SparseLevel{din.get(), nullptr, counts.get(), 1, in.size(), 2},
+              SparseLevel{din.get(), table.get(), counts.get(), 0, in.size(), 1}, *nbr).value();
     ASSERT_TRUE(s->Run().ok());
     const auto got = ReadVec<uint32_t>(*nbr, in.size() * 8);
     const std::vector<Coord> first(in.begin(), in.begin() + n);

@@ -38,7 +38,8 @@ TEST_F(DeviceTest, PruneMatchesReference) {
     auto oc = Buffer::Create(ctx, coords.size() * 16).value();
     auto of = PoisonedBuffer(ctx, coords.size() * C);
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dx, *dc, *counts, 0, 1, *logits, *oc, *of).value();
+    op.Record(*s, *dx, SparseLevel{dc.get(), nullptr, counts.get(), 0, coords.size()},
+              SparseLevel{oc.get(), nullptr, counts.get(), 1, coords.size()}, *logits, *of).value();
     ASSERT_TRUE(s->Run().ok());
     EXPECT_TRUE(WithinRel(Download(*logits, coords.size()), rl, 1e-5));
     const uint32_t n = ReadVec<uint32_t>(*counts, 2)[1];

@@ -31,21 +31,20 @@ void RunDevice(const std::shared_ptr<Context>& ctx, const ConvCase& c, const std
   auto out = PoisonedBuffer(ctx, in.size() * c.cout);
   auto s = Stream::Create(ctx).value();
   hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
-  uint32_t out_slot = 0;
-  const Buffer* outc = din.get();
+  const SparseLevel in_level{din.get(), table.get(), counts.get(), 0, in.size(), int32_t(c.s_in)};
+  SparseLevel out_level = in_level;
   std::unique_ptr<Downsample> down;
   if (c.stride == 2) {
     down = std::make_unique<Downsample>(Downsample::Create(ctx, in.size()).value());
-    down->Record(*s, *din, *counts, 0, int32_t(c.s_in * 2), 1, *oc, *otable, *status).value();
-    out_slot = 1;
-    outc = oc.get();
+    out_level = {oc.get(), otable.get(), counts.get(), 1, in.size(), int32_t(c.s_in * 2)};
+    down->Record(*s, in_level, out_level, *status).value();
   }
-  map.Record(*s, *outc, *counts, out_slot, in.size(), *din, 0, *table, int32_t(c.s_in), *nbr).value();
-  conv.Record(*s, *dx, *nbr, *counts, out_slot, in.size(), *out).value();
+  map.Record(*s, out_level, in_level, *nbr).value();
+  conv.Record(*s, *dx, *nbr, out_level, *out).value();
   ASSERT_TRUE(s->Run().ok());
   ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
-  const uint32_t n = ReadVec<uint32_t>(*counts, 2)[out_slot];
-  out_c = ReadVec<Coord>(*outc, n);
+  const uint32_t n = ReadVec<uint32_t>(*counts, 2)[out_level.slot];
+  out_c = ReadVec<Coord>(*out_level.coords, n);
   out_f = Download(*out, uint64_t{n} * c.cout);
 }
 // One case's fresh random inputs run on `ctx`, with the CPU reference's kernel map on the

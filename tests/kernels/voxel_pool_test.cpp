@@ -22,7 +22,7 @@ TEST_F(DeviceTest, VoxelPoolMatchesReference) {
     auto out = Buffer::Create(ctx, 2ull * F * C * 4).value();
     out->Fill(0).value();
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dx, *dc, *counts, 0, F, *dr, *out).value();
+    op.Record(*s, *dx, SparseLevel{dc.get(), nullptr, counts.get(), 0, coords.size()}, F, *dr, *out).value();
     ASSERT_TRUE(s->Run().ok());
     EXPECT_TRUE(WithinRel(Download(*out, ref.size()), ref, 1e-6)) << "seed " << seed;
   });

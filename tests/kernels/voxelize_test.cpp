@@ -45,7 +45,7 @@ TEST_F(DeviceTest, VoxelizeMatchesFloat64Reference) {
     auto table = Buffer::Create(ctx, HashCapacity(n) * 4).value();
     auto status = CoordHash::CreateStatus(ctx).value();
     auto s = Stream::Create(ctx).value();
-    op.Record(*s, *dhi, dlo.get(), n, *counts, 3, *oc, *table, *status).value();
+    op.Record(*s, *dhi, dlo.get(), n, SparseLevel{oc.get(), table.get(), counts.get(), 3, n}, *status).value();
     ASSERT_TRUE(s->Run().ok());
     ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
     const uint32_t m = ReadVec<uint32_t>(*counts, 4)[3];

@@ -1,6 +1,7 @@
 // The matcher against the shipped fruitlet model's golden pairs (PyTorch's outputs, exported with
 // the model) on every backend, the model card's parsing and where models are found. Part of the
 // lean core's tests: it travels in tools/gpu-check.sh's pack with the fruitlet model.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -181,6 +182,66 @@ TEST_F(DeviceTest, HostMutualMatchesAreTheDevices) {
     }
     EXPECT_GT(matched, 0u);
   }, /*other_schedules=*/false);  // the matcher under the other schedules: MatcherMatchesShippedGolden
+}
+
+}  // namespace pomona::test
+
+namespace pomona::test {
+
+namespace {
+// The golden pairs with every cloud's points rotated by k: other clouds to the cache (new
+// entries, new descriptor rows), the same fruitlets to the model up to summation order.
+std::vector<ClusterPair> RotatedPoints(const std::vector<ClusterPair>& pairs, size_t k) {
+  std::vector<ClusterPair> out(pairs);
+  for (auto& q : out)
+    for (auto* side : {&q.a, &q.b})
+      for (Cloud& c : *side) std::rotate(c.begin(), c.begin() + k % c.size(), c.end());
+  return out;
+}
+}  // namespace
+
+// The shape descriptors stay on the device between runs: the cache's tensor grows (its rows
+// copied over in the stream) while earlier fruitlets stay reusable, and a run with more
+// fruitlets than the cache holds goes in slices. Every result stays the golden one.
+TEST_F(DeviceTest, MatcherCachesDescriptorsOnTheDevice) {
+  auto model = FindModelFile("pomona_assoc.safetensors");
+  if (!model.ok()) POMONA_SKIP_LACKING("the shipped fruitlet model (" + model.error() + ")");
+  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
+  if (!std::filesystem::exists(golden)) POMONA_SKIP_LACKING("the fruitlet model's golden file");
+  const Golden g = ReadGolden(golden);
+  ForEachBackend([&] {
+    auto m = Matcher::Load(ctx, *model);
+    ASSERT_TRUE(m.ok()) << m.error();
+    MatcherRunOptions o;
+    o.log_assign = true;
+    auto check = [&](const std::vector<ClusterPair>& pairs, const char* what) {
+      auto r = (*m)->Run(pairs, o);
+      ASSERT_TRUE(r.ok()) << what << ": " << r.error();
+      ASSERT_EQ(r->size() % g.G, 0u);
+      for (size_t c = 0; c < r->size() / g.G; ++c) {
+        std::vector<float> la;
+        for (uint32_t p = 0; p < g.G; ++p) la.insert(la.end(), (*r)[c * g.G + p].log_assign.begin(), (*r)[c * g.G + p].log_assign.end());
+        EXPECT_TRUE(WithinRel(la, g.log_assign, 1e-4)) << what << ", copy " << c;
+      }
+    };
+    check(g.pairs, "first run");  // 40 distinct fruitlets: the cache's first 256 rows
+    const uint64_t encoded = (*m)->stats().fruitlets_encoded;
+    ASSERT_GT(encoded * 8, 256u) << "too few fruitlets to grow the cache";
+    std::vector<ClusterPair> many;
+    for (size_t k = 1; k <= 7; ++k) {  // 280 new fruitlets: the rows grow to 512
+      const auto r = RotatedPoints(g.pairs, k);
+      many.insert(many.end(), r.begin(), r.end());
+    }
+    check(many, "rotated points");
+    EXPECT_EQ((*m)->stats().fruitlets_encoded, 8 * encoded);
+    check(g.pairs, "after growing");  // every fruitlet from the rows copied over
+    EXPECT_EQ((*m)->stats().fruitlets_encoded, 8 * encoded);
+    // A cache of 2 pairs' fruitlets: 24 pairs go as 12 slices of 2, each slice encoding afresh.
+    (*m)->SetCacheCapacity(2 * 2 * (*m)->config().max_tokens);
+    std::vector<ClusterPair> copies;
+    for (int c = 0; c < 6; ++c) copies.insert(copies.end(), g.pairs.begin(), g.pairs.end());
+    check(copies, "slices");
+  }, /*other_schedules=*/false);
 }
 
 }  // namespace pomona::test

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "kernels/nn/add.h"
+#include "runtime/upload_batch.h"
 #include "tests/harness.h"
 
 namespace pomona::test {
@@ -111,6 +112,39 @@ TEST_F(StagedTest, KernelsRunOnUnmappedBuffers) {
   std::vector<float> ref(n);
   for (size_t i = 0; i < n; ++i) ref[i] = a[i] + c[i];
   EXPECT_TRUE(WithinRel(Download(*out, n), ref, 1e-7)) << "seed " << seed;
+}
+
+// An open upload batch takes the staged uploads and fills into one submission and one wait; a
+// download while it is open, or a buffer released, first runs what it recorded.
+TEST_F(StagedTest, UploadBatchIsOneSubmission) {
+  const uint64_t seed = FreshSeed();
+  std::vector<std::vector<float>> v;
+  std::vector<std::unique_ptr<Buffer>> b;
+  const uint64_t waits0 = ctx->host_waits();
+  {
+    UploadBatch batch(ctx);
+    for (int i = 0; i < 12; ++i) {
+      v.push_back(Random(1000 + 37 * i, seed + i));
+      b.push_back(Buffer::Create(ctx, v[i].size() * 4).value());
+      ASSERT_TRUE(b[i]->Fill(kPoison).ok());
+      ASSERT_TRUE(b[i]->Upload(v[i]).ok());
+    }
+    EXPECT_EQ(ctx->host_waits(), waits0) << "nothing runs before Finish";
+    {  // a buffer released inside the batch: its recorded copy runs first (no validation message)
+      auto tmp = Buffer::Create(ctx, 4096).value();
+      ASSERT_TRUE(tmp->Upload(Random(1024, seed + 99)).ok());
+    }
+    const uint64_t waits1 = ctx->host_waits();
+    EXPECT_EQ(waits1, waits0 + 1);
+    v.push_back(Random(333, seed + 50));
+    b.push_back(Buffer::Create(ctx, v.back().size() * 4).value());
+    ASSERT_TRUE(b.back()->Upload(v.back()).ok());
+    EXPECT_EQ(Download(*b.back(), v.back().size()), v.back()) << "a download sees the batch's uploads";
+    ASSERT_TRUE(b[3]->Upload(v[2]).ok());  // recorded after the download's flush
+    v[3] = v[2];
+    ASSERT_TRUE(batch.Finish().ok());
+  }
+  for (size_t i = 0; i < b.size(); ++i) EXPECT_EQ(Download(*b[i], v[i].size()), v[i]) << "buffer " << i << ", seed " << seed;
 }
 
 // Out of device memory is an error naming the size, never a crash, on both paths.
