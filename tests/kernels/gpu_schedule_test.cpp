@@ -66,7 +66,7 @@ TEST_F(DeviceTest, GpuSchedulesAreTheOnesThatRun) {
   conv.SetWeights(cw, cb).value();
   auto dcx = Upload(gpu, cx), dnbr = UploadVec(gpu, nbr), counts = Counts(gpu, {rows});
   auto dco = PoisonedBuffer(gpu, uint64_t{rows} * cout);
-  conv.Record(*s, *dcx, *dnbr, *counts, 0, rows, *dco).value();
+  conv.Record(*s, *dcx, *dnbr, SparseLevel{nullptr, nullptr, counts.get(), 0, rows}, *dco).value();
   ASSERT_TRUE(s->Run().ok());
 
   const auto labels = Labels(*s);

@@ -88,4 +88,26 @@ TEST_F(DeviceTest, KernelMapStopsAtTheDeviceCount) {
   });
 }
 
+// A level missing what the op needs (the input's hash table, the counts) or levels whose
+// counts live in two buffers are refused with a message naming the op, on every backend.
+TEST_F(DeviceTest, KernelMapRefusesIncompleteLevels) {
+  ForEachBackend([&] {
+    auto coords = Buffer::Create(ctx, 64 * 16).value(), table = Buffer::Create(ctx, HashCapacity(64) * 4).value();
+    auto counts = Counts(ctx, {64}), other = Counts(ctx, {64});
+    auto nbr = Buffer::Create(ctx, 64 * 27 * 4).value();
+    auto m3 = KernelMap::Create(ctx, 3).value();
+    auto s = Stream::Create(ctx).value();
+    const SparseLevel level{coords.get(), table.get(), counts.get(), 0, 64};
+    SparseLevel no_table = level, no_counts = level, elsewhere = level;
+    no_table.table = nullptr;
+    no_counts.counts = nullptr;
+    elsewhere.counts = other.get();
+    for (const auto& [out, in] : {std::pair{level, no_table}, {no_counts, level}, {elsewhere, level}}) {
+      const Status st = m3.Record(*s, out, in, *nbr);
+      ASSERT_FALSE(st.ok());
+      EXPECT_NE(st.error().find("kernel_map"), std::string::npos) << st.error();
+    }
+  }, /*other_schedules=*/false);
+}
+
 }  // namespace pomona::test
