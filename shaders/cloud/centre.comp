@@ -24,7 +24,6 @@ layout(std430, binding = 8) writeonly buffer ImageOut { vec4 image_out[]; };
 layout(push_constant) uniform P { uint nimages; uint min_points; } p;
 
 shared vec3 red[gl_WorkGroupSize.x];
-shared uint scan[gl_WorkGroupSize.x];
 
 #include "centre_pack.glsl"
 

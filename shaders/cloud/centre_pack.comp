@@ -16,7 +16,6 @@ layout(std430, binding = 5) writeonly buffer OutPts { vec4 outp[]; };
 layout(std430, binding = 6) writeonly buffer OutInst { int out_inst[]; };
 layout(push_constant) uniform P { uint nseg; } p;
 
-shared uint scan[gl_WorkGroupSize.x];
 
 #include "centre_pack.glsl"
 

@@ -22,7 +22,7 @@ layout(push_constant) uniform P { uint nseg; float inv; float leaf; } p;
 
 #include "voxel_emit.glsl"
 
-shared uint scan[gl_WorkGroupSize.x];
+#include "workgroup_scan.glsl"
 
 void main() {
   uint s = gl_WorkGroupID.x;
@@ -40,22 +40,13 @@ void main() {
       uint e = first + k;
       if (e < cap && emits(start + e, copy)) ++mine;
     }
-    scan[lid] = mine;
-    barrier();
-    for (uint off = 1u; off < gl_WorkGroupSize.x; off <<= 1u) {
-      uint v = lid >= off ? scan[lid - off] : 0u;
-      barrier();
-      scan[lid] += v;
-      barrier();
-    }
-    uint pos = total + scan[lid] - mine;
-    uint round_total = scan[gl_WorkGroupSize.x - 1u];
+    uint round_total;
+    uint pos = total + workgroup_scan(mine, round_total);
     [[unroll]] for (uint k = 0; k < PER; ++k) {
       uint e = first + k;
       if (e < cap && emits(start + e, copy)) outp[start + pos++] = emitted(start + e, copy, p.inv, p.leaf);
     }
     total += round_total;
-    barrier();
   }
   if (lid == 0u) counts[s] = total;
 }

@@ -23,7 +23,7 @@ layout(push_constant) uniform P { uint nchunks; float inv; float leaf; } p;
 
 #include "voxel_emit.glsl"
 
-shared uint scan[gl_WorkGroupSize.x];
+#include "workgroup_scan.glsl"
 
 void main() {
   const uint c = gl_WorkGroupID.x, lid = gl_LocalInvocationID.x;
@@ -37,15 +37,8 @@ void main() {
     const uint e = first + k;
     if (e < cap && emits(start + e, copy)) ++mine;
   }
-  scan[lid] = mine;
-  barrier();
-  for (uint off = 1u; off < gl_WorkGroupSize.x; off <<= 1u) {
-    uint v = lid >= off ? scan[lid - off] : 0u;
-    barrier();
-    scan[lid] += v;
-    barrier();
-  }
-  uint pos = start + chunk_base[c] + scan[lid] - mine;
+  uint chunk_total;
+  uint pos = start + chunk_base[c] + workgroup_scan(mine, chunk_total);
   [[unroll]] for (uint k = 0; k < PER; ++k) {
     const uint e = first + k;
     if (e < cap && emits(start + e, copy)) outp[pos++] = emitted(start + e, copy, p.inv, p.leaf);

@@ -2,9 +2,11 @@
 // and centre_pack.comp (a workgroup per segment): its kept points minus `offset`, in slot order
 // from output slot `out_pos`, with its mask id, in rounds of the workgroup's size x PER with a
 // shared-memory scan. Returns the next free output slot. The includer declares segs, pts, keep,
-// outp, out_inst, PER and shared uint scan[gl_WorkGroupSize.x].
+// outp, out_inst and PER.
 #ifndef POMONA_CENTRE_PACK_GLSL
 #define POMONA_CENTRE_PACK_GLSL
+
+#include "workgroup_scan.glsl"
 
 uint pack_segment(uint s, uint out_pos, vec3 offset) {
   const uint lid = gl_LocalInvocationID.x;
@@ -17,16 +19,8 @@ uint pack_segment(uint s, uint out_pos, vec3 offset) {
     uint mine = 0u;
     [[unroll]] for (uint k = 0; k < PER; ++k)
       if (first + k < cap && keep[start + first + k] != 0u) ++mine;
-    scan[lid] = mine;
-    barrier();
-    for (uint off = 1u; off < gl_WorkGroupSize.x; off <<= 1u) {
-      uint v = lid >= off ? scan[lid - off] : 0u;
-      barrier();
-      scan[lid] += v;
-      barrier();
-    }
-    uint pos = out_pos + scan[lid] - mine;
-    const uint round_total = scan[gl_WorkGroupSize.x - 1u];
+    uint round_total;
+    uint pos = out_pos + workgroup_scan(mine, round_total);
     [[unroll]] for (uint k = 0; k < PER; ++k) {
       const uint e = first + k;
       if (e < cap && keep[start + e] != 0u) {
@@ -37,7 +31,6 @@ uint pack_segment(uint s, uint out_pos, vec3 offset) {
       }
     }
     out_pos += round_total;
-    barrier();
   }
   return out_pos;
 }

@@ -22,24 +22,7 @@ layout(std430, binding = 6) writeonly buffer DstF { float dst_f[]; };
 layout(std430, binding = 7) writeonly buffer Ranks { uint ranks[]; };
 layout(push_constant) uniform P { uint in_slot, out_slot, n, nblocks; } p;
 
-shared uint sh[gl_WorkGroupSize.x];
-
-// Exclusive scan of v over the workgroup; returns this invocation's prefix, total in `total`.
-uint group_scan(uint v, out uint total) {
-  const uint t = gl_LocalInvocationID.x;
-  sh[t] = v;
-  barrier();
-  for (uint off = 1u; off < gl_WorkGroupSize.x; off <<= 1) {
-    const uint add = t >= off ? sh[t - off] : 0u;
-    barrier();
-    sh[t] += add;
-    barrier();
-  }
-  total = sh[gl_WorkGroupSize.x - 1u];
-  const uint incl = sh[t];
-  barrier();
-  return incl - v;
-}
+#include "workgroup_scan.glsl"
 
 void main() {
   const uint n = p.in_slot == EMPTY ? p.n : counts[p.in_slot];
@@ -50,7 +33,7 @@ void main() {
     uint sum = 0u;
     for (uint b = b0; b < b1; ++b) sum += blocks[b];
     uint total;
-    uint run = group_scan(sum, total);
+    uint run = workgroup_scan(sum, total);
     for (uint b = b0; b < b1; ++b) {
       const uint v = blocks[b];
       blocks[b] = run;
@@ -69,7 +52,7 @@ void main() {
     if (i < n && flags[i] != 0u) ++local;
   }
   uint total;
-  uint rank = group_scan(local, total);
+  uint rank = workgroup_scan(local, total);
   if (MODE == 0u) {
     if (t == 0u) blocks[sp_group()] = total;
     return;
