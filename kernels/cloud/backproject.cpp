@@ -40,7 +40,8 @@ Status Backproject::Record(Stream& s, const CloudLayoutBuffers& L, const Buffer&
 }
 
 bool Backproject::Reference(const CloudImageGpu& im, float d, uint32_t px, float xyz[3]) {
-  if (px >= im.width * im.height) return false;
+  uint32_t at = 0;
+  if (!PackedIndex(im, px, &at)) return false;
   if (!(d > 0.f) || std::isinf(d)) return false;
   const float dd = d + im.doffs;
   const float fb = im.fx * im.baseline;

@@ -19,8 +19,9 @@ Status Backproject::RecordNative(Stream& s, const CloudLayoutBuffers& L, const B
       for (uint64_t i = i0; i < i1; ++i) {
         const CloudImageGpu& im = images[segs[seg_of[i]].image];
         const uint32_t px = P[i];
-        // The disparity is read only for pixels inside the image, as the shader does.
-        const float d = px < im.width * im.height ? D[im.disp_offset + px] : 0.f;
+        // The disparity is read only for pixels of the packed rows, as the shader does.
+        uint32_t at = 0;
+        const float d = PackedIndex(im, px, &at) ? D[at] : 0.f;
         float xyz[3];
         float* o = out + 4 * i;
         if (Reference(im, d, px, xyz))

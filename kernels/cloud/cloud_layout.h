@@ -12,13 +12,22 @@
 
 namespace pomona {
 
+// An image's disparity travels as its rows [row_begin, row_end) only (those its masks' pixels
+// lie in), packed from float disp_offset of the batch's disparity buffer; pixel px = v * width + u
+// is read there iff it lies in those rows (PackedIndex).
 struct CloudImageGpu {
   float fx = 0, fy = 0, cx = 0, cy = 0;
   float baseline = 0, doffs = 0, zmax = 0, pad0 = 0;
-  uint32_t width = 0, height = 0, disp_offset = 0, pad1 = 0;
+  uint32_t width = 0, row_end = 0, disp_offset = 0, row_begin = 0;
   uint32_t first_seg = 0, seg_count = 0, slot_start = 0, slot_count = 0;
 };
 static_assert(sizeof(CloudImageGpu) == 64);
+// Where pixel px's disparity is in the batch's buffer, or false if its row is not packed.
+inline bool PackedIndex(const CloudImageGpu& im, uint32_t px, uint32_t* at) {
+  if (px < im.row_begin * im.width || px >= im.row_end * im.width) return false;
+  *at = im.disp_offset + (px - im.row_begin * im.width);
+  return true;
+}
 
 struct CloudSegmentGpu {
   uint32_t start = 0, capacity = 0, image = 0, table_off = 0;

@@ -53,11 +53,16 @@ Result<std::vector<ImageClouds>> CloudExtractor::Run(const std::vector<ExtractIm
     auto& g = L.images[i];
     g.fx = float(im.camera.fx), g.fy = float(im.camera.fy), g.cx = float(im.camera.cx), g.cy = float(im.camera.cy);
     g.baseline = float(std::abs(im.camera.baseline)), g.doffs = float(im.camera.doffs), g.zmax = opt_.zmax;
-    g.width = im.disparity.cols, g.height = im.disparity.rows;
+    // Only the rows the masks' pixels lie in travel to the device.
+    uint32_t r0 = uint32_t(im.disparity.rows), r1 = 0;
+    for (const auto& mp : im.pixels)
+      for (uint32_t p : mp) r0 = std::min(r0, p / uint32_t(im.disparity.cols)), r1 = std::max(r1, p / uint32_t(im.disparity.cols) + 1);
+    if (r1 <= r0) r0 = r1 = 0;
+    g.width = im.disparity.cols, g.row_begin = r0, g.row_end = r1;
     g.disp_offset = static_cast<uint32_t>(disp.size());
     const size_t at = disp.size(), row = size_t(im.disparity.cols);
-    disp.resize(at + row * im.disparity.rows);
-    for (int y = 0; y < im.disparity.rows; ++y) std::memcpy(disp.data() + at + y * row, im.disparity.ptr<float>(y), row * 4);
+    disp.resize(at + row * (r1 - r0));
+    for (uint32_t y = r0; y < r1; ++y) std::memcpy(disp.data() + at + (y - r0) * row, im.disparity.ptr<float>(int(y)), row * 4);
   }
   std::vector<ImageClouds> result(images.size());
   if (pix.empty()) {

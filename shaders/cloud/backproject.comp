@@ -1,6 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Back-projection of mask pixels: slot i holds pixel index pix[i] of its segment's image;
+// Back-projection of mask pixels: slot i holds pixel index pix[i] of its segment's image (its
+// disparity read from the image's packed rows; pixels of other rows give w = 0);
 // with d the disparity there, z = fx * B / (d + doffs), x = (u - cx) z / fx, y = (v - cy) z / fy.
 // Invalid disparity (<= 0, non-finite), d + doffs <= 0 and z > zmax (tested as
 // fx * B > zmax * (d + doffs), no division) give w = 0; kept points have w = 1.
@@ -25,8 +26,8 @@ void main() {
     uint s = seg_of[i];
     uint px = pix[i];
     CloudImage im = images[segs[s].a.z];
-    if (px < im.dims.x * im.dims.y) {
-      float d = disp[im.dims.z + px];
+    if (px >= im.dims.w * im.dims.x && px < im.dims.x * im.dims.y) {  // a packed row (cloud_layout.h)
+      float d = disp[im.dims.z + (px - im.dims.w * im.dims.x)];
       if (valid_disparity(d)) {
         precise float dd = d + im.rig.y;
         precise float fb = im.cam.x * im.rig.x;

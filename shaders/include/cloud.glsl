@@ -6,7 +6,7 @@
 struct CloudImage {
   vec4 cam;     // fx, fy, cx, cy
   vec4 rig;     // baseline, doffs, zmax, unused
-  uvec4 dims;   // width, height, disparity offset (floats), unused
+  uvec4 dims;   // width, packed rows' end, disparity offset (floats), packed rows' begin
   uvec4 segs;   // first segment, segment count, first slot, slot count
 };
 

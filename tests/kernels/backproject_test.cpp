@@ -22,7 +22,8 @@ TEST_F(DeviceTest, BackprojectMatchesReferenceForABatch) {
       auto& im = L.images[i];
       im.fx = 1739.84f + i, im.fy = 1739.84f + 2 * i, im.cx = 79.5f, im.cy = 61.2f;
       im.baseline = 0.0602f, im.doffs = i ? 1.5f : 0.f, im.zmax = 1.0f;
-      im.width = w, im.height = h, im.disp_offset = uint32_t(i * w * h);
+      // Image 1 packs only rows [3, h - 2): its pixels elsewhere are dropped.
+      im.width = w, im.row_begin = i ? 3 : 0, im.row_end = i ? h - 2 : h, im.disp_offset = uint32_t(i * w * h);
     }
     std::vector<uint32_t> pix(L.slots);
     for (auto& p : pix) p = uint32_t(u(rng) * (w * h - 1));
@@ -42,7 +43,9 @@ TEST_F(DeviceTest, BackprojectMatchesReferenceForABatch) {
     for (uint32_t i = 0; i < L.slots; ++i) {
       const auto& im = L.images[L.segs[L.seg_of[i]].image];
       float xyz[3];
-      const float d = pix[i] < uint32_t(w * h) ? disp[im.disp_offset + pix[i]] : 0.f;
+      // The reference reads the image's packed rows at their own offsets: a plain full-image index.
+      const bool packed = pix[i] >= im.row_begin * im.width && pix[i] < im.row_end * im.width;
+      const float d = packed ? disp[im.disp_offset + pix[i] - im.row_begin * im.width] : 0.f;
       if (Backproject::Reference(im, d, pix[i], xyz)) {
         ref[4 * i] = xyz[0], ref[4 * i + 1] = xyz[1], ref[4 * i + 2] = xyz[2], ref[4 * i + 3] = 1.f;
         ++live;

@@ -30,7 +30,7 @@ TEST_F(DeviceTest, SyntheticCentroidsWithinOneAndAHalfMillimetres) {
     const auto& cam = *cap.camera;
     CloudImageGpu g;
     g.fx = float(cam.f()), g.fy = float(cam.P[5]), g.cx = float(cam.cx()), g.cy = float(cam.cy());
-    g.baseline = float(cam.baseline()), g.zmax = 1.0f, g.width = cap.width(), g.height = cap.height();
+    g.baseline = float(cam.baseline()), g.zmax = 1.0f, g.width = cap.width(), g.row_end = cap.height();  // every row
     for (size_t m = 0; m < cap.masks.size(); ++m) {
       const auto& f = res[0].clouds.fruitlets[m];
       ASSERT_EQ(f.mask_id, cap.masks[m].id);
