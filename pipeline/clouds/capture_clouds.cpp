@@ -21,14 +21,15 @@ double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 // reaches left by the largest disparity in it, where the right view's pixels lie.
 // Returns the region; `need` gets the masks' grown boxes inside it (the leftward reach only
 // carries right-view pixels, so its left-view pixels are set invalid and cost nothing).
-cv::Rect RefineRegion(const std::vector<cv::Rect>& boxes, const cv::Mat1f& left, bool has_right,
+cv::Rect RefineRegion(const std::vector<cv::Rect>& boxes, const cv::Mat1f& left, cv::Rect left_at, bool has_right,
                       const RefineOptions& o, cv::Size size, cv::Rect* need) {
   const int margin = (o.bilateral ? o.bilateral_params.diameter / 2 : 0) + (o.discontinuity ? 3 : 0) + 1;
   cv::Rect r = MaskRegion(boxes, margin, size);
   *need = r;
   if (r.area() == 0 || !has_right || !o.lr_check) return r;
   float dmax = 0;
-  const cv::Mat1f sub = left(r);
+  const cv::Rect seen = r & left_at;  // the left view is 0 elsewhere
+  const cv::Mat1f sub = seen.area() > 0 ? left(seen - left_at.tl()) : cv::Mat1f();
   for (int y = 0; y < sub.rows; ++y)
     for (int x = 0; x < sub.cols; ++x)
       if (ValidDisparity(sub(y, x))) dmax = std::max(dmax, sub(y, x));
@@ -40,7 +41,8 @@ cv::Rect RefineRegion(const std::vector<cv::Rect>& boxes, const cv::Mat1f& left,
 // The host half of a capture: checks, the semi-global front end on the masks' region (unless
 // the capture brings its disparity) and the AprilTag. Captures run this on all cores at once.
 struct HostStage {
-  cv::Mat1f left, right;
+  cv::Mat1f left, right;       // the views over left_at and right_at of the image (0 elsewhere)
+  cv::Rect left_at, right_at;
   cv::Rect roi;     // the matcher's region (masks' boxes + roi_margin)
   cv::Rect refine;  // the refinement's region (see RefineRegion)
   cv::Rect need;    // the part of it whose disparities the filters read (the rest is 0)
@@ -74,10 +76,11 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
       return Fail(who + "/disparity.pfm: " + std::to_string(c.disparity.cols) + "x" + std::to_string(c.disparity.rows) +
                   ", the images are " + std::to_string(w) + "x" + std::to_string(h));
     hs.left = c.disparity;
+    hs.left_at = cv::Rect(0, 0, w, h);
   } else {
     if (c.left.empty() || c.right.empty()) return Fail(who + ": no disparity.pfm and no stereo pair to compute one");
     if (hs.roi.area() == 0) {
-      hs.left = cv::Mat1f(h, w, 0.f);
+      // no masks: nothing to match (the views stay empty, 0 everywhere)
     } else if (const int need = std::min(h, hs.roi.y + hs.roi.height + CensusSgm::kWindowRows);
                c.right_rows >= 0 && c.right_rows < need) {
       return Fail(who + "/right.png: decoded to row " + std::to_string(c.right_rows) + ", the matcher needs " +
@@ -90,14 +93,16 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
           for (size_t k = 0; k < mp.size(); k += 4) px.emplace_back(int(mp[k] % w), int(mp[k] / w));
         band = NarrowBand(c.left, c.right, hs.roi, band, px, opt.sgbm);
       }
-      POMONA_ASSIGN(auto views, MatchBand(c.left, c.right, hs.roi, band, opt.sgbm, opt.refine.lr_check));
+      POMONA_ASSIGN(auto views, MatchBandRegion(c.left, c.right, hs.roi, band, opt.sgbm, opt.refine.lr_check));
       hs.left = std::move(views.left);
       hs.right = std::move(views.right);
+      hs.left_at = views.left_at;
+      hs.right_at = views.right_at;
       hs.computed = true;
     }
   }
   hs.stereo_ms = MsSince(t_stereo);
-  hs.refine = RefineRegion(boxes, hs.left, !hs.right.empty(), opt.refine, {w, h}, &hs.need);
+  hs.refine = RefineRegion(boxes, hs.left, hs.left_at, !hs.right.empty(), opt.refine, {w, h}, &hs.need);
   // A disparity file must hold a valid pixel, and so must the matcher's output. A capture with no
   // masks and no file has nothing to match and extracts to no clouds.
   if (!c.disparity.empty() || hs.computed) {
@@ -118,16 +123,14 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
   return hs;
 }
 
-// The device half: refinement of the refinement region (0 outside it).
-Result<cv::Mat1f> Refine(DisparityRefiner& refiner, const HostStage& hs, int w, int h) {
+// The device half: refinement of the refinement region, the disparity over it (0 outside).
+Result<cv::Mat1f> Refine(DisparityRefiner& refiner, const HostStage& hs) {
   cv::Mat1f l(hs.refine.size(), 0.f);
-  hs.left(hs.need).copyTo(l(hs.need - hs.refine.tl()));
+  ViewIn(hs.left, hs.left_at, hs.need).copyTo(l(hs.need - hs.refine.tl()));
   std::vector<cv::Mat1f> ls = {l}, rs;
-  if (!hs.right.empty()) rs.push_back(hs.right(hs.refine).clone());
+  if (!hs.right.empty()) rs.push_back(ViewIn(hs.right, hs.right_at, hs.refine).clone());
   POMONA_ASSIGN(auto refined, refiner.Run(ls, rs));
-  cv::Mat1f out(h, w, 0.f);
-  refined[0].copyTo(out(hs.refine));
-  return out;
+  return refined[0];
 }
 
 bool NeedsRefinement(const HostStage& hs, const CaptureCloudOptions& opt) {
@@ -140,9 +143,11 @@ Result<cv::Mat1f> CaptureDisparity(const std::shared_ptr<Context>& ctx, const Ca
                                    const CaptureCloudOptions& opt, bool* computed) {
   POMONA_ASSIGN(auto hs, RunHostStage(c, opt, false));
   if (computed) *computed = hs.computed;
-  if (!NeedsRefinement(hs, opt)) return hs.left;
+  const cv::Rect whole(0, 0, c.width(), c.height());
+  if (!NeedsRefinement(hs, opt)) return ViewIn(hs.left, hs.left_at, whole);
   POMONA_ASSIGN(auto refiner, DisparityRefiner::Create(ctx, opt.refine));
-  return Refine(refiner, hs, c.width(), c.height());
+  POMONA_ASSIGN(auto refined, Refine(refiner, hs));
+  return ViewIn(refined, hs.refine, whole);
 }
 
 Result<CaptureExtractor> CaptureExtractor::Create(std::shared_ptr<Context> ctx, const CaptureCloudOptions& opt) {
@@ -185,14 +190,18 @@ Result<std::vector<CaptureClouds>> CaptureExtractor::Run(const std::vector<const
     out[i].times.stereo_ms = hs.stereo_ms;
     out[i].times.tag_ms = hs.tag_ms;
     out[i].disparity = hs.left;
+    out[i].disparity_region = hs.left_at;
     if (NeedsRefinement(hs, opt)) {
       const auto t_refine = Clock::now();
-      POMONA_ASSIGN(out[i].disparity, Refine(*refiner_, hs, c.width(), c.height()));
+      POMONA_ASSIGN(out[i].disparity, Refine(*refiner_, hs));
+      out[i].disparity_region = hs.refine;
       out[i].times.refine_ms = MsSince(t_refine);
     }
     ExtractImage im;
     im.camera = {c.camera->f(), c.camera->P[5], c.camera->cx(), c.camera->cy(), c.camera->baseline(), 0.0};
     im.disparity = out[i].disparity;
+    im.region = out[i].disparity_region;
+    im.image = {c.width(), c.height()};
     for (const auto& m : c.masks) {
       out[i].detections.push_back(m.id);
       im.mask_ids.push_back(m.id);

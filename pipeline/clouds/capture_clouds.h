@@ -37,7 +37,8 @@ struct CaptureClouds {
   std::optional<int> tag_id;
   std::vector<int> detections;  // every mask id, in masks.json order
   bool computed_disparity = false;
-  cv::Mat1f disparity;          // the refined disparity the clouds come from
+  cv::Mat1f disparity;          // the refined disparity the clouds come from, over disparity_region
+  cv::Rect disparity_region;    // of the image (0 outside it; empty for a capture without masks)
   ExtractTimes times;
 };
 

@@ -30,18 +30,22 @@ Result<std::vector<ImageClouds>> CloudExtractor::Run(const std::vector<ExtractIm
   std::vector<float> disp;
   for (size_t i = 0; i < images.size(); ++i) {
     const auto& im = images[i];
-    if (im.disparity.empty()) return Fail("extract: image " + std::to_string(i) + " has no disparity");
+    const bool whole = im.region.area() == 0 && im.image.area() == 0;
+    if (whole && im.disparity.empty()) return Fail("extract: image " + std::to_string(i) + " has no disparity");
+    if (!whole && im.disparity.size() != im.region.size())
+      return Fail("extract: image " + std::to_string(i) + ": its disparity is not its region's size");
     if (im.pixels.size() != im.mask_ids.size()) return Fail("extract: one pixel list per mask id expected");
     if (!(im.camera.fx > 0) || !(im.camera.fy > 0) || !(im.camera.baseline != 0))
       return Fail("extract: image " + std::to_string(i) + " has no usable camera (f and baseline needed)");
-    const uint32_t npix = static_cast<uint32_t>(im.disparity.total());
+    const cv::Size size = im.image.area() > 0 ? im.image : im.disparity.size();
+    const uint32_t npix = static_cast<uint32_t>(size.area());
     per_image.push_back(static_cast<uint32_t>(im.pixels.size()));
     for (size_t m = 0; m < im.pixels.size(); ++m) {
       for (uint32_t p : im.pixels[m])
         if (p >= npix)
           return Fail("extract: mask " + std::to_string(im.mask_ids[m]) + " of image " + std::to_string(i) +
-                      " has pixels outside the " + std::to_string(im.disparity.cols) + "x" +
-                      std::to_string(im.disparity.rows) + " disparity");
+                      " has pixels outside the " + std::to_string(size.width) + "x" +
+                      std::to_string(size.height) + " image");
       capacity.push_back(static_cast<uint32_t>(im.pixels[m].size()));
       ids.push_back(static_cast<uint32_t>(im.mask_ids[m]));
       pix.insert(pix.end(), im.pixels[m].begin(), im.pixels[m].end());
@@ -53,16 +57,22 @@ Result<std::vector<ImageClouds>> CloudExtractor::Run(const std::vector<ExtractIm
     auto& g = L.images[i];
     g.fx = float(im.camera.fx), g.fy = float(im.camera.fy), g.cx = float(im.camera.cx), g.cy = float(im.camera.cy);
     g.baseline = float(std::abs(im.camera.baseline)), g.doffs = float(im.camera.doffs), g.zmax = opt_.zmax;
-    // Only the rows the masks' pixels lie in travel to the device.
-    uint32_t r0 = uint32_t(im.disparity.rows), r1 = 0;
+    // Only the rows the masks' pixels lie in travel to the device, 0 outside the disparity's region.
+    const cv::Size size = im.image.area() > 0 ? im.image : im.disparity.size();
+    const cv::Rect region = im.region.area() > 0 || im.image.area() > 0 ? im.region : cv::Rect(0, 0, size.width, size.height);
+    const uint32_t W = uint32_t(size.width);
+    uint32_t r0 = uint32_t(size.height), r1 = 0;
     for (const auto& mp : im.pixels)
-      for (uint32_t p : mp) r0 = std::min(r0, p / uint32_t(im.disparity.cols)), r1 = std::max(r1, p / uint32_t(im.disparity.cols) + 1);
+      for (uint32_t p : mp) r0 = std::min(r0, p / W), r1 = std::max(r1, p / W + 1);
     if (r1 <= r0) r0 = r1 = 0;
-    g.width = im.disparity.cols, g.row_begin = r0, g.row_end = r1;
+    g.width = W, g.row_begin = r0, g.row_end = r1;
     g.disp_offset = static_cast<uint32_t>(disp.size());
-    const size_t at = disp.size(), row = size_t(im.disparity.cols);
-    disp.resize(at + row * (r1 - r0));
-    for (uint32_t y = r0; y < r1; ++y) std::memcpy(disp.data() + at + (y - r0) * row, im.disparity.ptr<float>(int(y)), row * 4);
+    const size_t at = disp.size();
+    disp.resize(at + size_t{W} * (r1 - r0), 0.f);
+    const cv::Rect rows = cv::Rect(0, int(r0), int(W), int(r1 - r0)) & region;
+    for (int y = rows.y; y < rows.y + rows.height; ++y)
+      std::memcpy(disp.data() + at + size_t(y - int(r0)) * W + size_t(rows.x),
+                  im.disparity.ptr<float>(y - region.y) + (rows.x - region.x), size_t(rows.width) * 4);
   }
   std::vector<ImageClouds> result(images.size());
   if (pix.empty()) {

@@ -30,7 +30,9 @@ struct StereoCamera {
 
 struct ExtractImage {
   StereoCamera camera;
-  cv::Mat1f disparity;                         // left view, <= 0 invalid
+  cv::Mat1f disparity;                         // left view over `region` of the image, <= 0 invalid
+  cv::Rect region;                             // where it lies (0 outside); empty: it is the whole image
+  cv::Size image;                              // the image's size (0: the disparity's)
   std::vector<int> mask_ids;
   std::vector<std::vector<uint32_t>> pixels;   // per mask: v * width + u
 };

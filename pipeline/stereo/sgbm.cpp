@@ -146,13 +146,17 @@ Result<cv::Mat1f> SgbmRightDisparity(const cv::Mat& left, const cv::Mat& right, 
   return out;
 }
 
-Result<StereoViews> CensusDisparity(const cv::Mat& left_in, const cv::Mat& right_in, cv::Rect roi, DisparityBand band,
-                                    const SgbmOptions& opt, bool want_right) {
+namespace {
+
+// Census SGM's views over their own regions: the left on `roi`, the right on the columns the
+// band reaches from it, the roi's rows.
+Result<StereoViews> CensusRegions(const cv::Mat& left_in, const cv::Mat& right_in, cv::Rect roi, DisparityBand band,
+                                  const SgbmOptions& opt, bool want_right) {
   if (left_in.empty() || right_in.empty()) return Fail("disparity: empty image");
   if (left_in.size() != right_in.size()) return Fail("disparity: left and right differ in size");
   if (band.num_disparities <= 0 || band.min_disparity < 0) return Fail("disparity: empty search band");
   roi &= cv::Rect(0, 0, left_in.cols, left_in.rows);
-  StereoViews out{cv::Mat1f(left_in.size(), 0.f), want_right ? cv::Mat1f(left_in.size(), 0.f) : cv::Mat1f()};
+  StereoViews out;
   if (roi.area() <= 0) return out;
   const int num = band.num_disparities, dmin = band.min_disparity;
   // Census SGM's first valid column is num - 1: the crop starts that far left of the roi; the
@@ -186,26 +190,65 @@ Result<StereoViews> CensusDisparity(const cv::Mat& left_in, const cv::Mat& right
       for (int x = 0; x < l.cols; ++x)
         if (d16(y, x) < 0) l(y, x) = 0.f;
   }
-  l.copyTo(out.left(roi));
+  out.left = l.clone();
+  out.left_at = roi;
   if (want_right) {
     // Right crop column c is the frame's xa - dmin + c.
     const int c0 = std::max(0, -(xa - dmin)), c1 = std::min(width, left_in.cols - (xa - dmin));
-    if (c1 > c0)
-      dr(cv::Rect(c0, y0, c1 - c0, roi.height))
-          .copyTo(out.right(cv::Rect(xa - dmin + c0, roi.y, c1 - c0, roi.height)));
+    if (c1 > c0) {
+      out.right = dr(cv::Rect(c0, y0, c1 - c0, roi.height)).clone();
+      out.right_at = cv::Rect(xa - dmin + c0, roi.y, c1 - c0, roi.height);
+    }
   }
   return out;
 }
 
-Result<StereoViews> MatchBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
-                              const SgbmOptions& opt, bool want_right) {
-  if (opt.matcher == StereoMatcher::kCensus) return CensusDisparity(left, right, roi, band, opt, want_right);
-  StereoViews v;
-  POMONA_ASSIGN(v.left, SgbmDisparity(left, right, roi, band, opt));
+// The views over the full frame of `size`.
+StereoViews FullFrame(StereoViews v, cv::Size size, bool want_right) {
+  const cv::Rect whole(0, 0, size.width, size.height);
+  v.left = ViewIn(v.left, v.left_at, whole);
+  v.left_at = whole;
   if (want_right) {
-    POMONA_ASSIGN(v.right, SgbmRightDisparity(left, right, roi, band, opt));
+    v.right = ViewIn(v.right, v.right_at, whole);
+    v.right_at = whole;
   }
   return v;
+}
+
+}  // namespace
+
+cv::Mat1f ViewIn(const cv::Mat1f& view, cv::Rect at, cv::Rect r) {
+  if (at == r && !view.empty()) return view;
+  cv::Mat1f out(r.size(), 0.f);
+  const cv::Rect o = at & r;
+  if (o.area() > 0 && !view.empty()) view(o - at.tl()).copyTo(out(o - r.tl()));
+  return out;
+}
+
+Result<StereoViews> CensusDisparity(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                                    const SgbmOptions& opt, bool want_right) {
+  POMONA_ASSIGN(auto v, CensusRegions(left, right, roi, band, opt, want_right));
+  return FullFrame(std::move(v), left.size(), want_right);
+}
+
+Result<StereoViews> MatchBandRegion(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                                    const SgbmOptions& opt, bool want_right) {
+  if (opt.matcher == StereoMatcher::kCensus) return CensusRegions(left, right, roi, band, opt, want_right);
+  StereoViews v;
+  const cv::Rect whole(0, 0, left.cols, left.rows);
+  POMONA_ASSIGN(v.left, SgbmDisparity(left, right, roi, band, opt));
+  v.left_at = whole;
+  if (want_right) {
+    POMONA_ASSIGN(v.right, SgbmRightDisparity(left, right, roi, band, opt));
+    v.right_at = whole;
+  }
+  return v;
+}
+
+Result<StereoViews> MatchBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                              const SgbmOptions& opt, bool want_right) {
+  POMONA_ASSIGN(auto v, MatchBandRegion(left, right, roi, band, opt, want_right));
+  return FullFrame(std::move(v), left.size(), want_right);
 }
 
 }  // namespace pomona

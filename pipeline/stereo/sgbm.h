@@ -39,10 +39,16 @@ struct SgbmOptions {
   bool median = true;
 };
 
-// Left- and right-view disparities (float px, 0 = invalid), full frame.
+// Left- and right-view disparities (float px, 0 = invalid), each over its region of the frame
+// (left_at, right_at; 0 outside it): the full frame from MatchBand, the matcher's own regions
+// from MatchBandRegion.
 struct StereoViews {
   cv::Mat1f left, right;  // right empty unless asked for
+  cv::Rect left_at, right_at;
 };
+
+// Rectangle r of the frame from `view`, which covers `at` of it (0 outside `at`).
+cv::Mat1f ViewIn(const cv::Mat1f& view, cv::Rect at, cv::Rect r);
 
 // Columns [x0, x0 + width) and rows `rows` of `img`, zero outside the image (a matcher's crop).
 cv::Mat CropPadded(const cv::Mat& img, int x0, int width, cv::Range rows);
@@ -70,8 +76,12 @@ Result<cv::Mat1f> SgbmRightDisparity(const cv::Mat& left, const cv::Mat& right, 
 // want_right, the right view over the columns the roi's band reaches, the roi's rows (integer px).
 Result<StereoViews> CensusDisparity(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
                                     const SgbmOptions& opt = {}, bool want_right = true);
-// The matcher `opt` names, both views (right only with want_right).
+// The matcher `opt` names, both views (right only with want_right), full frame.
 Result<StereoViews> MatchBand(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
                               const SgbmOptions& opt = {}, bool want_right = true);
+// The same over the regions the matcher fills (census SGM: the left view on `roi`, the right
+// on the columns its band reaches; StereoSGBM: the full frame), without full-frame copies.
+Result<StereoViews> MatchBandRegion(const cv::Mat& left, const cv::Mat& right, cv::Rect roi, DisparityBand band,
+                                    const SgbmOptions& opt = {}, bool want_right = true);
 
 }  // namespace pomona
