@@ -7,11 +7,14 @@
 
 #include <cstdlib>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc/disparity_filter.hpp>
 
 #include "bench/bench_util.h"
+#include "pipeline/capture/png_rows.h"
 #include "pipeline/clouds/capture_clouds.h"
+#include "pipeline/capture/file_util.h"
 
 namespace pomona::bench {
 
@@ -208,5 +211,39 @@ static void BM_census_sgm(benchmark::State& state, SgmIsa isa) {
 }
 BENCHMARK_CAPTURE(BM_census_sgm, baseline, SgmIsa::kBaseline)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_census_sgm, avx512bw, SgmIsa::kAvx512)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Reading a capture as extract-dataset does (CaptureFiles::ForExtraction: both PNGs decoded at
+// once, the right one down to the masks' band, masks, camera), and decoding its left image alone:
+// OpenCV's cv::imdecode beside the project's libpng reader (DecodePngRows, every row).
+static void BM_capture_read(benchmark::State& state) {
+  const char* dir = std::getenv("POMONA_BENCH_CAPTURE");
+  if (!dir) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder");
+  for (auto _ : state) {
+    auto c = Capture::Load(dir, CaptureFiles::ForExtraction());
+    if (!c.ok()) return state.SkipWithError(c.error().c_str());
+    benchmark::DoNotOptimize(c->left.data);
+  }
+}
+BENCHMARK(BM_capture_read)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+static void BM_png_decode(benchmark::State& state, bool opencv) {
+  const char* dir = std::getenv("POMONA_BENCH_CAPTURE");
+  if (!dir) return state.SkipWithError("set POMONA_BENCH_CAPTURE to a capture folder");
+  const std::string path = std::string(dir) + "/left.png";
+  auto bytes = ReadTextFile(path);
+  if (!bytes.ok()) return state.SkipWithError(bytes.error().c_str());
+  for (auto _ : state) {
+    if (opencv) {
+      cv::Mat img = cv::imdecode(cv::Mat(1, int(bytes->size()), CV_8U, bytes->data()), cv::IMREAD_COLOR);
+      benchmark::DoNotOptimize(img.data);
+    } else {
+      auto img = DecodePngRows(*bytes, INT32_MAX, path);
+      if (!img.ok()) return state.SkipWithError(img.error().c_str());
+      benchmark::DoNotOptimize(img->data);
+    }
+  }
+}
+BENCHMARK_CAPTURE(BM_png_decode, opencv, true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_png_decode, libpng_rows, false)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace pomona::bench

@@ -1,8 +1,13 @@
 #include "pipeline/assoc/dataset_clouds.h"
 
+#include <time.h>
+
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
+#include <future>
 #include <optional>
+#include <thread>
 
 #include "pipeline/clouds/cloud_ply.h"
 #include "runtime/thread_pool.h"
@@ -42,10 +47,51 @@ std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<
   return CapturesToExtract(ds, names, false);
 }
 
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double CpuMs(clockid_t clock) {
+  timespec t{};
+  clock_gettime(clock, &t);
+  return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+}
+
+struct LoadedBatch {
+  std::vector<Capture> captures;
+  Status status;
+  double read_ms = 0;  // summed over the captures
+};
+
+LoadedBatch LoadBatch(const Dataset& ds, const std::vector<std::string>& names) {
+  const size_t n = names.size();
+  std::vector<std::optional<Result<Capture>>> loaded(n);
+  std::vector<double> ms(n, 0.0);
+  ForEachOnCores(n, [&](size_t i) {
+    const auto t0 = Clock::now();
+    loaded[i].emplace(ds.LoadCapture(names[i], CaptureFiles::ForExtraction()));
+    ms[i] = MsSince(t0);
+  });
+  LoadedBatch b;
+  for (size_t i = 0; i < n; ++i) {
+    b.read_ms += ms[i];
+    if (!loaded[i]->ok()) {
+      b.status = loaded[i]->error_info();
+      return b;
+    }
+    b.captures.push_back(std::move(*loaded[i]).value());
+  }
+  return b;
+}
+
+}  // namespace
+
 Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& todo, std::shared_ptr<Context>& ctx,
-                            size_t batch, const std::function<void(size_t)>& progress, ExtractTimes* times,
+                            size_t batch, const std::function<void(size_t)>& progress, DatasetExtractTimes* times,
                             const CaptureCloudOptions& opt) {
   if (todo.empty()) return {};
+  const auto t_start = Clock::now();
+  const double cpu_start = CpuMs(CLOCK_PROCESS_CPUTIME_ID);
   if (!ctx) {
     POMONA_ASSIGN(ctx, Context::Create());
   }
@@ -54,28 +100,54 @@ Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& t
   if (ec) return Fail(ds.dir + "/clouds: cannot create: " + ec.message());
   POMONA_ASSIGN(auto extractor, CaptureExtractor::Create(ctx, opt));
   batch = std::max<size_t>(1, batch);
+  DatasetExtractTimes t;
+  t.cores = std::max(1u, std::thread::hardware_concurrency());
+  auto names = [&](size_t b0) {
+    return std::vector<std::string>(todo.begin() + b0, todo.begin() + std::min(todo.size(), b0 + batch));
+  };
+  // The reader runs one batch ahead, the writer one behind; a failure stops at its batch, after
+  // the files of every batch before it are written (std::async's futures wait when dropped).
+  std::future<LoadedBatch> next = std::async(std::launch::async, LoadBatch, std::cref(ds), names(0));
+  std::future<Result<double>> writing;
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
-    const size_t nb = std::min(todo.size(), b0 + batch) - b0;
-    std::vector<std::optional<Result<Capture>>> loaded(nb);
-    ForEachOnCores(nb, [&](size_t i) { loaded[i].emplace(ds.LoadCapture(todo[b0 + i], CaptureFiles::ForExtraction())); });
-    std::vector<Capture> caps;
-    for (auto& c : loaded) {
-      if (!c->ok()) return c->error_info();
-      caps.push_back(std::move(*c).value());
-    }
+    auto t_wait = Clock::now();
+    LoadedBatch cur = next.get();
+    t.wait_read_ms += MsSince(t_wait);
+    POMONA_TRY(cur.status);
+    t.read_ms += cur.read_ms;
+    if (b0 + batch < todo.size()) next = std::async(std::launch::async, LoadBatch, std::cref(ds), names(b0 + batch));
     std::vector<const Capture*> ptrs;
-    for (const auto& c : caps) ptrs.push_back(&c);
-    POMONA_ASSIGN(auto clouds, extractor.Run(ptrs));
-    for (size_t i = 0; i < caps.size(); ++i) {
-      if (times) {
-        const ExtractTimes& t = clouds[i].times;
-        times->stereo_ms += t.stereo_ms, times->refine_ms += t.refine_ms, times->tag_ms += t.tag_ms;
-        times->clouds_ms += t.clouds_ms;
-      }
-      POMONA_TRY(WritePly(ExtractedCloudPath(ds, caps[i].name), ToPly(clouds[i])));
+    for (const auto& c : cur.captures) ptrs.push_back(&c);
+    ExtractRunTimes run;
+    POMONA_ASSIGN(auto clouds, extractor.Run(ptrs, &run));
+    t.host_ms += run.host_ms, t.device_ms += run.device_ms;
+    for (const auto& c : clouds) {
+      t.stages.stereo_ms += c.times.stereo_ms, t.stages.refine_ms += c.times.refine_ms;
+      t.stages.tag_ms += c.times.tag_ms, t.stages.clouds_ms += c.times.clouds_ms;
     }
-    if (progress) progress(b0 + nb);
+    t_wait = Clock::now();
+    if (writing.valid()) {
+      POMONA_ASSIGN(const double ms, writing.get());
+      t.write_ms += ms;
+    }
+    t.wait_write_ms += MsSince(t_wait);
+    std::vector<std::pair<std::string, PlyCloud>> files;
+    for (size_t i = 0; i < cur.captures.size(); ++i)
+      files.emplace_back(ExtractedCloudPath(ds, cur.captures[i].name), ToPly(clouds[i]));
+    writing = std::async(std::launch::async, [files = std::move(files)]() -> Result<double> {
+      const auto t0 = Clock::now();
+      for (const auto& [path, ply] : files) POMONA_TRY(WritePly(path, ply));
+      return MsSince(t0);
+    });
+    if (progress) progress(b0 + std::min(batch, todo.size() - b0));
   }
+  const auto t_wait = Clock::now();
+  POMONA_ASSIGN(const double ms, writing.get());
+  t.write_ms += ms;
+  t.wait_write_ms += MsSince(t_wait);
+  t.wall_ms = MsSince(t_start);
+  t.cpu_ms = CpuMs(CLOCK_PROCESS_CPUTIME_ID) - cpu_start;
+  if (times) *times = t;
   return {};
 }
 

@@ -55,10 +55,9 @@ Result<std::vector<Mask>> ReadMasks(const std::string& path, int width, int heig
           rle.counts.push_back(static_cast<uint32_t>(v));
         }
       }
-      auto dec = DecodeRle(rle);
+      auto dec = DecodeRle(rle, &m.bbox);
       if (!dec.ok()) return Fail(who + ": " + dec.error());
       m.mask = std::move(*dec);
-      m.bbox = cv::boundingRect(m.mask);
       for (const auto& o : out)
         if (o.id == m.id) return Fail(who + ": duplicate mask id");
       out.push_back(std::move(m));

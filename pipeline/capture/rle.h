@@ -20,8 +20,9 @@ struct Rle {
 };
 
 Rle EncodeRle(const cv::Mat1b& mask);  // nonzero = inside
-// Fails when the runs overrun (or fall short of) height*width pixels.
-Result<cv::Mat1b> DecodeRle(const Rle& rle);  // 0 / 255
+// Fails when the runs overrun (or fall short of) height*width pixels. `bbox`, when given, gets
+// the tight box of the mask's pixels (cv::boundingRect's; empty for an empty mask).
+Result<cv::Mat1b> DecodeRle(const Rle& rle, cv::Rect* bbox = nullptr);  // 0 / 255
 std::string RleToString(const std::vector<uint32_t>& counts);
 Result<std::vector<uint32_t>> RleFromString(const std::string& s);
 

@@ -170,7 +170,9 @@ Result<std::vector<CaptureClouds>> ExtractCaptures(const std::shared_ptr<Context
   return e.Run(captures);
 }
 
-Result<std::vector<CaptureClouds>> CaptureExtractor::Run(const std::vector<const Capture*>& captures) const {
+Result<std::vector<CaptureClouds>> CaptureExtractor::Run(const std::vector<const Capture*>& captures,
+                                                         ExtractRunTimes* times) const {
+  const auto t_host = Clock::now();
   const CaptureCloudOptions& opt = opt_;
   const size_t n = captures.size();
   for (const Capture* c : captures)
@@ -178,6 +180,8 @@ Result<std::vector<CaptureClouds>> CaptureExtractor::Run(const std::vector<const
   // Host stages of every capture on all cores; the device stages after, in capture order.
   std::vector<std::optional<Result<HostStage>>> host(n);
   ForEachOnCores(n, [&](size_t i) { host[i].emplace(RunHostStage(*captures[i], opt, opt.detect_tag)); });
+  const auto t_device = Clock::now();
+  if (times) times->host_ms += std::chrono::duration<double, std::milli>(t_device - t_host).count();
 
   std::vector<CaptureClouds> out(n);
   std::vector<ExtractImage> images;
@@ -216,6 +220,7 @@ Result<std::vector<CaptureClouds>> CaptureExtractor::Run(const std::vector<const
     out[i].clouds = std::move(clouds[i]);
     out[i].times.clouds_ms = clouds_ms;
   }
+  if (times) times->device_ms += MsSince(t_device);
   return out;
 }
 

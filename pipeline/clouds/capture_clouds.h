@@ -48,10 +48,16 @@ Result<cv::Mat1f> CaptureDisparity(const std::shared_ptr<Context>& ctx, const Ca
 // Captures to clouds with the device ops made once (pipelines, tables): make one per process
 // (or per season, on the robot) and run it capture after capture. The host stages of the
 // captures of one Run go across every core; the device stages run as one batch.
+// One Run's wall time: its host stages (across the cores) and its device stages (one batch).
+struct ExtractRunTimes {
+  double host_ms = 0, device_ms = 0;
+};
+
 class CaptureExtractor {
  public:
   static Result<CaptureExtractor> Create(std::shared_ptr<Context> ctx, const CaptureCloudOptions& opt = {});
-  Result<std::vector<CaptureClouds>> Run(const std::vector<const Capture*>& captures) const;
+  Result<std::vector<CaptureClouds>> Run(const std::vector<const Capture*>& captures,
+                                         ExtractRunTimes* times = nullptr) const;
   const CaptureCloudOptions& options() const { return opt_; }
 
  private:

@@ -1,6 +1,7 @@
 // The capture format: round trips of every file kind, and one clear error per kind of bad
 // input (missing file, corrupt PNG, RLE overrunning the image, camera_info without P, a pair
 // naming a missing capture).
+#include <random>
 #include <tuple>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -73,6 +74,27 @@ TEST(CaptureRle, RoundTripsBothCountForms) {
   auto counts = RleFromString(RleToString(r.counts));
   ASSERT_TRUE(counts.ok()) << counts.error();
   EXPECT_EQ(*counts, r.counts);
+}
+
+// Random masks of random sizes (fresh seed): the decode equals the encoded mask, and its box is
+// cv::boundingRect's (an empty mask's too).
+TEST(CaptureRle, DecodeGivesTheMaskAndItsBox) {
+  const uint64_t seed = test::FreshSeed();
+  std::mt19937 rng{uint32_t(seed)};
+  for (int trial = 0; trial < 40; ++trial) {
+    const int h = 1 + int(rng() % 90), w = 1 + int(rng() % 120);
+    cv::Mat1b m = cv::Mat1b::zeros(h, w);
+    if (trial % 8) {
+      cv::ellipse(m, {int(rng() % w), int(rng() % h)}, {1 + int(rng() % 30), 1 + int(rng() % 20)}, double(rng() % 180), 0,
+                  360, cv::Scalar(255), cv::FILLED);
+      for (int k = 0; k < 5; ++k) m(int(rng() % h), int(rng() % w)) = 255;
+    }
+    cv::Rect box(-1, -1, -1, -1);
+    auto back = DecodeRle(EncodeRle(m), &box);
+    ASSERT_TRUE(back.ok()) << back.error();
+    EXPECT_EQ(cv::countNonZero(*back != m), 0) << "trial " << trial << " seed " << seed;
+    EXPECT_EQ(box, cv::boundingRect(m)) << "trial " << trial << " seed " << seed;
+  }
 }
 
 TEST(CaptureRle, CocoCompressedStringKnownValue) {

@@ -15,9 +15,13 @@ namespace pomona::cli {
 // line that says so). Returns the error line, "" when done.
 std::string ExtractMissingForPairs(const Dataset& ds, const std::vector<Pair>& pairs, std::shared_ptr<Context>& ctx,
                                    const char* cmd);
-// Extracts `todo`, `batch` captures per device submission, on ctx (made here when null).
+// Extracts `todo`, `batch` captures per device submission, on ctx (made here when null), with
+// the summary line on stderr (and, with json, its figures as one JSON line on stdout).
 // Returns the error line, "" when done.
 std::string ExtractClouds(const Dataset& ds, const std::vector<std::string>& todo, std::shared_ptr<Context>& ctx,
-                          size_t batch = 8, const CaptureCloudOptions& opt = {});
+                          size_t batch = 8, const CaptureCloudOptions& opt = {}, bool json = false);
+// The summary line: the critical path (adds up to the wall time), the stages summed over the
+// captures, and the CPU time against cores x wall.
+std::string ExtractSummary(const DatasetExtractTimes& t, size_t captures);
 
 }  // namespace pomona::cli
