@@ -79,6 +79,8 @@ Status Stream::Begin() {
 }
 
 void Stream::ClearRecorded() {
+  in_lanes_ = false;
+  lanes_.clear();
   reads_.clear();
   writes_.clear();
   dispatches_ = barriers_ = copies_ = fills_ = 0;
@@ -170,6 +172,7 @@ void Stream::Order(const std::vector<Range>& reads, const std::vector<Range>& wr
 }
 
 void Stream::Phase(const char* name) {
+  if (in_lanes_) return Note("Stream::Phase inside lanes");
   if (!recording_) return Note("Stream::Phase after Submit without Reset");
   if (phase_names_.size() >= kMaxPhases) return Note("Stream::Phase: more than " + std::to_string(kMaxPhases) + " phases");
   const size_t i = phase_names_.size();
@@ -206,8 +209,51 @@ void Stream::Stamp(const char* label) {
   stamp_labels_.push_back(label ? label : "");
 }
 
-void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push,
-                      uint32_t push_bytes, uint32_t gx, uint32_t gy, uint32_t gz, const char* label) {
+bool Stream::Defer(std::function<void()> command) {
+  if (!in_lanes_) return false;
+  if (lanes_.empty()) lanes_.emplace_back();
+  lanes_.back().push_back(std::move(command));
+  return true;
+}
+
+void Stream::BeginLanes() {
+  if (in_lanes_) return Note("Stream::BeginLanes inside lanes");
+  in_lanes_ = true;
+  lanes_.clear();
+}
+
+void Stream::NextLane() {
+  if (!in_lanes_) return Note("Stream::NextLane outside lanes");
+  lanes_.emplace_back();
+}
+
+void Stream::EndLanes() {
+  if (!in_lanes_) return Note("Stream::EndLanes outside lanes");
+  in_lanes_ = false;
+  auto lanes = std::move(lanes_);
+  lanes_.clear();
+  size_t longest = 0;
+  for (const auto& l : lanes) longest = std::max(longest, l.size());
+  for (size_t k = 0; k < longest; ++k)
+    for (auto& l : lanes)
+      if (k < l.size()) l[k]();
+}
+
+namespace {
+// A dispatch's push constants and bindings, kept for a lane's later issue.
+std::vector<uint8_t> PushCopy(const void* push, uint32_t bytes) {
+  const auto* p = static_cast<const uint8_t*>(push);
+  return p ? std::vector<uint8_t>(p, p + bytes) : std::vector<uint8_t>();
+}
+}  // namespace
+
+void Stream::Dispatch(const Kernel& k, std::span<const BufferView> bindings, const void* push, uint32_t push_bytes,
+                      uint32_t gx, uint32_t gy, uint32_t gz, const char* label) {
+  if (in_lanes_) {
+    Defer([this, &k, b = std::vector<BufferView>(bindings.begin(), bindings.end()), p = PushCopy(push, push_bytes),
+           push_bytes, gx, gy, gz, label] { Dispatch(k, b, p.empty() ? nullptr : p.data(), push_bytes, gx, gy, gz, label); });
+    return;
+  }
   if (!recording_) return Note("Stream::Dispatch after Submit without Reset");
   const auto& spec = k.spec();
   const auto& caps = ctx_->caps();
@@ -221,8 +267,15 @@ void Stream::Dispatch(const Kernel& k, std::initializer_list<BufferView> binding
   Stamp(label ? label : spec.shader.c_str());
 }
 
-void Stream::DispatchIndirect(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push,
+void Stream::DispatchIndirect(const Kernel& k, std::span<const BufferView> bindings, const void* push,
                               uint32_t push_bytes, const Buffer& args, uint64_t offset, const char* label) {
+  if (in_lanes_) {
+    Defer([this, &k, b = std::vector<BufferView>(bindings.begin(), bindings.end()), p = PushCopy(push, push_bytes),
+           push_bytes, &args, offset, label] {
+      DispatchIndirect(k, b, p.empty() ? nullptr : p.data(), push_bytes, args, offset, label);
+    });
+    return;
+  }
   if (!recording_) return Note("Stream::DispatchIndirect after Submit without Reset");
   const auto& spec = k.spec();
   if (offset % 4 || offset + 12 > args.bytes())
@@ -234,7 +287,7 @@ void Stream::DispatchIndirect(const Kernel& k, std::initializer_list<BufferView>
   Stamp(label ? label : spec.shader.c_str());
 }
 
-bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push, uint32_t push_bytes,
+bool Stream::Bind(const Kernel& k, std::span<const BufferView> bindings, const void* push, uint32_t push_bytes,
                   const Range* also_reads) {
   const auto& spec = k.spec();
   auto fail = [&](std::string problem) {
@@ -323,6 +376,10 @@ bool Stream::Bind(const Kernel& k, std::initializer_list<BufferView> bindings, c
 }
 
 void Stream::Host(std::function<void()> task, const char* label) {
+  if (in_lanes_) {
+    Defer([this, task = std::move(task), label]() mutable { Host(std::move(task), label); });
+    return;
+  }
   if (!recording_) return Note("Stream::Host after Submit without Reset");
   if (!ctx_->native()) return Note(std::string(label ? label : "host task") + ": host task on a Vulkan stream");
   tasks_.push_back({std::move(task), label});
@@ -334,6 +391,10 @@ void Stream::Copy(const Buffer& src, uint64_t src_off, Buffer& dst, uint64_t dst
 }
 
 void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>& regions) {
+  if (in_lanes_) {
+    Defer([this, &src, &dst, regions] { Copy(src, dst, regions); });
+    return;
+  }
   if (!recording_) return Note("Stream::Copy after Submit without Reset");
   std::vector<VkBufferCopy> r;
   r.reserve(regions.size());
@@ -364,6 +425,10 @@ void Stream::Copy(const Buffer& src, Buffer& dst, const std::vector<CopyRegion>&
 }
 
 void Stream::Fill(Buffer& dst, uint32_t word, uint64_t bytes) {
+  if (in_lanes_) {
+    Defer([this, &dst, word, bytes] { Fill(dst, word, bytes); });
+    return;
+  }
   if (!recording_) return Note("Stream::Fill after Submit without Reset");
   const bool whole = bytes >= dst.bytes();
   if (!whole && bytes % 4) return Note("Stream::Fill: " + std::to_string(bytes) + " bytes is not whole words");
@@ -404,6 +469,7 @@ Buffer* Stream::Stage(StagingArea& area, MemoryUse use, uint64_t bytes, uint64_t
 }
 
 void Stream::Upload(const void* src, uint64_t bytes, Buffer& dst, uint64_t offset) {
+  if (in_lanes_) return Note("Stream::Upload inside lanes");
   if (!recording_) return Note("Stream::Upload after Submit without Reset");
   if (auto st = CheckRange(offset, bytes, dst.bytes()); !st.ok()) return Note("Stream::Upload: " + st.error());
   if (bytes == 0) return;
@@ -422,6 +488,7 @@ void Stream::Upload(const void* src, uint64_t bytes, Buffer& dst, uint64_t offse
 }
 
 void Stream::Download(const Buffer& src, uint64_t offset, uint64_t bytes, void* dst) {
+  if (in_lanes_) return Note("Stream::Download inside lanes");
   if (!recording_) return Note("Stream::Download after Submit without Reset");
   if (auto st = CheckRange(offset, bytes, src.bytes()); !st.ok()) return Note("Stream::Download: " + st.error());
   if (bytes == 0) return;
@@ -439,6 +506,7 @@ void Stream::Download(const Buffer& src, uint64_t offset, uint64_t bytes, void* 
 }
 
 Status Stream::Submit() {
+  if (in_lanes_) Note("Stream::Submit inside lanes (EndLanes first)");
   if (!problem_.empty()) return Fail(problem_);
   if (!recording_) return Fail("Stream::Submit: nothing recorded (call Reset first)");
   phase_ms_.clear();

@@ -28,6 +28,7 @@
 #include <functional>
 #include <initializer_list>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -56,7 +57,11 @@ class Stream {
 
   // Records one dispatch. A barrier orders it after everything recorded before.
   void Dispatch(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push,
-                uint32_t push_bytes, uint32_t gx, uint32_t gy = 1, uint32_t gz = 1, const char* label = nullptr);
+                uint32_t push_bytes, uint32_t gx, uint32_t gy = 1, uint32_t gz = 1, const char* label = nullptr) {
+    Dispatch(k, std::span<const BufferView>(bindings.begin(), bindings.size()), push, push_bytes, gx, gy, gz, label);
+  }
+  void Dispatch(const Kernel& k, std::span<const BufferView> bindings, const void* push, uint32_t push_bytes,
+                uint32_t gx, uint32_t gy, uint32_t gz, const char* label);
   template <typename P>
   void Dispatch(const Kernel& k, std::initializer_list<BufferView> bindings, const P& push, uint32_t gx,
                 uint32_t gy = 1, uint32_t gz = 1, const char* label = nullptr) {
@@ -70,7 +75,12 @@ class Stream {
   // into `args` at `offset`: sized by a count only the device knows (a list's length), so no
   // workgroup runs past it (llvmpipe runs a returned invocation's code masked, not skipped).
   void DispatchIndirect(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push,
-                        uint32_t push_bytes, const Buffer& args, uint64_t offset, const char* label = nullptr);
+                        uint32_t push_bytes, const Buffer& args, uint64_t offset, const char* label = nullptr) {
+    DispatchIndirect(k, std::span<const BufferView>(bindings.begin(), bindings.size()), push, push_bytes, args, offset,
+                     label);
+  }
+  void DispatchIndirect(const Kernel& k, std::span<const BufferView> bindings, const void* push, uint32_t push_bytes,
+                        const Buffer& args, uint64_t offset, const char* label);
   template <typename P>
   void DispatchIndirect(const Kernel& k, std::initializer_list<BufferView> bindings, const P& push, const Buffer& args,
                         uint64_t offset, const char* label) {
@@ -98,6 +108,16 @@ class Stream {
   // after the dispatch that wrote its range, an upload before the one that reads it.
   void Upload(const void* src, uint64_t bytes, Buffer& dst, uint64_t offset = 0);
   void Download(const Buffer& src, uint64_t offset, uint64_t bytes, void* dst);
+
+  // Lanes: independent sequences of commands (chunks of pairs in disjoint rows of the same
+  // buffers, say) recorded one lane after another and issued interleaved: every lane's first
+  // command, then every lane's second, and so on. Each lane keeps its own order, and the barrier
+  // rule above still holds for the interleaved order, so lanes that run the same steps share
+  // each step's barrier instead of paying one per lane. Dispatches, host tasks, copies and
+  // fills may be recorded in lanes; uploads, downloads and phases may not.
+  void BeginLanes();
+  void NextLane();  // the commands recorded from here on go to a new lane
+  void EndLanes();  // issues the lanes' commands
 
   // Keeps `p` (a buffer an op replaced by a larger one while recording, say) alive until the
   // stream is reset or destroyed, since recorded commands may still use it.
@@ -144,8 +164,10 @@ class Stream {
   };
   // Checks and binds a dispatch's pipeline, descriptor set and push constants, after a barrier
   // where its accesses (and `also_reads`, an indirect dispatch's arguments) need one.
-  bool Bind(const Kernel& k, std::initializer_list<BufferView> bindings, const void* push, uint32_t push_bytes,
+  bool Bind(const Kernel& k, std::span<const BufferView> bindings, const void* push, uint32_t push_bytes,
             const Range* also_reads = nullptr);
+  // In lanes: the command for EndLanes to issue, true (the caller records nothing now).
+  bool Defer(std::function<void()> command);
   VkDescriptorSet AllocateSet(VkDescriptorSetLayout layout);
   // Puts a barrier before the next command where it reads or writes what an earlier command
   // since the last barrier wrote, or writes what one read; then notes its accesses.
@@ -200,6 +222,8 @@ class Stream {
   };
   std::vector<HostTask> tasks_;  // native CPU backend
   std::vector<std::shared_ptr<const void>> kept_;
+  bool in_lanes_ = false;
+  std::vector<std::vector<std::function<void()>>> lanes_;
 };
 
 }  // namespace pomona

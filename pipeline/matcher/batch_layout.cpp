@@ -45,6 +45,19 @@ Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t ch
       L.scores += Up64(np * n);
       L.chunks.push_back(std::move(c));
     }
+  const uint64_t cap = Up64(uint64_t{chunk_pairs} * 2 * T);
+  for (size_t i = 0; i < L.chunks.size();) {
+    Wave w{i, i};
+    uint64_t rows = 0;
+    while (w.end < L.chunks.size() && (w.end == i || rows + Up64(L.chunks[w.end].rows()) <= cap)) {
+      L.chunks[w.end].act_row0 = rows;
+      rows += Up64(L.chunks[w.end].rows());
+      ++w.end;
+    }
+    L.act_rows = std::max(L.act_rows, rows);
+    L.waves.push_back(w);
+    i = w.end;
+  }
   return L;
 }
 

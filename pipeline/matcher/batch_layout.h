@@ -21,15 +21,26 @@ struct Chunk {
   std::vector<uint32_t> pairs;  // indices into the batch
   uint64_t row0 = 0;            // first token row (desc, corners)
   uint64_t count0 = 0, assign0 = 0, match0 = 0, score0 = 0;  // element offsets
+  uint64_t act_row0 = 0;        // first row in the transformer's activations (within its wave)
   uint64_t rows() const { return uint64_t(pairs.size()) * 2 * tokens; }
+};
+
+// Consecutive chunks whose rows fit the activations together, each in its own rows of them
+// (Chunk::act_row0): Matcher::Run records a wave's chunks as stream lanes, so that one barrier
+// per step of the layers serves every chunk of the wave.
+struct Wave {
+  size_t first = 0, end = 0;  // chunks [first, end)
 };
 
 struct Layout {
   std::vector<Chunk> chunks;
+  std::vector<Wave> waves;
   uint64_t rows = 0, counts = 0, assign = 0, matches = 0, scores = 0;  // elements of each buffer
+  uint64_t act_rows = 0;  // the activations' rows a wave needs at most
 };
 
-// Pairs grouped by N (1..T), groups split into chunks of at most `chunk_pairs`.
+// Pairs grouped by N (1..T), groups split into chunks of at most `chunk_pairs`, chunks in waves
+// of at most chunk_pairs * 2 * T activation rows.
 Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t chunk_pairs);
 
 // The host side of a batch in the chunks' layout: token counts, each fruitlet's cloud, token

@@ -54,17 +54,16 @@ struct Matcher::FruitletMatcher {
   std::vector<TransformerLayer> layers;
   std::optional<MatchAssignment> match_assignment;  // the last layer's head
   std::shared_ptr<const BlockKernels> kernels;
-  // Grow-only, for chunk_pairs pairs.
-  uint32_t chunk_pairs = 0;
+  // Grow-only: a wave's rows (batch_layout.h).
+  uint64_t act_rows = 0;
   Tensor tokens, projected;
   BlockActivations act;
   FruitletCache cache;
   MatcherStats stats;
 
-  Status Reserve(uint32_t pairs) {
-    if (pairs <= chunk_pairs) return {};
-    chunk_pairs = pairs;
-    const uint64_t rows = uint64_t{pairs} * 2 * cfg.max_tokens;
+  Status Reserve(uint64_t rows) {
+    if (rows <= act_rows) return {};
+    act_rows = rows;
     POMONA_ASSIGN(tokens, Tensor::Create(ctx, DType::kF32, {rows, cfg.d_model}));
     POMONA_ASSIGN(act, BlockActivations::Create(ctx, rows, cfg));
     POMONA_ASSIGN(projected, Tensor::Create(ctx, DType::kF32, {rows, cfg.d_model + 1}));
@@ -147,12 +146,12 @@ struct Matcher::FruitletMatcher {
     stats.staged_bytes += c.staged_bytes;
   }
 
-  // model.py FruitletMatcher.tokens: shape_proj(d_i) + p_i.
-  Status Tokens(Stream& s, BufferView desc, BufferView corners, uint64_t M) {
-    if (shape_proj) POMONA_TRY(shape_proj->Record(s, desc, tokens, M));
+  // model.py FruitletMatcher.tokens: x = shape_proj(d_i) + p_i.
+  Status Tokens(Stream& s, BufferView desc, BufferView corners, Tensor& x, BlockActivations& a, uint64_t M) {
+    if (shape_proj) POMONA_TRY(shape_proj->Record(s, desc, x, M));
     if (!positional_encoder) return {};
-    POMONA_TRY(positional_encoder->Record(s, corners, act.hidden, shape_proj ? act.update : tokens, M));
-    if (shape_proj) POMONA_TRY(kernels->add.Record(s, tokens, act.update, tokens, M * cfg.d_model));
+    POMONA_TRY(positional_encoder->Record(s, corners, a.hidden, shape_proj ? a.update : x, M));
+    if (shape_proj) POMONA_TRY(kernels->add.Record(s, x, a.update, x, M * cfg.d_model));
     return {};
   }
 };
@@ -313,17 +312,26 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   POMONA_ASSIGN(auto log_assign, Tensor::Create(fm.ctx, DType::kF32, {L.assign}));
   POMONA_ASSIGN(auto matches, Tensor::Create(fm.ctx, DType::kI32, {L.matches}));
   POMONA_ASSIGN(auto scores, Tensor::Create(fm.ctx, DType::kF32, {L.scores}));
-  POMONA_TRY(fm.Reserve(cp));
-  for (const Chunk& ch : L.chunks) {
-    const uint32_t np = uint32_t(ch.pairs.size()), N = ch.tokens;
-    const uint64_t M = ch.rows();
-    const Tensor cnt = counts.Rows(ch.count0, np * 2);
-    POMONA_TRY(fm.Tokens(*s, desc.Rows(ch.row0, M), corners.Rows(ch.row0, M), M));
-    for (const auto& layer : fm.layers) POMONA_TRY(layer.Record(*s, fm.tokens, fm.act, cnt, np, N, M));
-    const uint64_t N1 = N + 1;
-    POMONA_TRY(fm.match_assignment->Record(*s, fm.tokens, fm.projected, cnt, log_assign.Rows(ch.assign0, np * N1 * N1),
-                                           matches.Rows(ch.match0, np * 2 * N), scores.Rows(ch.score0, np * N), np,
-                                           N, M));
+  POMONA_TRY(fm.Reserve(L.act_rows));
+  // Each wave's chunks as lanes in their own rows of the activations: their steps interleave,
+  // one barrier a step for the wave (runtime/stream.h).
+  for (const Wave& w : L.waves) {
+    s->BeginLanes();
+    for (size_t c = w.first; c < w.end; ++c) {
+      const Chunk& ch = L.chunks[c];
+      s->NextLane();
+      const uint32_t np = uint32_t(ch.pairs.size()), N = ch.tokens;
+      const uint64_t M = ch.rows(), N1 = N + 1;
+      const Tensor cnt = counts.Rows(ch.count0, np * 2);
+      Tensor x = fm.tokens.Rows(ch.act_row0, M), projected = fm.projected.Rows(ch.act_row0, M);
+      BlockActivations a = fm.act.Rows(ch.act_row0, M);
+      POMONA_TRY(fm.Tokens(*s, desc.Rows(ch.row0, M), corners.Rows(ch.row0, M), x, a, M));
+      for (const auto& layer : fm.layers) POMONA_TRY(layer.Record(*s, x, a, cnt, np, N, M));
+      POMONA_TRY(fm.match_assignment->Record(*s, x, projected, cnt, log_assign.Rows(ch.assign0, np * N1 * N1),
+                                             matches.Rows(ch.match0, np * 2 * N), scores.Rows(ch.score0, np * N),
+                                             np, N, M));
+    }
+    s->EndLanes();
   }
   const bool optimal = cfg_.optimal_assignment, with_log_assign = o.log_assign || optimal;
   std::vector<int32_t> m;

@@ -25,6 +25,10 @@ struct BlockActivations {
   Tensor update;    // the branch's output, added to x    [rows, d]
   Tensor hidden;    // ffn hidden layer                   [rows, ffn_mult * d]
   static Result<BlockActivations> Create(std::shared_ptr<Context> ctx, uint64_t rows, const MatcherConfig& cfg);
+  // Rows [r0, r0 + n) of each: one chunk's share of a wave (batch_layout.h).
+  BlockActivations Rows(uint64_t r0, uint64_t n) const {
+    return {normed.Rows(r0, n), qkv.Rows(r0, n), attended.Rows(r0, n), update.Rows(r0, n), hidden.Rows(r0, n)};
+  }
 };
 
 // The weightless kernels, shared by every block (one pipeline each).
