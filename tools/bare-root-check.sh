@@ -14,8 +14,6 @@ set -euo pipefail
 build=${1:?usage: bare-root-check.sh BUILD [OUT.json]}
 out=${2:-$build/bare-root-check.json}
 here=$(cd "$(dirname "$0")/.." && pwd)
-cache=${POMONA_BARE_ROOT_CACHE:-/var/cache/pomona}
-tarball="$cache/bare-root-bookworm-vulkan.tar"
 
 # The core library itself: the Vulkan loader and the C/C++ runtime, nothing else.
 extra=$(ldd "$build/libpomona_core.so" | awk '/=>/ {print $1}' |
@@ -25,23 +23,8 @@ if [[ -n "$extra" ]]; then
   exit 1
 fi
 
-if [[ ! -f "$tarball" || ! -s "$tarball" ]]; then
-  mkdir -p "$cache"
-  rm -rf "$tarball" "$tarball.tmp"
-  echo "bare-root-check: making the bare root ($tarball)" >&2
-  # --format=tar: mmdebstrap takes the format from the name's extension, and ".tmp" has none
-  # (it would make a directory).
-  mmdebstrap --quiet --format=tar --variant=minbase --include=libvulkan1,mesa-vulkan-drivers bookworm "$tarball.tmp"
-  mv "$tarball.tmp" "$tarball"
-fi
-work=$(mktemp -d)
-cleanup() {
-  umount "$work/root/proc" 2> /dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-mkdir -p "$work/root"
-tar -xf "$tarball" -C "$work/root"
+source "$here/tools/debian-root.sh"
+debian_root bare-root-bookworm-vulkan libvulkan1,mesa-vulkan-drivers
 bash "$here/tools/gpu-check.sh" --pack "$build" "$work/root/opt/pomona-pack"
 mount -t proc proc "$work/root/proc"
 set +e

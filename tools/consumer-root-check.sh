@@ -12,24 +12,9 @@
 set -euo pipefail
 build=${1:?usage: consumer-root-check.sh BUILD}
 here=$(cd "$(dirname "$0")/.." && pwd)
-cache=${POMONA_BARE_ROOT_CACHE:-/var/cache/pomona}
 packages=$(grep -v '^#' "$here/tools/consumer-packages.txt" | xargs | tr ' ' ',')
-tarball="$cache/consumer-root-bookworm-$(echo "$packages" | sha256sum | cut -c1-12).tar"
-if [[ ! -s "$tarball" ]]; then
-  mkdir -p "$cache"
-  rm -rf "$tarball.tmp"
-  echo "consumer-root-check: making the consumer root ($tarball)" >&2
-  mmdebstrap --quiet --format=tar --variant=minbase --include="$packages" bookworm "$tarball.tmp"
-  mv "$tarball.tmp" "$tarball"
-fi
-work=$(mktemp -d)
-cleanup() {
-  umount "$work/root/proc" 2> /dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-mkdir -p "$work/root"
-tar -xf "$tarball" -C "$work/root"
+source "$here/tools/debian-root.sh"
+debian_root "consumer-root-bookworm-$(echo "$packages" | sha256sum | cut -c1-12)" "$packages"
 # The root must lack the private dependencies, or the check proves nothing.
 for private in usr/include/nlohmann usr/include/yaml-cpp usr/include/pcl-1.13 usr/include/sqlite3.h \
     usr/include/apriltag usr/bin/glslangValidator; do

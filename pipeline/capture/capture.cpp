@@ -1,5 +1,6 @@
 #include "pipeline/capture/capture.h"
 
+#include <limits>
 #include <filesystem>
 #include <optional>
 #include <thread>
@@ -46,10 +47,8 @@ Result<cv::Mat3b> ReadPng(const std::string& path, int rows = -1) {
   static const char kSig[] = "\x89PNG\r\n\x1a\n";
   if (bytes.size() < 8 + 12 || bytes.compare(0, 8, kSig, 8) != 0 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0)
     return Fail(path + ": cannot decode image (corrupt or not a PNG)");
-  if (rows >= 0) return DecodePngRows(bytes, rows, path);
-  cv::Mat img = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, bytes.data()), cv::IMREAD_COLOR);
-  if (img.empty()) return Fail(path + ": cannot decode image (corrupt or not a PNG)");
-  return cv::Mat3b(img);
+  // libpng's sequential reader (png_rows.h): every row, or those down to `rows`.
+  return DecodePngRows(bytes, rows >= 0 ? rows : std::numeric_limits<int>::max(), path);
 }
 
 // capture.json and labels.json name files of their capture: a path out of the folder would let

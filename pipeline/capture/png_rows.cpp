@@ -51,6 +51,9 @@ Result<cv::Mat3b> DecodePngRows(const std::string& bytes, int rows, const std::s
     return Fail(bad);
   }
   png_set_read_fn(png, &src, ReadFromMemory);
+  // Each chunk's CRC-32 still guards the data; the zlib stream's Adler-32 over the same bytes
+  // repeats that check at ~8 % of the decode.
+  png_set_option(png, PNG_IGNORE_ADLER32, PNG_OPTION_ON);
   png_read_info(png, info);
   const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
   // OpenCV's own reader stops at 2^30 pixels; a capture's image is far below 2^28.

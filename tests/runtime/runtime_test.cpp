@@ -296,6 +296,44 @@ TEST_F(DeviceTest, StreamBarriersOnlyWhereAccessesMeet) {
   EXPECT_TRUE(WithinRel(Download(*Z, n), z, 1e-7));
 }
 
+// Lanes: four chains of three dependent steps over disjoint quarters of the buffers, recorded
+// chain after chain and issued step by step: one barrier per step (two), not one per step and
+// chain (eight); every chain's result is its own, on every backend; a misuse is reported.
+TEST_F(DeviceTest, StreamLanesShareEachStepsBarrier) {
+  ForEachBackend([&] {
+    const uint64_t n = 4096, q = n / 4;
+    auto op = Add::Create(ctx).value();
+    const auto a = Random(n, FreshSeed()), b = Random(n, FreshSeed() + 1);
+    auto A = Upload(ctx, a), B = Upload(ctx, b);
+    auto X = PoisonedBuffer(ctx, n), Y = PoisonedBuffer(ctx, n);
+    auto s = Stream::Create(ctx).value();
+    auto part = [&](Buffer& buf, uint64_t l) { return BufferView(buf).Sub(l * q * 4, q * 4); };
+    s->BeginLanes();
+    for (uint64_t l = 0; l < 4; ++l) {
+      s->NextLane();
+      ASSERT_TRUE(op.Record(*s, part(*A, l), part(*B, l), part(*X, l), q).ok());  // X = a + b
+      ASSERT_TRUE(op.Record(*s, part(*X, l), part(*A, l), part(*Y, l), q).ok());  // Y = X + a
+      ASSERT_TRUE(op.Record(*s, part(*Y, l), part(*Y, l), part(*X, l), q).ok());  // X = 2Y
+    }
+    EXPECT_EQ(s->counters().dispatches, 0u) << "nothing is issued before EndLanes";
+    s->EndLanes();
+    EXPECT_EQ(s->counters().dispatches, 12u);
+    if (!ctx->native()) EXPECT_EQ(s->counters().barriers, 2u);
+    ASSERT_TRUE(s->Run().ok());
+    std::vector<float> x(n), y(n);
+    for (uint64_t i = 0; i < n; ++i) y[i] = (a[i] + b[i]) + a[i], x[i] = y[i] + y[i];
+    EXPECT_TRUE(WithinRel(Download(*X, n), x, 1e-7));
+    EXPECT_TRUE(WithinRel(Download(*Y, n), y, 1e-7));
+    ASSERT_TRUE(s->Reset().ok());
+    s->BeginLanes();
+    s->Upload(a.data(), 16, *X);
+    s->EndLanes();
+    const Status st = s->Run();
+    ASSERT_FALSE(st.ok());
+    EXPECT_NE(st.error().find("inside lanes"), std::string::npos) << st.error();
+  });
+}
+
 // Transfers recorded in the stream: inputs uploaded, a dispatch on them, the output read back,
 // all in one submit; the staging area grows past its first block and is reused after Reset.
 TEST_F(DeviceTest, StreamUploadsAndDownloadsInOneSubmit) {
