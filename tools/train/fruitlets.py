@@ -9,7 +9,8 @@ generation, extraction, shape pre-training (or the shipped encoder), matcher tra
 Stages, each skipped when its output exists and the training ones resumable (resume.py), so
 the same command after a kill goes on where it stopped:
 1. WORK/<orchard>: `pomona synth` (default: the calibrated default orchard, 166 clusters, seed 1;
-   SEED:CLUSTERS another draw) and `pomona extract-dataset`.
+   SEED:CLUSTERS another draw) and `pomona extract-dataset`; then the images and disparity files
+   are removed (training reads the clouds and labels) unless --keep-images.
 2. WORK/mix: the orchards merged (merge_datasets.py). The default orchard keeps its
    train / val / test split (its test split is README's default figure); every other orchard
    gives its train and test clusters to training and its val clusters to the threshold choice.
@@ -43,7 +44,7 @@ def run(cmd):
     subprocess.run(cmd, check=True)
 
 
-def orchard(pomona, work, spec):
+def orchard(pomona, work, spec, keep_images=False):
     name = "default" if spec == "default" else "s" + spec.replace(":", "_c")
     d = os.path.join(work, name)
     if not os.path.exists(os.path.join(d, "pairs.json")):
@@ -57,7 +58,21 @@ def orchard(pomona, work, spec):
     if not os.path.exists(os.path.join(d, "clouds", ".complete")):
         run([pomona, "extract-dataset", d])
         open(os.path.join(d, "clouds", ".complete"), "w").close()
+    if not keep_images:
+        drop_images(d)
     return d
+
+
+def drop_images(d):
+    """The orchard's stereo images and disparity files, once its clouds are extracted: training
+    reads only the clouds and the labels, and a 60-cluster orchard's images are ~8 GB."""
+    for name in os.listdir(d):
+        cap = os.path.join(d, name)
+        if not os.path.isdir(cap) or name == "clouds":
+            continue
+        for f in ("left.png", "right.png", "disparity.pfm", "gt_disparity.pfm"):
+            if os.path.exists(os.path.join(cap, f)):
+                os.remove(os.path.join(cap, f))
 
 
 def mix(work, dirs):
@@ -89,11 +104,13 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--init", default=None, help="matcher checkpoint (.pt / .safetensors) training starts from")
     ap.add_argument("--lr", type=float, default=1e-4)
+    ap.add_argument("--keep-images", action="store_true",
+                    help="keep each orchard's stereo images and disparity files after extraction (~8 GB per 60 clusters)")
     a = ap.parse_args()
     work = os.path.abspath(a.work)
     os.makedirs(work, exist_ok=True)
     specs = a.orchard or ORCHARDS
-    dirs = [orchard(a.pomona, work, s) for s in specs]
+    dirs = [orchard(a.pomona, work, s, a.keep_images) for s in specs]
     root = mix(work, dirs)
     pre = os.path.abspath(ENCODER)
     if a.pretrain_minutes > 0:

@@ -559,5 +559,22 @@ class TrackPlantProtocolTest(unittest.TestCase):
         self.assertIs(caps["s"].fruitlets[0].points, pts)    # the originals are untouched
 
 
+class FruitletsRecipeTest(unittest.TestCase):
+    def test_an_extracted_orchard_keeps_only_what_training_reads(self):
+        import fruitlets as FR
+        with tempfile.TemporaryDirectory() as d:
+            cap = os.path.join(d, "c0000_2021-05-18_0")
+            os.makedirs(cap)
+            os.makedirs(os.path.join(d, "clouds"))
+            for f in ("left.png", "right.png", "disparity.pfm", "gt_disparity.pfm", "labels.json", "capture.json"):
+                open(os.path.join(cap, f), "w").close()
+            open(os.path.join(d, "clouds", "c0000_2021-05-18_0.ply"), "w").close()
+            open(os.path.join(d, "pairs.json"), "w").close()
+            FR.drop_images(d)
+            self.assertEqual(sorted(os.listdir(cap)), ["capture.json", "labels.json"])
+            self.assertTrue(os.path.exists(os.path.join(d, "clouds", "c0000_2021-05-18_0.ply")))
+            self.assertTrue(os.path.exists(os.path.join(d, "pairs.json")))
+
+
 if __name__ == "__main__":
     unittest.main()
