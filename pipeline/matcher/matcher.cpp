@@ -6,8 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
-#include <unordered_map>
-#include <unordered_set>
 
 #include "pipeline/matcher/batch_layout.h"
 #include "pipeline/matcher/fruitlet_cache.h"
