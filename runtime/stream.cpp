@@ -144,7 +144,22 @@ VkDescriptorSet Stream::AllocateSet(VkDescriptorSetLayout layout) {
   }
 }
 
+void Stream::CheckLanes(const std::vector<Range>& reads, const std::vector<Range>& writes) {
+  auto clash = [&](const Range& r) {
+    auto it = lane_writes_.find(r.buffer);
+    if (it == lane_writes_.end()) return false;
+    return std::any_of(it->second.begin(), it->second.end(),
+                       [&](const LaneWrite& w) { return w.lane != issuing_lane_ && w.lo < r.hi && r.lo < w.hi; });
+  };
+  for (const auto* set : {&reads, &writes})
+    for (const auto& r : *set)
+      if (clash(r)) return Note("Stream lanes are not independent: lane " + std::to_string(issuing_lane_) +
+                                " touches bytes another lane wrote");
+  for (const auto& w : writes) lane_writes_[w.buffer].push_back({w.lo, w.hi, issuing_lane_});
+}
+
 void Stream::Order(const std::vector<Range>& reads, const std::vector<Range>& writes) {
+  if (issuing_lane_ >= 0) CheckLanes(reads, writes);
   const auto meets = [](const std::vector<Range>& seen, const Range& r) {
     return std::any_of(seen.begin(), seen.end(),
                        [&](const Range& x) { return x.buffer == r.buffer && x.lo < r.hi && r.lo < x.hi; });
@@ -234,9 +249,15 @@ void Stream::EndLanes() {
   lanes_.clear();
   size_t longest = 0;
   for (const auto& l : lanes) longest = std::max(longest, l.size());
+  lane_writes_.clear();
   for (size_t k = 0; k < longest; ++k)
-    for (auto& l : lanes)
-      if (k < l.size()) l[k]();
+    for (size_t l = 0; l < lanes.size(); ++l)
+      if (k < lanes[l].size()) {
+        issuing_lane_ = int(l);
+        lanes[l][k]();
+      }
+  issuing_lane_ = -1;
+  lane_writes_.clear();
 }
 
 namespace {

@@ -30,6 +30,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "runtime/buffer.h"
@@ -114,7 +115,9 @@ class Stream {
   // command, then every lane's second, and so on. Each lane keeps its own order, and the barrier
   // rule above still holds for the interleaved order, so lanes that run the same steps share
   // each step's barrier instead of paying one per lane. Dispatches, host tasks, copies and
-  // fills may be recorded in lanes; uploads, downloads and phases may not.
+  // fills may be recorded in lanes; uploads, downloads and phases may not. On Vulkan, a lane that
+  // reads or writes a range another lane wrote is reported at Submit (the lanes were not
+  // independent, and interleaving them would change what they compute).
   void BeginLanes();
   void NextLane();  // the commands recorded from here on go to a new lane
   void EndLanes();  // issues the lanes' commands
@@ -224,6 +227,15 @@ class Stream {
   std::vector<std::shared_ptr<const void>> kept_;
   bool in_lanes_ = false;
   std::vector<std::vector<std::function<void()>>> lanes_;
+  // While EndLanes issues them (Vulkan): the lane of the command being issued, and each lane's
+  // written ranges, so that a lane touching what another wrote is reported, not miscomputed.
+  int issuing_lane_ = -1;
+  struct LaneWrite {
+    uint64_t lo, hi;
+    int lane;
+  };
+  std::unordered_map<VkBuffer, std::vector<LaneWrite>> lane_writes_;
+  void CheckLanes(const std::vector<Range>& reads, const std::vector<Range>& writes);
 };
 
 }  // namespace pomona

@@ -331,6 +331,19 @@ TEST_F(DeviceTest, StreamLanesShareEachStepsBarrier) {
     const Status st = s->Run();
     ASSERT_FALSE(st.ok());
     EXPECT_NE(st.error().find("inside lanes"), std::string::npos) << st.error();
+    if (ctx->native()) return;  // host tasks carry no ranges to check
+    // Two lanes through one scratch buffer: interleaved, the second would overwrite the first's.
+    ASSERT_TRUE(s->Reset().ok());
+    s->BeginLanes();
+    for (uint64_t l = 0; l < 2; ++l) {
+      s->NextLane();
+      ASSERT_TRUE(op.Record(*s, part(*A, l), part(*B, l), part(*X, 0), q).ok());
+      ASSERT_TRUE(op.Record(*s, part(*X, 0), part(*A, l), part(*Y, l), q).ok());
+    }
+    s->EndLanes();
+    const Status shared = s->Run();
+    ASSERT_FALSE(shared.ok());
+    EXPECT_NE(shared.error().find("not independent"), std::string::npos) << shared.error();
   });
 }
 

@@ -5,8 +5,10 @@
 # with `sbatch --array=0-11` (12 shards: shard 10 and 11 sort after 2 only with the padded
 # names) over a small synthetic orchard whose clouds are extracted first, then the shard files
 # joined as README joins them must equal one `pomona batch` run: the same lines in the same
-# order, the same matches and unmatched detections, scores within 1e-5 (a shard batches other
-# pairs together, which changes the GEMMs' summation order: ~1e-7 apart).
+# order, the same matches and unmatched detections, scores within 1e-4, the golden tests'
+# tolerance: a shard batches other pairs together, which changes the GEMMs' row blocks and the
+# kernels OpenBLAS picks for them (scores of a 60-cluster orchard batched 16 or 256 pairs at a
+# time differ by up to 3e-6, in fp32 and bf16 alike; a CI run saw 1.4e-5 between shards).
 # Usage: check.sh BUILD_DIR SOURCE_DIR. Exit 77 (skipped) without slurm or munge, unless
 # POMONA_REQUIRE_PEERS is set (ctest), where that is a failure.
 set -euo pipefail
@@ -118,6 +120,6 @@ for n, (w, j) in enumerate(zip(whole, joined), 1):
         return {k: v for k, v in r.items() if k != "matches"}, [(m["a_mask"], m["b_mask"]) for m in r["matches"]]
     assert shape(w) == shape(j), f"line {n}: {w['a']} -> {w['b']} differs: {shape(w)} vs {shape(j)}"
     for m, k in zip(w["matches"], j["matches"]):
-        assert abs(m["score"] - k["score"]) <= 1e-5, f"line {n}: score {m['score']} vs {k['score']}"
+        assert abs(m["score"] - k["score"]) <= 1e-4, f"line {n}: score {m['score']} vs {k['score']}"
 PY
 echo "check.sh: Slurm job array $jid: 12 shards, $pairs pairs, joined equal to one batch run"
