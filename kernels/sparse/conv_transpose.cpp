@@ -32,9 +32,7 @@ Status ConvTranspose::SetWeights(const std::vector<float>& W, const std::vector<
 
 Status ConvTranspose::Record(Stream& s, const Buffer& x, const SparseLevel& in, const SparseLevel& out_level,
                              Buffer& out) const {
-  POMONA_TRY(CheckLevel(in, false, "conv_transpose", "input"));
-  POMONA_TRY(CheckLevel(out_level, false, "conv_transpose", "output"));
-  if (in.counts != out_level.counts) return Fail("conv_transpose: the levels' counts must share one buffer");
+  POMONA_TRY(CheckLevels(in, false, out_level, false, "conv_transpose"));
   const Buffer& in_coords = *in.coords;
   Buffer &counts = *in.counts, &out_coords = *out_level.coords;
   const uint32_t in_slot = in.slot, out_slot = out_level.slot;

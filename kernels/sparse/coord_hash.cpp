@@ -11,6 +11,13 @@ Status CheckLevel(const SparseLevel& l, bool table, const char* op, const char* 
   return {};
 }
 
+Status CheckLevels(const SparseLevel& in, bool in_table, const SparseLevel& out, bool out_table, const char* op) {
+  POMONA_TRY(CheckLevel(in, in_table, op, "input"));
+  POMONA_TRY(CheckLevel(out, out_table, op, "output"));
+  if (in.counts != out.counts) return Fail(std::string(op) + ": the levels' counts must share one buffer");
+  return {};
+}
+
 uint64_t HashCapacity(uint64_t n) {
   uint64_t c = 64;
   while (c < 2 * n) c <<= 1;

@@ -70,6 +70,9 @@ struct SparseLevel {
 
 // A level an op can use: coordinates and counts present, and a table where `table` is asked.
 Status CheckLevel(const SparseLevel& l, bool table, const char* op, const char* which);
+// An op's input and output levels: each usable, their counts in one buffer (the op's dispatches
+// read the input's count and write the output's).
+Status CheckLevels(const SparseLevel& in, bool in_table, const SparseLevel& out, bool out_table, const char* op);
 
 // Table slots for `n` keys: a power of two >= 2n (load <= 0.5), at least 64.
 uint64_t HashCapacity(uint64_t n);

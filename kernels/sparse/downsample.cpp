@@ -24,9 +24,7 @@ Result<Downsample> Downsample::Create(std::shared_ptr<Context> ctx, uint64_t max
 }
 
 Status Downsample::Record(Stream& s, const SparseLevel& in, const SparseLevel& out, const Buffer& status) const {
-  POMONA_TRY(CheckLevel(in, false, "downsample", "input"));
-  POMONA_TRY(CheckLevel(out, true, "downsample", "output"));
-  if (in.counts != out.counts) return Fail("downsample: the levels' counts must share one buffer");
+  POMONA_TRY(CheckLevels(in, false, out, true, "downsample"));
   const Buffer& in_coords = *in.coords;
   Buffer &counts = *in.counts, &out_coords = *out.coords, &out_table = *out.table;
   const uint32_t in_slot = in.slot, out_slot = out.slot;

@@ -31,9 +31,7 @@ Result<KernelMap> KernelMap::Create(std::shared_ptr<Context> ctx, uint32_t K) {
 }
 
 Status KernelMap::Record(Stream& s, const SparseLevel& out, const SparseLevel& in, Buffer& nbr) const {
-  POMONA_TRY(CheckLevel(out, false, "kernel_map", "output"));
-  POMONA_TRY(CheckLevel(in, true, "kernel_map", "input"));
-  if (in.counts != out.counts) return Fail("kernel_map: the levels' counts must share one buffer");
+  POMONA_TRY(CheckLevels(in, true, out, false, "kernel_map"));
   const Buffer &out_coords = *out.coords, &counts = *out.counts, &in_coords = *in.coords, &in_table = *in.table;
   const uint32_t out_slot = out.slot, in_slot = in.slot;
   const uint64_t max_out = out.capacity;

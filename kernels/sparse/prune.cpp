@@ -34,9 +34,7 @@ Status Prune::SetWeights(const std::vector<float>& w, float c) {
 
 Status Prune::Record(Stream& s, const Buffer& x, const SparseLevel& in, const SparseLevel& out, Buffer& logits,
                      Buffer& out_feat) const {
-  POMONA_TRY(CheckLevel(in, false, "prune", "input"));
-  POMONA_TRY(CheckLevel(out, false, "prune", "output"));
-  if (in.counts != out.counts) return Fail("prune: the levels' counts must share one buffer");
+  POMONA_TRY(CheckLevels(in, false, out, false, "prune"));
   const Buffer& coords = *in.coords;
   Buffer &counts = *in.counts, &out_coords = *out.coords;
   const uint32_t in_slot = in.slot, out_slot = out.slot;
