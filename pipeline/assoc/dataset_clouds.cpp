@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "pipeline/clouds/cloud_ply.h"
+#include "runtime/ms_since.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona {
@@ -50,7 +51,6 @@ std::vector<std::string> CapturesToExtract(const Dataset& ds, const std::vector<
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 double CpuMs(clockid_t clock) {
   timespec t{};
   clock_gettime(clock, &t);
@@ -109,8 +109,18 @@ Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& t
   // the files of every batch before it are written (std::async's futures wait when dropped).
   std::future<LoadedBatch> next = std::async(std::launch::async, LoadBatch, std::cref(ds), names(0));
   std::future<Result<double>> writing;
+  // Waits for the previous batch's files (the time on the critical path, and the writer's own).
+  auto written = [&]() -> Status {
+    const auto t_wait = Clock::now();
+    if (writing.valid()) {
+      POMONA_ASSIGN(const double ms, writing.get());
+      t.write_ms += ms;
+    }
+    t.wait_write_ms += MsSince(t_wait);
+    return {};
+  };
   for (size_t b0 = 0; b0 < todo.size(); b0 += batch) {
-    auto t_wait = Clock::now();
+    const auto t_wait = Clock::now();
     LoadedBatch cur = next.get();
     t.wait_read_ms += MsSince(t_wait);
     POMONA_TRY(cur.status);
@@ -125,12 +135,7 @@ Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& t
       t.stages.stereo_ms += c.times.stereo_ms, t.stages.refine_ms += c.times.refine_ms;
       t.stages.tag_ms += c.times.tag_ms, t.stages.clouds_ms += c.times.clouds_ms;
     }
-    t_wait = Clock::now();
-    if (writing.valid()) {
-      POMONA_ASSIGN(const double ms, writing.get());
-      t.write_ms += ms;
-    }
-    t.wait_write_ms += MsSince(t_wait);
+    POMONA_TRY(written());
     std::vector<std::pair<std::string, PlyCloud>> files;
     for (size_t i = 0; i < cur.captures.size(); ++i)
       files.emplace_back(ExtractedCloudPath(ds, cur.captures[i].name), ToPly(clouds[i]));
@@ -141,10 +146,7 @@ Status ExtractDatasetClouds(const Dataset& ds, const std::vector<std::string>& t
     });
     if (progress) progress(b0 + std::min(batch, todo.size() - b0));
   }
-  const auto t_wait = Clock::now();
-  POMONA_ASSIGN(const double ms, writing.get());
-  t.write_ms += ms;
-  t.wait_write_ms += MsSince(t_wait);
+  POMONA_TRY(written());
   t.wall_ms = MsSince(t_start);
   t.cpu_ms = CpuMs(CLOCK_PROCESS_CPUTIME_ID) - cpu_start;
   if (times) *times = t;

@@ -6,13 +6,13 @@
 #include <string>
 
 #include "pipeline/apriltag.h"
+#include "runtime/ms_since.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 // Refinement runs on the masks' boxes grown by what the filters read around a mask pixel: the
 // discontinuity filter looks 3 px out (3x3 extrema, then a 3x3 closing) at bilateral outputs

@@ -23,6 +23,18 @@ Result<CloudExtractor> CloudExtractor::Create(std::shared_ptr<Context> ctx, cons
   return e;
 }
 
+namespace {
+
+// The image's size and where its disparity lies in it: the disparity is the whole image unless
+// the image says otherwise (ExtractImage::region / image).
+bool WholeImage(const ExtractImage& im) { return im.region.area() == 0 && im.image.area() == 0; }
+cv::Size ImageSize(const ExtractImage& im) { return im.image.area() > 0 ? im.image : im.disparity.size(); }
+cv::Rect DisparityRegion(const ExtractImage& im) {
+  return WholeImage(im) ? cv::Rect(0, 0, im.disparity.cols, im.disparity.rows) : im.region;
+}
+
+}  // namespace
+
 Result<std::vector<ImageClouds>> CloudExtractor::Run(const std::vector<ExtractImage>& images,
                                                      std::vector<KernelTiming>* timings) const {
   std::vector<uint32_t> per_image, capacity, ids;
@@ -30,14 +42,14 @@ Result<std::vector<ImageClouds>> CloudExtractor::Run(const std::vector<ExtractIm
   std::vector<float> disp;
   for (size_t i = 0; i < images.size(); ++i) {
     const auto& im = images[i];
-    const bool whole = im.region.area() == 0 && im.image.area() == 0;
+    const bool whole = WholeImage(im);
     if (whole && im.disparity.empty()) return Fail("extract: image " + std::to_string(i) + " has no disparity");
     if (!whole && im.disparity.size() != im.region.size())
       return Fail("extract: image " + std::to_string(i) + ": its disparity is not its region's size");
     if (im.pixels.size() != im.mask_ids.size()) return Fail("extract: one pixel list per mask id expected");
     if (!(im.camera.fx > 0) || !(im.camera.fy > 0) || !(im.camera.baseline != 0))
       return Fail("extract: image " + std::to_string(i) + " has no usable camera (f and baseline needed)");
-    const cv::Size size = im.image.area() > 0 ? im.image : im.disparity.size();
+    const cv::Size size = ImageSize(im);
     const uint32_t npix = static_cast<uint32_t>(size.area());
     per_image.push_back(static_cast<uint32_t>(im.pixels.size()));
     for (size_t m = 0; m < im.pixels.size(); ++m) {
@@ -58,8 +70,8 @@ Result<std::vector<ImageClouds>> CloudExtractor::Run(const std::vector<ExtractIm
     g.fx = float(im.camera.fx), g.fy = float(im.camera.fy), g.cx = float(im.camera.cx), g.cy = float(im.camera.cy);
     g.baseline = float(std::abs(im.camera.baseline)), g.doffs = float(im.camera.doffs), g.zmax = opt_.zmax;
     // Only the rows the masks' pixels lie in travel to the device, 0 outside the disparity's region.
-    const cv::Size size = im.image.area() > 0 ? im.image : im.disparity.size();
-    const cv::Rect region = im.region.area() > 0 || im.image.area() > 0 ? im.region : cv::Rect(0, 0, size.width, size.height);
+    const cv::Size size = ImageSize(im);
+    const cv::Rect region = DisparityRegion(im);
     const uint32_t W = uint32_t(size.width);
     uint32_t r0 = uint32_t(size.height), r1 = 0;
     for (const auto& mp : im.pixels)
