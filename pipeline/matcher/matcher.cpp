@@ -14,6 +14,7 @@
 #include "pipeline/matcher/positional_encoder.h"
 #include "pipeline/matcher/shape_encoder.h"
 #include "pipeline/matcher/transformer_layer.h"
+#include "runtime/ms_since.h"
 #include "runtime/upload_batch.h"
 
 namespace pomona {
@@ -262,7 +263,6 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   const uint64_t P = pairs.size(), T = cfg_.max_tokens;
   if (!P) return std::vector<PairMatches>{};
   using Clock = std::chrono::steady_clock;
-  auto ms_since = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
   // Every fruitlet of one stream has a row in the device's descriptor cache: more pairs than it
   // holds run as slices.
   const uint64_t slice = std::max<uint64_t>(1, fm.cache.capacity() / (2 * T));
@@ -280,7 +280,7 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   const uint32_t cp = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(o.chunk_pairs, P)));
   const Layout L = PlanChunks(pairs, uint32_t(T), cp);
   POMONA_ASSIGN(auto in, GatherInputs(pairs, L, cfg_, fm.cache));
-  fm.stats.host_ms += ms_since(t_host);
+  fm.stats.host_ms += MsSince(t_host);
   const auto t_record = Clock::now();
   // Rows handed out below hold descriptors only once the stream ran: forget them otherwise.
   struct ForgetUnlessRan {
@@ -293,9 +293,16 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   // One stream: the shape encoder for the fruitlets the cache lacks, the descriptors placed in
   // the token layout on the device, the inputs' uploads, every chunk's layers and the outputs'
   // readback: one submit and one wait.
-  POMONA_ASSIGN(auto s, Stream::Create(fm.ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
-  std::vector<Tensor> keep;  // the encoder's uploads, until the stream ran
+  // The buffers it uses come first, so that they outlive it (its destructor waits for its work).
+  std::vector<Tensor> keep;  // the encoder's uploads
   POMONA_ASSIGN(auto desc, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.shape_dim}));
+  POMONA_ASSIGN(auto corners, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.corner_values()}));
+  POMONA_ASSIGN(auto counts, Tensor::Create(fm.ctx, DType::kU32, {in.counts.size()}));
+  POMONA_ASSIGN(auto log_assign, Tensor::Create(fm.ctx, DType::kF32, {L.assign}));
+  POMONA_ASSIGN(auto matches, Tensor::Create(fm.ctx, DType::kI32, {L.matches}));
+  POMONA_ASSIGN(auto scores, Tensor::Create(fm.ctx, DType::kF32, {L.scores}));
+  POMONA_TRY(fm.Reserve(L.act_rows));
+  POMONA_ASSIGN(auto s, Stream::Create(fm.ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
   const uint64_t encoded = fm.stats.fruitlets_encoded;
   if (fm.shape_encoder) {
     s->Phase("encoder");
@@ -303,14 +310,8 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
     fm.PlaceDescriptors(*s, in, desc);
   }
   s->Phase("transformer");
-  POMONA_ASSIGN(auto corners, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.corner_values()}));
   POMONA_TRY(corners.Upload(*s, in.corners));
-  POMONA_ASSIGN(auto counts, Tensor::Create(fm.ctx, DType::kU32, {in.counts.size()}));
   POMONA_TRY(counts.Upload(*s, in.counts));
-  POMONA_ASSIGN(auto log_assign, Tensor::Create(fm.ctx, DType::kF32, {L.assign}));
-  POMONA_ASSIGN(auto matches, Tensor::Create(fm.ctx, DType::kI32, {L.matches}));
-  POMONA_ASSIGN(auto scores, Tensor::Create(fm.ctx, DType::kF32, {L.scores}));
-  POMONA_TRY(fm.Reserve(L.act_rows));
   // Each wave's chunks as lanes in their own rows of the activations: their steps interleave,
   // one barrier a step for the wave (runtime/stream.h).
   for (const Wave& w : L.waves) {
@@ -338,13 +339,13 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   POMONA_TRY(scores.Download(*s, sc));
   if (with_log_assign) POMONA_TRY(log_assign.Download(*s, la));
   fm.CountStream(*s);
-  fm.stats.host_ms += ms_since(t_record);
+  fm.stats.host_ms += MsSince(t_record);
   const auto t_run = Clock::now();
   POMONA_TRY(s->Run());
   if (fm.stats.fruitlets_encoded > encoded) POMONA_TRY(fm.shape_encoder->CheckStatus());
   forget.ran = true;
   // The stream's wall time, split as its phases' device (native: host) times split it.
-  const double run_ms = ms_since(t_run);
+  const double run_ms = MsSince(t_run);
   double enc = 0, all = 0;
   for (const auto& p : s->phases()) {
     all += p.ms;
