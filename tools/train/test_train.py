@@ -392,6 +392,19 @@ class TrainingTest(unittest.TestCase):
         same = TR.train(self.root, os.path.join(self.dir, "init_same.pt"), init=src, cfg_overrides=small, **kw)
         self.assertEqual(same["init"]["fresh"], [])
 
+    def test_a_compact_export_fills_its_dropped_heads(self):
+        """An exported model keeps only the last layer's match assignment (export drops the
+        others): a fine-tune from it starts every dropped head as a copy of the last one."""
+        net = M.FruitletMatcher(dict(M.DEFAULT_CONFIG, d_model=64, n_heads=4, n_layers=3))
+        full = {k: v + 0.5 for k, v in net.state_dict().items()}
+        compact = {k: v for k, v in full.items() if not k.startswith(("match_assignment.0.", "match_assignment.1."))}
+        self.assertEqual(TR.fill_dropped_heads(compact, 3), [0, 1])
+        self.assertEqual(sorted(compact), sorted(full))
+        for k in full:
+            if k.startswith("match_assignment.0."):
+                torch.testing.assert_close(compact[k], full["match_assignment.2." + k[len("match_assignment.0."):]])
+        self.assertEqual(TR.fill_dropped_heads(dict(full), 3), [])
+
     def test_matcher_train_export_reload(self):
         torch.manual_seed(0)
         caps, pairs = data.load_dataset(self.root)

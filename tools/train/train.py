@@ -82,6 +82,21 @@ def load_pretrained_encoder(net, pretrained):
     return ck
 
 
+def fill_dropped_heads(state, n_layers):
+    """An exported compact model keeps only the last layer's match assignment head (the others
+    only supervise training). Give each dropped layer's head a copy of the last one's, in place,
+    so such a model can start a fine-tune; returns the layers filled."""
+    last = "match_assignment.%d." % (n_layers - 1)
+    kept = {k[len(last):]: v for k, v in state.items() if k.startswith(last)}
+    filled = []
+    for li in range(n_layers - 1):
+        pre = "match_assignment.%d." % li
+        if kept and not any(k.startswith(pre) for k in state):
+            state.update({pre + k: v.clone() for k, v in kept.items()})
+            filled.append(li)
+    return filled
+
+
 def epoch_order(rng, tr, gap_power):
     """The training pairs of one epoch: a permutation, or, with gap_power > 0, as many pairs
     drawn with probability proportional to day_gap ** gap_power (long gaps, rare in a season's
@@ -135,6 +150,10 @@ def train(data_root, out, pretrained=None, ablation=None, epochs=200, minutes=35
         init_info = {"path": os.path.abspath(init), "command": ick.get("command"), "data": ick.get("data"),
                      "budget_minutes": ick.get("budget_minutes"), "steps": ick.get("steps"), "init": ick.get("init")}
         own = {k: v for k, v in ick["state_dict"].items() if not k.startswith("shape_encoder.")}
+        copied = fill_dropped_heads(own, cfg["n_layers"])
+        if copied:
+            log("train: %s holds only the last layer's match assignment; layers %s start as its copy"
+                % (init, ", ".join(map(str, copied))))
         missing = [k for k in net.state_dict() if not k.startswith("shape_encoder.") and k not in own]
         if missing:
             raise SystemExit("%s: not a matcher of this config (no %s)" % (init, missing[0]))
