@@ -71,7 +71,7 @@ add_library(Pomona::core ALIAS pomona_core)
 # <pomona/...> (include/pomona: the public API) and, beneath it, the project headers it reaches.
 target_include_directories(pomona_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pomona>)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pomona_core PUBLIC Vulkan::Vulkan Eigen3::Eigen
   PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(pomona_core PUBLIC POMONA_VERSION="${PROJECT_VERSION}")
@@ -209,14 +209,9 @@ install(TARGETS ${POMONA_LIBRARIES} pomona_cli pomona_core_info EXPORT PomonaTar
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-# The public headers (include/pomona) and the project headers they reach (cmake/installed_headers.cmake,
-# written by tools/installed-headers.py); no other header is installed.
+# The public headers (include/pomona) are the only ones installed: they include nothing but each
+# other, the C++ library, Eigen and OpenCV (tests/install/check.sh compiles each on its own).
 install(DIRECTORY include/pomona DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
-include(cmake/installed_headers.cmake)
-foreach(h IN LISTS POMONA_INSTALLED_HEADERS)
-  get_filename_component(d ${h} DIRECTORY)
-  install(FILES ${h} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pomona/${d})
-endforeach()
 # Every file of models/: the models, their golden files and pomona_shape_encoder.safetensors,
 # which the models that name it in `shape_encoder_file` load from beside themselves
 # (tests/install/check.sh loads the installed pomona_assoc).

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/matcher/matcher.h"
+#include "pomona/matcher.h"
 
 namespace pomona::bench {
 

@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "bench/bench_clouds.h"
-#include "pipeline/assoc/cluster.h"
+#include "pomona/cluster.h"
 
 namespace pomona::bench {
 

@@ -22,7 +22,8 @@
 #include "kernels/sparse/kernel_map.h"
 #include "kernels/sparse/sparse_conv.h"
 #include "kernels/sparse/voxelize.h"
-#include "pipeline/matcher/matcher.h"
+#include "pipeline/matcher/pca_geometry.h"
+#include "pomona/matcher.h"
 
 namespace pomona::bench {
 namespace {
@@ -88,7 +89,7 @@ void BM_encoder_macs(benchmark::State& state) {
       std::vector<std::array<double, 4>> pts;
       for (const size_t f0 = f; f < clouds.size(); ++f) {
         if (!pts.empty() && pts.size() + clouds[f].size() > chunk_points) break;
-        for (const auto& p : Matcher::ShapeNormalize(clouds[f])) pts.push_back({p[0], p[1], p[2], double(f - f0)});
+        for (const auto& p : ShapeNormalize(clouds[f])) pts.push_back({p[0], p[1], p[2], double(f - f0)});
       }
       std::vector<Coord> level = Voxelize::Reference(pts, cfg.voxel_size);
       count(1, C[0], 27, KernelMap::Reference(level, level, 3, 1), level.size());

@@ -16,7 +16,7 @@
 
 #include "bench/bench_clouds.h"
 #include "bench/bench_util.h"
-#include "pipeline/matcher/matcher.h"
+#include "pomona/matcher.h"
 
 namespace pomona::bench {
 

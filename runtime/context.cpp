@@ -515,4 +515,9 @@ void Context::clear_validation_messages() {
   messages_.clear();
 }
 
+// The public entry points (pomona/context.h), for programs that see a Context only as opaque.
+Result<std::shared_ptr<Context>> OpenContext(const ContextOptions& options) { return Context::Create(options); }
+Result<DeviceListing> ListDevices(const ContextOptions& options) { return Context::ListDevices(options); }
+const Capabilities& CapabilitiesOf(const Context& ctx) { return ctx.caps(); }
+
 }  // namespace pomona

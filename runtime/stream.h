@@ -44,11 +44,6 @@ struct StreamOptions {
   uint32_t max_timestamps = 4096;
 };
 
-struct KernelTiming {
-  std::string label;
-  double ms = 0.0;
-};
-
 class Stream {
  public:
   static Result<std::unique_ptr<Stream>> Create(std::shared_ptr<Context> ctx, StreamOptions opts = {});

@@ -10,19 +10,13 @@
 #include <vector>
 
 #include "pipeline/assoc/association.h"
-#include "pipeline/assoc/cluster.h"
+#include "pomona/cluster.h"
+#include "pomona/stage_time.h"
 #include "runtime/result.h"
 
 namespace pomona {
 
 using CloudPair = std::pair<const ClusterCloud*, const ClusterCloud*>;  // (earlier A, later B)
-
-// Wall time a method spent in one of its stages over the runs so far (`batch` reports them).
-struct StageTime {
-  std::string stage;
-  double ms = 0;
-  std::string note;  // e.g. "830 fruitlets encoded, 4200 reused"
-};
 
 class Associator {
  public:

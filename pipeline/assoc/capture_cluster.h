@@ -4,8 +4,8 @@
 #include <memory>
 #include <vector>
 
-#include "pipeline/assoc/cluster.h"
-#include "pipeline/capture/capture.h"
+#include "pomona/cluster.h"
+#include "pomona/capture.h"
 #include "runtime/context.h"
 
 namespace pomona {

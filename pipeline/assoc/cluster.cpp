@@ -1,11 +1,11 @@
-#include "pipeline/assoc/cluster.h"
+#include "pomona/cluster.h"
 
 #include <algorithm>
 #include <map>
 #include <sstream>
 
 #include "pipeline/assoc/capture_cluster.h"
-#include "pipeline/capture/ply.h"
+#include "pomona/ply.h"
 
 namespace pomona {
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/assoc/cluster.h"
+#include "pomona/cluster.h"
 #include "pipeline/capture/dataset.h"
 #include "pipeline/clouds/capture_clouds.h"
 

@@ -5,7 +5,7 @@
 #include <opencv2/core.hpp>
 
 #include "pipeline/assoc/association.h"
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 
 namespace pomona {
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "pipeline/assoc/association.h"
-#include "pipeline/assoc/cluster.h"
+#include "pomona/cluster.h"
 #include "pipeline/baselines/icp_assoc.h"
 
 namespace pomona {

@@ -12,7 +12,7 @@
 
 #include "pipeline/assoc/hungarian.h"
 #include "pipeline/baselines/baselines.h"
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 
 namespace pomona {
 namespace fs = std::filesystem;

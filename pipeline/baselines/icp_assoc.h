@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 
 #include "pipeline/assoc/association.h"
-#include "pipeline/assoc/cluster.h"
+#include "pomona/cluster.h"
 
 namespace pomona {
 

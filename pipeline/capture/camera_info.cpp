@@ -1,4 +1,4 @@
-#include "pipeline/capture/camera_info.h"
+#include "pomona/camera_info.h"
 
 #include <algorithm>
 #include <cmath>

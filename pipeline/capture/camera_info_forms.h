@@ -3,7 +3,7 @@
 #pragma once
 #include <string>
 
-#include "pipeline/capture/camera_info.h"
+#include "pomona/camera_info.h"
 #include "runtime/result.h"
 
 namespace pomona::camera_forms {

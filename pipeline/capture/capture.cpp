@@ -1,4 +1,4 @@
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 
 #include <limits>
 #include <filesystem>

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "runtime/result.h"
 
 namespace pomona {

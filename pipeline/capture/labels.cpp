@@ -1,4 +1,4 @@
-#include "pipeline/capture/labels.h"
+#include "pomona/labels.h"
 
 #include "pipeline/capture/json_util.h"
 

@@ -1,4 +1,4 @@
-#include "pipeline/capture/mask.h"
+#include "pomona/mask.h"
 
 #include <opencv2/imgproc.hpp>
 

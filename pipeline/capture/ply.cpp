@@ -1,4 +1,4 @@
-#include "pipeline/capture/ply.h"
+#include "pomona/ply.h"
 
 #include <cstring>
 #include <limits>

@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "pipeline/clouds/extract.h"
 #include "pipeline/stereo/refine.h"
 #include "pipeline/stereo/sgbm.h"

@@ -5,7 +5,7 @@
 //   pomona tag_id N|none         the AprilTag seen in the left image
 //   pomona detections A,B,...    every mask id, also those left without a cloud
 #pragma once
-#include "pipeline/capture/ply.h"
+#include "pomona/ply.h"
 #include "pipeline/clouds/capture_clouds.h"
 
 namespace pomona {

@@ -5,7 +5,7 @@
 #include <map>
 #include <set>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "pipeline/growth/stats.h"
 
 namespace pomona {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "pipeline/assoc/associator.h"
-#include "pipeline/capture/labels.h"
+#include "pomona/labels.h"
 #include "pipeline/growth/diameter.h"
 #include "pipeline/growth/fruit_set.h"
 #include "pipeline/growth/tracks.h"

@@ -5,7 +5,7 @@
 #include <set>
 #include <tuple>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 
 namespace pomona {
 namespace {

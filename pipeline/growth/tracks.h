@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "pipeline/assoc/association.h"
-#include "pipeline/assoc/cluster.h"
+#include "pomona/cluster.h"
 #include "runtime/result.h"
 
 namespace pomona {

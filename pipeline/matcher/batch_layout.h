@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "pipeline/matcher/fruitlet_cache.h"
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 #include "runtime/result.h"
 
 namespace pomona {

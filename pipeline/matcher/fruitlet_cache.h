@@ -10,7 +10,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 
 namespace pomona {
 

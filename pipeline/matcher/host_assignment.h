@@ -4,7 +4,7 @@
 #pragma once
 #include <cstdint>
 
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 
 namespace pomona {
 

@@ -6,7 +6,7 @@
 
 #include "kernels/match/dual_softmax.h"
 #include "pipeline/matcher/linear.h"
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 #include "runtime/context.h"
 #include "runtime/stream.h"
 #include "runtime/weights.h"

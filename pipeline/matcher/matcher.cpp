@@ -1,6 +1,6 @@
 // Matcher: the paper's modules (shape_encoder.h, positional_encoder.h, transformer_layer.h,
 // match_assignment.h) composed as tools/train/model.py's FruitletMatcher, over a batch of pairs.
-#include "pipeline/matcher/matcher.h"
+#include "pomona/matcher.h"
 
 #include <algorithm>
 #include <chrono>

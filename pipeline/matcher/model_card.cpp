@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 
 namespace pomona {
 

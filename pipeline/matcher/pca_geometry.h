@@ -5,7 +5,7 @@
 #include <array>
 #include <vector>
 
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 
 namespace pomona {
 

@@ -2,7 +2,7 @@
 // PCA box corners of each fruitlet (12 values, or 24 for pos_mode "box").
 #pragma once
 #include "pipeline/matcher/linear.h"
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 #include "runtime/context.h"
 #include "runtime/stream.h"
 #include "runtime/weights.h"

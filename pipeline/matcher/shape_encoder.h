@@ -14,7 +14,7 @@
 #include "kernels/sparse/sparse_conv.h"
 #include "kernels/sparse/voxel_pool.h"
 #include "kernels/sparse/voxelize.h"
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 #include "runtime/context.h"
 #include "runtime/stream.h"
 #include "runtime/tensor.h"

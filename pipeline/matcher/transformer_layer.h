@@ -10,7 +10,7 @@
 #include "kernels/match/attention.h"
 #include "kernels/nn/layernorm.h"
 #include "pipeline/matcher/linear.h"
-#include "pipeline/matcher/matcher_config.h"
+#include "pomona/matcher_config.h"
 #include "runtime/context.h"
 #include "runtime/stream.h"
 #include "runtime/weights.h"

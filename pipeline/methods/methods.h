@@ -5,18 +5,10 @@
 #include <string>
 
 #include "pipeline/assoc/associator.h"
+#include "pomona/associator_options.h"
 #include "runtime/context.h"
 
 namespace pomona {
-
-struct AssociatorOptions {
-  std::string method = "transformer";  // transformer | icp | desc | feat
-  std::string model;                   // transformer: safetensors file ("" = shipped model)
-  std::string ablation;                // "", no-shape, no-pos, no-pretrain: picks the shipped ablation model
-  bool scans = false;                  // laser scans of plants: the shipped plant model is the default
-  std::string params;                  // baselines: JSON file with tuned parameters ("" = defaults)
-  int threads = 0;                     // baselines: 0 = cores
-};
 
 // Whether the method runs on a device (the transformer) and so wants the process's Context.
 bool UsesDevice(const AssociatorOptions& options);

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <unistd.h>
 
-#include "pipeline/matcher/matcher.h"
+#include "pomona/matcher.h"
 #include "pipeline/matcher/model_path.h"
 #include "pipeline/methods/transformer_associator.h"
 

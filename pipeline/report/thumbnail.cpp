@@ -8,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "pipeline/capture/file_util.h"
 #include "pipeline/report/html.h"
 

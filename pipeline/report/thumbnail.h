@@ -7,7 +7,7 @@
 #include <map>
 #include <string>
 
-#include "pipeline/assoc/cluster.h"
+#include "pomona/cluster.h"
 #include "runtime/result.h"
 
 namespace pomona {

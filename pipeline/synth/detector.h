@@ -6,7 +6,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "pipeline/capture/mask.h"
+#include "pomona/mask.h"
 #include "pipeline/synth/params.h"
 #include "pipeline/synth/rng.h"
 

@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "pipeline/capture/camera_info.h"
+#include "pomona/camera_info.h"
 
 namespace pomona {
 

@@ -5,7 +5,7 @@
 #include <functional>
 #include <string>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "pipeline/synth/params.h"
 
 namespace pomona {

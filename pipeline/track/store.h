@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "pomona/season.h"
 #include "runtime/result.h"
 
 struct sqlite3;
@@ -30,14 +31,6 @@ namespace pomona {
 
 constexpr int kSeasonStoreSchema = 1;
 
-struct StoredCluster {
-  int64_t id = 0;
-  std::string key;         // "tag N" or "cluster ID"
-  std::string cluster_id;  // capture.json cluster_id of its first capture
-  int tag_id = -1;
-  std::string tag_source;  // detected | capture.json | cluster_id (of its first capture)
-};
-
 struct StoredCapture {
   int64_t id = 0;
   std::string name;
@@ -45,18 +38,6 @@ struct StoredCapture {
   std::string date;
   int tag_id = -1;  // detected in this capture (-1: none)
   Eigen::Vector3f offset = Eigen::Vector3f::Zero();
-};
-
-struct StoredObservation {
-  int64_t capture = 0;
-  int mask = -1;
-  int64_t fruitlet = 0;                // persistent id; 0: none (a detection without a cloud)
-  int number = 0;                      // the fruitlet's number within its cluster (0: none)
-  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  // camera frame, metres
-  std::optional<double> diameter_mm;
-  float score = 0;                     // association score; 0 for a fruitlet seen first here
-  std::string method, model;
-  std::vector<Eigen::Vector3f> points;  // centred, as the association sees it (empty unless asked)
 };
 
 // One capture to add. An observation with new_fruitlet set gets a fresh persistent id.

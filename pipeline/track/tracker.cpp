@@ -1,4 +1,4 @@
-#include "pipeline/track/tracker.h"
+#include "pomona/tracker.h"
 
 #include <algorithm>
 #include <chrono>
@@ -7,13 +7,19 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "pipeline/assoc/associator.h"
 #include "pipeline/assoc/capture_cluster.h"
 #include "pipeline/capture/tag_detect.h"
-#include "pipeline/synth/synth.h"
+#include "pipeline/clouds/capture_clouds.h"
 #include "pipeline/clouds/cloud_ply.h"
+#include "pipeline/growth/diameter.h"
 #include "pipeline/growth/tracks.h"
 #include "pipeline/matcher/model_path.h"
+#include "pipeline/methods/methods.h"
+#include "pipeline/synth/synth.h"
+#include "pipeline/track/store.h"
 #include "pipeline/track/track_association.h"
+#include "runtime/context.h"
 
 namespace pomona {
 namespace {
@@ -34,73 +40,94 @@ ClusterCloud FromStore(const StoredCapture& c, const std::vector<StoredObservati
 
 }  // namespace
 
+// What a Tracker holds: the season store, the extractor made at Open and kept for the season,
+// and the associator.
+struct Tracker::Impl {
+  TrackerOptions opt;
+  CaptureCloudOptions extract;
+  DiameterOptions diameter;
+  std::shared_ptr<Context> ctx;
+  std::unique_ptr<SeasonStore> store;
+  std::unique_ptr<Associator> associator;
+  std::unique_ptr<CaptureExtractor> extractor;
+  std::string method, model;
+
+  Status WarmUp();
+  Result<TrackResult> Existing(const StoredCapture& c);
+};
+
+Tracker::Tracker() : impl_(std::make_unique<Impl>()) {}
+Tracker::~Tracker() = default;
+const std::string& Tracker::method() const { return impl_->method; }
+const std::string& Tracker::model() const { return impl_->model; }
+
 Result<std::unique_ptr<Tracker>> Tracker::Open(const std::string& store_path, const TrackerOptions& options,
                                                std::shared_ptr<Context> ctx) {
   if (options.history < 1) return Fail("tracker: history must be at least 1 capture");
   std::unique_ptr<Tracker> t(new Tracker);
-  t->opt_ = options;
-  POMONA_ASSIGN(t->store_, SeasonStore::Open(store_path));
+  t->impl_->opt = options;
+  POMONA_ASSIGN(t->impl_->store, SeasonStore::Open(store_path));
   if (!ctx) {
     POMONA_ASSIGN(ctx, Context::Create());
   }
-  t->ctx_ = ctx;
+  t->impl_->ctx = ctx;
   // Warm-up: the extractor's device ops and an AprilTag detector (its decode table) are made
   // here rather than at the first capture, whose answer is as urgent as any other's.
-  POMONA_ASSIGN(auto x, CaptureExtractor::Create(ctx, options.extract));
-  t->extractor_ = std::make_unique<CaptureExtractor>(std::move(x));
-  if (options.extract.detect_tag) WarmTagDetectors(1);
-  POMONA_ASSIGN(t->associator_, MakeAssociator(options.method, ctx));
-  if (options.warm_up) POMONA_TRY(t->WarmUp());
-  t->method_ = t->associator_->name();
+  POMONA_ASSIGN(auto x, CaptureExtractor::Create(ctx, t->impl_->extract));
+  t->impl_->extractor = std::make_unique<CaptureExtractor>(std::move(x));
+  if (t->impl_->extract.detect_tag) WarmTagDetectors(1);
+  POMONA_ASSIGN(t->impl_->associator, MakeAssociator(options.method, ctx));
+  if (options.warm_up) POMONA_TRY(t->impl_->WarmUp());
+  t->impl_->method = t->impl_->associator->name();
   if (options.method.method == "transformer") {
     POMONA_ASSIGN(std::string path, ResolveModelPath(options.method.model, options.method.ablation));
-    t->model_ = std::filesystem::path(path).filename().string();
+    t->impl_->model = std::filesystem::path(path).filename().string();
   } else {
-    t->model_ = options.method.params.empty() ? "defaults" : std::filesystem::path(options.method.params).filename().string();
+    t->impl_->model = options.method.params.empty() ? "defaults" : std::filesystem::path(options.method.params).filename().string();
   }
   return t;
 }
 
-Status Tracker::WarmUp() {
+Status Tracker::Impl::WarmUp() {
   const SynthParams p;
   POMONA_ASSIGN(RigCatalog rigs, LoadRigs(p));
   const std::string date = p.season_starts.at(0);
   POMONA_ASSIGN(Capture c, SynthesizeCapture(p, rigs, 0, 0, 0, 0, date));
   c.name = "warm-up";
-  POMONA_ASSIGN(auto cc, extractor_->Run({&c}));
+  POMONA_ASSIGN(auto cc, extractor->Run({&c}));
   // The transformer's first run sizes its buffers; the baselines keep nothing between pairs
   // (and Feat-Assoc reads the capture folders, which a synthetic capture has none of).
-  if (opt_.method.method != "transformer") return {};
+  if (opt.method.method != "transformer") return {};
   const ClusterCloud cloud = ClusterFromPly(ToPly(cc[0]), c.name);
-  POMONA_ASSIGN(auto warm, associator_->Run({{&cloud, &cloud}}));
+  POMONA_ASSIGN(auto warm, associator->Run({{&cloud, &cloud}}));
   (void)warm;
   return {};
 }
 
-Result<TrackResult> Tracker::Existing(const StoredCapture& c) {
+Result<TrackResult> Tracker::Impl::Existing(const StoredCapture& c) {
   TrackResult r;
   r.capture = c.name;
   r.capture_id = c.id;
   r.date = c.date;
   r.already = true;
-  POMONA_ASSIGN(auto clusters, store_->Clusters());
+  POMONA_ASSIGN(auto clusters, store->Clusters());
   for (const auto& k : clusters)
     if (k.id == c.cluster) r.cluster = k;
-  POMONA_ASSIGN(auto obs, store_->Observations(c.id, false));
+  POMONA_ASSIGN(auto obs, store->Observations(c.id, false));
   for (const auto& o : obs) r.fruitlets.push_back({o.mask, o.fruitlet, o.number, false, o.score, o.diameter_mm, o.centroid});
   return r;
 }
 
 Result<TrackResult> Tracker::AddCapture(const Capture& capture) {
   const auto t0 = Clock::now();
-  POMONA_ASSIGN(auto have, store_->FindCapture(capture.name));
-  if (have) return Existing(*have);
+  POMONA_ASSIGN(auto have, impl_->store->FindCapture(capture.name));
+  if (have) return impl_->Existing(*have);
   std::vector<StageTime> lat;
   ClusterCloud cloud;
   if (capture.IsScan()) {
     cloud = ClusterFromPly(*capture.clouds, capture.name);
   } else {
-    POMONA_ASSIGN(auto cc, extractor_->Run({&capture}));
+    POMONA_ASSIGN(auto cc, impl_->extractor->Run({&capture}));
     const ExtractTimes& e = cc[0].times;
     lat = {{"stereo", e.stereo_ms, ""}, {"refine", e.refine_ms, ""}, {"tag", e.tag_ms, ""}, {"clouds", e.clouds_ms, ""}};
     cloud = ClusterFromPly(ToPly(cc[0]), capture.name);
@@ -112,8 +139,8 @@ Result<TrackResult> Tracker::AddCapture(const Capture& capture) {
 Result<TrackResult> Tracker::AddCaptureFolder(const std::string& dir) {
   const auto t0 = Clock::now();
   POMONA_ASSIGN(Capture meta, Capture::Load(dir, /*load_images=*/false));
-  POMONA_ASSIGN(auto have, store_->FindCapture(meta.name));
-  if (have) return Existing(*have);
+  POMONA_ASSIGN(auto have, impl_->store->FindCapture(meta.name));
+  if (have) return impl_->Existing(*have);
   POMONA_ASSIGN(Capture c, Capture::Load(dir, CaptureFiles::ForExtraction()));
   const double load_ms = Ms(t0);
   POMONA_ASSIGN(TrackResult r, AddCapture(c));
@@ -132,21 +159,21 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
   // Reading the track and writing the capture are one transaction: a second process adding a
   // capture of the same cluster waits here, and then sees this one in the track.
   auto ts = Clock::now();
-  POMONA_ASSIGN(SeasonStore::Transaction tx, store_->Begin());
-  POMONA_ASSIGN(auto have, store_->FindCapture(info.name));
-  if (have) return Existing(*have);
+  POMONA_ASSIGN(SeasonStore::Transaction tx, impl_->store->Begin());
+  POMONA_ASSIGN(auto have, impl_->store->FindCapture(info.name));
+  if (have) return impl_->Existing(*have);
 
   const auto [tag, source] = ClusterTagOf(cloud.tag_id, info.json_tag_id);
   const std::string key = SeasonStore::ClusterKey(tag, info.cluster_id);
-  POMONA_ASSIGN(auto cluster, store_->FindCluster(key));
+  POMONA_ASSIGN(auto cluster, impl_->store->FindCluster(key));
   std::vector<StoredCapture> recent;
   std::vector<ClusterCloud> hist_clouds;
   std::vector<HistoryCapture> history;
   if (cluster) {
-    POMONA_ASSIGN(recent, store_->RecentCaptures(cluster->id, info.date, opt_.history));
+    POMONA_ASSIGN(recent, impl_->store->RecentCaptures(cluster->id, info.date, impl_->opt.history));
     hist_clouds.reserve(recent.size());
     for (const auto& c : recent) {
-      POMONA_ASSIGN(auto obs, store_->Observations(c.id, /*with_points=*/true));
+      POMONA_ASSIGN(auto obs, impl_->store->Observations(c.id, /*with_points=*/true));
       hist_clouds.push_back(FromStore(c, obs));
       HistoryCapture h;
       for (const auto& o : obs)
@@ -158,7 +185,7 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
   latency.push_back({"history", Ms(ts), std::to_string(history.size()) + " captures"});
 
   ts = Clock::now();
-  POMONA_ASSIGN(std::vector<TrackMatch> matches, AssociateWithTrack(cloud, history, *associator_, opt_.min_score));
+  POMONA_ASSIGN(std::vector<TrackMatch> matches, AssociateWithTrack(cloud, history, *impl_->associator, impl_->opt.min_score));
   latency.push_back({"associate", Ms(ts), std::to_string(history.size()) + " pairs"});
 
   ts = Clock::now();
@@ -170,8 +197,8 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
   nc.tag_id = cloud.tag_id;
   nc.cluster_tag = tag;
   nc.offset = cloud.offset;
-  nc.method = method_;
-  nc.model = model_;
+  nc.method = impl_->method;
+  nc.model = impl_->model;
   std::map<int, const TrackMatch*> match_of;
   for (const auto& m : matches) match_of[m.mask] = &m;
   std::vector<const Fruitlet*> fruitlets;
@@ -183,7 +210,7 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
     if (!f->points.empty()) {
       o.points = &f->points;
       o.centroid = f->Centroid() + cloud.offset;
-      const DiameterEstimate d = FitDiameter(f->points, -cloud.offset, opt_.diameter);
+      const DiameterEstimate d = FitDiameter(f->points, -cloud.offset, impl_->diameter);
       if (d.ok) o.diameter_mm = d.diameter_mm;
       auto m = match_of.find(f->id);
       if (m != match_of.end() && m->second->fruitlet > 0) {
@@ -198,9 +225,9 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
   latency.push_back({"diameter", Ms(ts), ""});
 
   ts = Clock::now();
-  POMONA_ASSIGN(const int64_t id, store_->Add(nc));
-  POMONA_ASSIGN(auto stored, store_->Observations(id, false));  // the numbers of the new fruitlets
-  POMONA_ASSIGN(auto cl, store_->FindCluster(key));
+  POMONA_ASSIGN(const int64_t id, impl_->store->Add(nc));
+  POMONA_ASSIGN(auto stored, impl_->store->Observations(id, false));  // the numbers of the new fruitlets
+  POMONA_ASSIGN(auto cl, impl_->store->FindCluster(key));
   POMONA_TRY(tx.Commit());
   latency.push_back({"store", Ms(ts), "one transaction"});
 
@@ -221,13 +248,13 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
 }
 
 Result<std::vector<StoredObservation>> Tracker::CaptureObservations(const std::string& capture) {
-  POMONA_ASSIGN(auto c, store_->FindCapture(capture));
-  if (!c) return Fail(store_->path() + ": no capture '" + capture + "'");
-  return store_->Observations(c->id, false);
+  POMONA_ASSIGN(auto c, impl_->store->FindCapture(capture));
+  if (!c) return Fail(impl_->store->path() + ": no capture '" + capture + "'");
+  return impl_->store->Observations(c->id, false);
 }
 
 Result<std::vector<StoredObservation>> Tracker::FruitletObservations(int64_t fruitlet) {
-  return store_->FruitletObservations(fruitlet, false);
+  return impl_->store->FruitletObservations(fruitlet, false);
 }
 
 std::string TrackResultJson(const TrackResult& r) {

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <cstdlib>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "tests/fuzz/fuzz_util.h"
 
 namespace {

@@ -2,7 +2,7 @@
 // in-memory file.
 #include <cstdint>
 
-#include "pipeline/capture/labels.h"
+#include "pomona/labels.h"
 #include "tests/fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

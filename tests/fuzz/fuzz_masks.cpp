@@ -3,7 +3,7 @@
 // 6x8 image size a capture would pass.
 #include <cstdint>
 
-#include "pipeline/capture/mask.h"
+#include "pomona/mask.h"
 #include "tests/fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

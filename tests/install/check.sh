@@ -6,20 +6,21 @@ build=$1 src=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cmake --install "$build" --prefix "$tmp/prefix" > /dev/null
-# Every installed header compiles on its own against the installed tree (no source tree on the
-# include path), and what it reaches is the tree, the C++ library, Vulkan, Eigen and OpenCV:
-# never nlohmann, yaml-cpp, PCL or SQLite, the pipeline's private dependencies.
+# The installed headers are the public ones alone (include/pomona, no project-internal folder),
+# each compiles on its own against the installed tree (no source tree on the include path), and
+# what it reaches is the tree, the C++ library, Eigen and OpenCV: never Vulkan's headers or
+# nlohmann, yaml-cpp, PCL or SQLite, the pipeline's private dependencies.
 inc="$tmp/prefix/include"
 for h in $(cd "$inc" && find pomona -name '*.h' | sort); do
-  deps=$(echo "#include \"$h\"" | g++ -std=c++20 -x c++ -fsyntax-only -M -I"$inc" -I"$inc/pomona" \
+  deps=$(echo "#include \"$h\"" | g++ -std=c++20 -x c++ -fsyntax-only -M -I"$inc" \
     -I/usr/include/eigen3 -I/usr/include/opencv4 - 2>&1) || { echo "installed header $h does not compile alone:"; echo "$deps" | head -5; exit 1; }
-  if echo "$deps" | grep -Eq "nlohmann|yaml-cpp|/pcl|sqlite3|$src/"; then
+  if echo "$deps" | grep -Eq "nlohmann|yaml-cpp|/pcl|sqlite3|vulkan/|$src/"; then
     echo "installed header $h reaches a private dependency or the source tree:"
-    echo "$deps" | tr ' ' '\n' | grep -E "nlohmann|yaml-cpp|/pcl|sqlite3|$src/" | head -5
+    echo "$deps" | tr ' ' '\n' | grep -E "nlohmann|yaml-cpp|/pcl|sqlite3|vulkan/|$src/" | head -5
     exit 1
   fi
 done
-[[ -f "$inc/pomona/pomona.h" && ! -e "$inc/pomona/pipeline/baselines" ]] || { echo "the installed headers are not the public set"; exit 1; }
+[[ -f "$inc/pomona/pomona.h" && -z "$(find "$inc/pomona" -mindepth 1 -type d)" ]] || { echo "the installed headers are not the public set"; exit 1; }
 cmake -S "$src/tests/install" -B "$tmp/consumer" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build "$tmp/consumer" > /dev/null
 cd /tmp

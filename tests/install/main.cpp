@@ -1,10 +1,10 @@
 // A program built against the installed package through its public headers only
-// (<pomona/pomona.h>): opens a device, and with a model path (the installed
-// share/pomona/models/pomona_assoc.safetensors) loads that model, which needs the installed
-// shared shape encoder file beside it. Then tracks two captures of a made-up cluster with the
-// installed Tracker (that model, else Desc-Assoc) in a season store, reopens the store and checks
-// that the second capture's fruitlets kept the first one's ids; a bad model path fails with a
-// typed error code.
+// (<pomona/pomona.h>, the only ones installed): lists the devices and opens one, and with a model
+// path (the installed share/pomona/models/pomona_assoc.safetensors) loads that model, which needs
+// the installed shared shape encoder file beside it, and matches a made-up cluster with itself.
+// Then tracks two captures of the cluster with the installed Tracker (that model, else
+// Desc-Assoc) in a season store, reopens the store and checks that the second capture's
+// fruitlets kept the first one's ids; a bad model path fails with a typed error code.
 #include <unistd.h>
 
 #include <cstdio>
@@ -58,13 +58,34 @@ int TrackTwoCaptures(const char* model) {
 
 }  // namespace
 
+// The matcher alone, on clouds in memory: the cluster matched with itself pairs every fruitlet
+// with itself.
+int MatchWithItself(pomona::Matcher& m) {
+  pomona::ClusterPair pair;
+  for (const auto& f : MadeUpCapture(3, 0).fruitlets) {
+    pomona::Cloud c;
+    for (const auto& p : f.points) c.push_back({p.x(), p.y(), p.z()});
+    pair.a.push_back(c);
+  }
+  pair.b = pair.a;
+  auto r = m.Run({pair});
+  if (!r.ok()) return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
+  for (size_t i = 0; i < pair.a.size(); ++i)
+    if ((*r)[0].m0[i] != int(i)) return std::fprintf(stderr, "fruitlet %zu matched %d\n", i, (*r)[0].m0[i]), 1;
+  std::printf("matched %zu fruitlets with themselves\n", pair.a.size());
+  return 0;
+}
+
 int main(int argc, char** argv) {
-  auto ctx = pomona::Context::Create();
+  auto devices = pomona::ListDevices();
+  if (!devices.ok() || devices->devices.empty()) return std::fprintf(stderr, "no devices listed\n"), 2;
+  auto ctx = pomona::OpenContext();
   if (!ctx.ok()) {
     std::fprintf(stderr, "%s\n", ctx.error().c_str());
     return 2;
   }
-  std::printf("device: %s\n", (*ctx)->caps().name.c_str());
+  std::printf("device: %s (%s; %zu listed)\n", pomona::CapabilitiesOf(**ctx).name.c_str(),
+              pomona::ToString(pomona::CapabilitiesOf(**ctx).type), devices->devices.size());
   auto bad = pomona::Matcher::Load(*ctx, "/nonexistent/model.safetensors");
   if (bad.ok() || bad.code() != pomona::ErrorCode::kFailed) return std::fprintf(stderr, "a missing model loaded\n"), 1;
   if (argc > 1) {
@@ -74,6 +95,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::printf("loaded %s\n", argv[1]);
+    if (MatchWithItself(**m)) return 1;
   }
   return TrackTwoCaptures(argc > 1 ? argv[1] : nullptr);
 }

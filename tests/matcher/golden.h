@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/matcher/matcher.h"
+#include "pomona/matcher.h"
 #include "pipeline/matcher/model_path.h"
 #include "runtime/weights.h"
 #include "tests/harness.h"

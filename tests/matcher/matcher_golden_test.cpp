@@ -10,7 +10,7 @@
 #include <unistd.h>
 
 #include "pipeline/matcher/host_assignment.h"
-#include "pipeline/matcher/matcher.h"
+#include "pomona/matcher.h"
 #include "pipeline/matcher/model_path.h"
 #include "runtime/weights.h"
 #include "tests/harness.h"

@@ -15,7 +15,7 @@
 
 #include "pipeline/assoc/batch_plan.h"
 #include "pipeline/assoc/results_file.h"
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "pipeline/capture/dataset.h"
 #include <nlohmann/json.hpp>
 

@@ -14,7 +14,7 @@
 #include <sstream>
 #include <tuple>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "tests/cli_run.h"
 #include "tests/harness.h"
 

@@ -13,10 +13,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "pipeline/capture/dataset.h"
 #include "pipeline/capture/pfm.h"
-#include "pipeline/capture/ply.h"
+#include "pomona/ply.h"
 #include "pipeline/capture/png_rows.h"
 #include "pipeline/capture/rle.h"
 #include "tests/cli_run.h"

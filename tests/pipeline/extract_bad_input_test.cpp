@@ -5,8 +5,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "pipeline/assoc/cluster.h"
-#include "pipeline/capture/capture.h"
+#include "pomona/cluster.h"
+#include "pomona/capture.h"
 #include "pipeline/capture/pfm.h"
 #include "tests/cli_run.h"
 #include "tests/harness.h"

@@ -15,7 +15,7 @@
 
 #include <Eigen/Geometry>
 
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "pipeline/growth/diameter.h"
 #include "pipeline/growth/fruit_set.h"
 #include "pipeline/growth/growth.h"

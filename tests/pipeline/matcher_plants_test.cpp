@@ -4,7 +4,7 @@
 #include <filesystem>
 
 #include "pipeline/assoc/hungarian.h"
-#include "pipeline/matcher/matcher.h"
+#include "pomona/matcher.h"
 #include "runtime/weights.h"
 #include "tests/harness.h"
 #include "tests/matcher/golden.h"

@@ -4,7 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "pipeline/matcher/matcher.h"
+#include "pomona/matcher.h"
 #include "tests/cli_run.h"
 #include "tests/harness.h"
 #include "tests/matcher/golden.h"

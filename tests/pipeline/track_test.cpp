@@ -15,7 +15,7 @@
 #include "pipeline/track/store.h"
 #include "pipeline/track/store_tracks.h"
 #include "pipeline/track/track_association.h"
-#include "pipeline/track/tracker.h"
+#include "pomona/tracker.h"
 #include "tests/harness.h"
 #include "tests/store_dump.h"
 

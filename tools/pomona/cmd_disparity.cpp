@@ -5,7 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
-#include "pipeline/capture/camera_info.h"
+#include "pomona/camera_info.h"
 #include "pipeline/capture/pfm.h"
 #include "pipeline/stereo/refine.h"
 #include "pipeline/stereo/sgbm.h"

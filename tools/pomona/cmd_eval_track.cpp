@@ -16,7 +16,7 @@
 
 #include "pipeline/assoc/dataset_clouds.h"
 #include "pipeline/track/mot_metrics.h"
-#include "pipeline/track/tracker.h"
+#include "pomona/tracker.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 #include "tools/pomona/extract_missing.h"

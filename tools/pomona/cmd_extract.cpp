@@ -4,7 +4,7 @@
 #include <sstream>
 #include <string>
 
-#include "pipeline/capture/ply.h"
+#include "pomona/ply.h"
 #include "pipeline/clouds/capture_clouds.h"
 #include "runtime/context.h"
 #include "tools/pomona/args.h"

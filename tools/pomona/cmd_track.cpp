@@ -20,7 +20,7 @@
 #include <thread>
 
 #include "pipeline/growth/growth_inputs.h"
-#include "pipeline/track/tracker.h"
+#include "pomona/tracker.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 

@@ -20,9 +20,9 @@
 #include "pipeline/assoc/capture_cluster.h"
 #include "pipeline/assoc/dataset_clouds.h"
 #include "pipeline/methods/evaluate.h"
-#include "pipeline/capture/capture.h"
+#include "pomona/capture.h"
 #include "pipeline/methods/methods.h"
-#include "pipeline/track/tracker.h"
+#include "pomona/tracker.h"
 #include "runtime/device_report.h"
 
 namespace py = pybind11;

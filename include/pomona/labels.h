@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "runtime/result.h"
+#include "pomona/status.h"
 
 namespace pomona {
 

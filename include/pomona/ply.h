@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "runtime/result.h"
+#include "pomona/status.h"
 
 namespace pomona {
 
