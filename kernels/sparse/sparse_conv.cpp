@@ -10,12 +10,12 @@ struct SparseConvPush {
   static constexpr const char* kFields = "out_slot";
 };
 struct PairsPush {
-  uint32_t out_slot, max_out, skip;
-  static constexpr const char* kFields = "out_slot max_out skip";
+  uint32_t out_slot, max_out, skip, slabs;
+  static constexpr const char* kFields = "out_slot max_out skip slabs";
 };
 struct OffsetPush {
-  uint32_t k, max_out, out_slot, final;
-  static constexpr const char* kFields = "k max_out out_slot final";
+  uint32_t k, max_out, out_slot, final, slabs;
+  static constexpr const char* kFields = "k max_out out_slot final slabs";
 };
 }  // namespace
 
@@ -75,7 +75,7 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
     if (c.wg_ > wg_limit) return Fail("sparse_conv: the gather tile needs more invocations than this device's workgroup");
     const std::vector<uint32_t> constants = {c.wg_, c.bm_, cin, cout, kv, relu ? 1u : 0u, c.bn_, c.rm_, c.bk_};
     POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, KernelSpec::For<OffsetPush>(x4 ? "sparse_conv_gather" : "sparse_conv_gather_x1",
-                                                                            8, constants)));
+                                                                            10, constants)));
   } else {
     // A CPU driver runs a workgroup as one thread's SIMD lanes and amortises each invocation
     // over 8 rows x 4 channel groups (BM_sparse_conv/vulkan's best on lavapipe).
@@ -87,11 +87,13 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
     const bool texel = ctx->texel_reads(x4 ? 16 : 4);
     // Both schedules' shaders share their constants (shaders/include/sparse_conv_tile.glsl).
     const std::vector<uint32_t> constants = {c.wg_, c.rpt_, cin, cout, kv, relu ? 1u : 0u, c.gpt_, x4};
-    auto spec = lists ? KernelSpec::For<OffsetPush>(texel ? "sparse_conv_offset" : "sparse_conv_offset_storage", 8, constants)
+    auto spec = lists ? KernelSpec::For<OffsetPush>(texel ? "sparse_conv_offset" : "sparse_conv_offset_storage", 10, constants)
                       : KernelSpec::For<SparseConvPush>(texel ? "sparse_conv" : "sparse_conv_storage", 6, constants);
     if (texel)
       spec.WithTexel(0, x4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT).WithTexel(2, VK_FORMAT_R32G32B32A32_SFLOAT);
-    if (texel && lists) spec.WithStorageTexel(5, VK_FORMAT_R32G32B32A32_SFLOAT);  // out, read and written
+    if (texel && lists)  // out, read and written, and the partial sums the last pass reads
+      spec.WithStorageTexel(5, VK_FORMAT_R32G32B32A32_SFLOAT).WithStorageTexel(8, VK_FORMAT_R32G32B32A32_SFLOAT)
+          .WithStorageTexel(9, VK_FORMAT_R32G32B32A32_SFLOAT);
     POMONA_ASSIGN(c.kernel_, Kernel::Create(ctx, spec));
   }
   // Grids sized by the device's row counts (kernels/sparse/row_grid.h): the fused one by the level's
@@ -101,7 +103,7 @@ Result<SparseConv> SparseConv::Create(std::shared_ptr<Context> ctx, uint32_t cin
   }
   if (!lists) return c;
   c.pairs_wg_ = std::min(64u, wg_limit);
-  POMONA_ASSIGN(c.pairs_kernel_, Kernel::Create(ctx, KernelSpec::For<PairsPush>("sparse_conv_pairs", 4, {c.pairs_wg_, kv})));
+  POMONA_ASSIGN(c.pairs_kernel_, Kernel::Create(ctx, KernelSpec::For<PairsPush>("sparse_conv_pairs", 7, {c.pairs_wg_, kv, cout / 4})));
   return c;
 }
 
@@ -139,22 +141,44 @@ Status SparseConv::RecordOffsets(Stream& s, const Buffer& x, const Buffer& nbr, 
   if (!list_counts_) {
     POMONA_ASSIGN(list_counts_, Buffer::Create(ctx_, std::max<uint64_t>(kv_, 4) * 4));
   }
-  // out = 0; every offset but the centre over its list; then the centre over every row, with
-  // the bias and the activation (sparse_conv_offset.glsl). The centre's "list length" is the
-  // row count (sparse_conv_pairs.comp writes it), so one RowGrid pass sizes all KV passes.
+  // The pair lists, and out and the partial sums zero below the row count (sparse_conv_pairs.comp);
+  // every offset but the centre over its list, taking turns over those accumulators (consecutive
+  // offsets touch different buffers, so the stream puts one barrier before each round of them
+  // instead of one before each offset); then the centre over every row, adding the partials, the
+  // bias and the activation (sparse_conv_offset.glsl). The centre's "list length" is the row
+  // count (the pairs pass writes it), so one RowGrid pass sizes all KV passes.
   const uint32_t n = uint32_t(max_out), centre = kv_ / 2;
-  s.Fill(out, 0, max_out * cout_ * 4);
+  // Accumulators by schedule: on a GPU each barrier drains the device, and three cut a
+  // convolution's barriers from KV to about KV / 3; a CPU driver runs the dispatches one after
+  // another anyway, and each accumulator more is memory its caches must hold (lavapipe, a
+  // 60-cluster batch: 2 cost ~3 % and 3 ~7 % of the wall time over 1).
+  const uint32_t turns = schedule_ == SparseConvSchedule::kGather ? kOffsetSlabs : 2;
+  const uint32_t slabs = std::min<uint32_t>(turns, std::max<uint32_t>(kv_ - 1, 1));
+  const uint64_t out_bytes = max_out * cout_ * 4;
+  for (uint32_t i = 0; i + 1 < slabs; ++i)
+    if (!partials_[i] || partials_[i]->bytes() < out_bytes) {
+      if (partials_[i]) s.Keep(partials_[i]);  // commands recorded before still use the old one
+      POMONA_ASSIGN(partials_[i], Buffer::Create(ctx_, out_bytes));
+    }
+  Buffer* acc[kOffsetSlabs] = {&out, slabs > 1 ? partials_[0].get() : &out, slabs > 2 ? partials_[1].get() : &out};
   s.Fill(*list_counts_, 0);
   POMONA_TRY(grid_.Record(s, counts, out_slot, max_out, {kv_, 1, 1, pairs_wg_}, kv_));  // entry KV: the pairs pass
-  s.DispatchIndirect(*pairs_kernel_, {nbr, counts, *lists_, *list_counts_}, PairsPush{out_slot, n, centre},
-                     grid_.args(), RowGrid::Offset(kv_), "sparse_conv_pairs");
+  s.DispatchIndirect(*pairs_kernel_, {nbr, counts, *lists_, *list_counts_, *acc[0], *acc[1], *acc[2]},
+                     PairsPush{out_slot, n, centre, slabs}, grid_.args(), RowGrid::Offset(kv_), "sparse_conv_pairs");
   POMONA_TRY(grid_.Record(s, *list_counts_, 0, max_out, Shape(), 0, kv_));
+  // Bindings 8 and 9 (the partials the centre's pass reads) hold the bias elsewhere: read-only,
+  // never read there, so no other offset's pass waits on them.
+  uint32_t turn = 0;
   for (uint32_t k = 0; k < kv_; ++k)
-    if (k != centre)
-      s.DispatchIndirect(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{k, n, out_slot, 0},
-                         grid_.args(), RowGrid::Offset(k), label_.c_str());
-  s.DispatchIndirect(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_}, OffsetPush{centre, n, out_slot, 1},
-                     grid_.args(), RowGrid::Offset(centre), label_.c_str());
+    if (k != centre) {
+      Buffer& into = *acc[turn++ % slabs];
+      s.DispatchIndirect(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, into, counts, *b_, *b_, *b_},
+                         OffsetPush{k, n, out_slot, 0, slabs}, grid_.args(), RowGrid::Offset(k), label_.c_str());
+    }
+  const Buffer& q1 = slabs > 1 ? *acc[1] : *b_;
+  const Buffer& q2 = slabs > 2 ? *acc[2] : *b_;
+  s.DispatchIndirect(*kernel_, {x, nbr, *w_, *lists_, *list_counts_, out, counts, *b_, q1, q2},
+                     OffsetPush{centre, n, out_slot, 1, slabs}, grid_.args(), RowGrid::Offset(centre), label_.c_str());
   return {};
 }
 

@@ -73,6 +73,10 @@ class SparseConv {
   std::shared_ptr<Kernel> pairs_kernel_;  // the pair lists (offsets, gather)
   // The offset and gather schedules' pair lists [kv, max_out] and their counts [kv], grown as needed.
   mutable std::shared_ptr<Buffer> lists_, list_counts_;
+  // The offset and gather schedules' accumulators besides out: the offsets take turns over up to
+  // kOffsetSlabs of them (out included), so that the stream needs a barrier only once a round.
+  static constexpr uint32_t kOffsetSlabs = 3;
+  mutable std::shared_ptr<Buffer> partials_[kOffsetSlabs - 1];
   RowGrid grid_;  // the dispatches' sizes (Vulkan)
   // Fused and offsets: one invocation per RPT rows x GPT channel groups, wg_ to a workgroup.
   // Gather: one workgroup per BM list entries x BN output channels.

@@ -7,10 +7,12 @@
 // 16-byte pieces of a row), W_k's slab beside them (coalesced rows of W), each invocation RM
 // rows x one vec4 of output channels; the tile is then added to its output rows (scatter-add).
 // Only present neighbours are multiplied, up to the last tile of each list (kernels/sparse/sparse_conv.h,
-// CountMacs). An output appears once in a list, so no two invocations write one row, and the
-// offsets' dispatches accumulate in order, so the sums do not depend on a list's order. The last
-// dispatch (p.final != 0) takes every output row (its offset is the centre; a missing neighbour
-// contributes zero) and writes act(out + b + W_k^T x).
+// CountMacs). An output appears once in a list, so no two invocations write one row. The offsets
+// take turns over p.slabs accumulators (out and up to two partial sums, bound at 5 in turn), so
+// that consecutive dispatches touch different buffers and share one barrier; each accumulator's
+// offsets add in order, so the sums do not depend on a list's order. The last dispatch
+// (p.final != 0) takes every output row (its offset is the centre; a missing neighbour
+// contributes zero) and writes act(out + partials + b + W_k^T x).
 #include "common.glsl"
 #include "sparse.glsl"
 
@@ -36,7 +38,9 @@ layout(std430, binding = 4) readonly buffer ListCounts { uint list_count[]; };  
 layout(std430, binding = 5) buffer Out { vec4 o[]; };
 layout(std430, binding = 6) readonly buffer Counts { uint counts[]; };
 layout(std430, binding = 7) readonly buffer B { vec4 bias[]; };
-layout(push_constant) uniform P { uint k, max_out, out_slot, final; } p;
+layout(std430, binding = 8) readonly buffer Partial1 { vec4 q1[]; };  // read by the last dispatch
+layout(std430, binding = 9) readonly buffer Partial2 { vec4 q2[]; };  // when p.slabs is 2 and 3
+layout(push_constant) uniform P { uint k, max_out, out_slot, final, slabs; } p;
 
 shared uint in_row[BM], out_row[BM];  // each tile entry's gathered row and output row (EMPTY: none)
 // The slab k-major, a row padded by one float: a warp's transposing stores (consecutive channels
@@ -94,7 +98,9 @@ void main() {
     const uint orow = out_row[tm * RM + r];
     if (orow == EMPTY) continue;
     const uint at = orow * CG + g0 + tn;
-    const vec4 v = o[at] + acc[r];
+    vec4 v = o[at] + acc[r];
+    if (last && p.slabs > 1u) v += q1[at];
+    if (last && p.slabs > 2u) v += q2[at];
     o[at] = !last ? v : RELU != 0u ? max(v + bias[g0 + tn], vec4(0.0)) : v + bias[g0 + tn];
   }
 }

@@ -98,9 +98,11 @@ TEST(ShaderInterface, EveryShaderReflects) {
   ASSERT_EQ(gemm.bindings.size(), gemm.access.size());
   for (size_t i = 0; i < gemm.bindings.size(); ++i)
     EXPECT_EQ(gemm.access[i], gemm.bindings[i] == 5 ? kAccessWrite : kAccessRead) << "binding " << gemm.bindings[i];
-  // A read-write buffer (the sparse convolution's pair-list counts, atomics) is both.
+  // A read-write buffer (the sparse convolution's pair-list counts at binding 3, atomics) is both.
   auto pairs = ReflectShader(EmbeddedShader("sparse_conv_pairs").value()).value();
-  EXPECT_EQ(pairs.access.back(), kAccessReadWrite);
+  ASSERT_EQ(pairs.bindings, (std::vector<uint32_t>{0, 1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(pairs.access[3], kAccessReadWrite);
+  EXPECT_EQ(pairs.access[4], kAccessWrite);
   EXPECT_FALSE(ReflectShader(std::vector<uint32_t>{1, 2, 3, 4, 5, 6}).ok());
 }
 
