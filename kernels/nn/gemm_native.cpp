@@ -1,6 +1,9 @@
 // Gemm on the native CPU backend: row blocks across the thread pool, each one Sgemm (OpenBLAS,
 // else Eigen), bias and activation fused per block.
 #include "kernels/nn/gemm.h"
+
+#include <cstring>
+
 #include "kernels/cpu/activation_simd.h"
 #include "kernels/cpu/sgemm.h"
 #include "runtime/thread_pool.h"
@@ -20,11 +23,12 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
     pool.ParallelFor(M, 64, [&](uint64_t r0, uint64_t r1) {
       const int64_t rows = int64_t(r1 - r0);
       float* Yb = Y + r0 * N;
-      Sgemm(true, rows, N, K, X + r0 * K, K, W, K, 0.f, Yb, N);
+      // The bias written first and the products added onto it (beta 1): one pass over the
+      // block's output fewer than adding it after.
       if (B)
-        for (int64_t r = 0; r < rows; ++r)
-          for (uint32_t c = 0; c < N; ++c) Yb[r * N + c] += B[c];
-      if (act != Activation::kNone) ActivateRow(act, Yb, rows * N);
+        for (int64_t r = 0; r < rows; ++r) std::memcpy(Yb + r * N, B, N * sizeof(float));
+      Sgemm(true, rows, N, K, X + r0 * K, K, W, K, B ? 1.f : 0.f, Yb, N);
+      ActivateRow(act, Yb, rows * N);
     });
   }, "gemm");
 }
