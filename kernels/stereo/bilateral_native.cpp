@@ -1,17 +1,51 @@
 // Bilateral on the native CPU backend: the reference's rule with the caller's colour tables,
 // bands of rows of every image across the thread pool. The interior of each row is filtered
-// tap by tap over the whole row, so that the inner loop over pixels vectorises (LUT reads
-// become gathers); per pixel the taps are summed in the reference's order with the same
-// arithmetic, so the result is the reference's bit for bit. Border pixels take the reference.
+// tap by tap over the whole row, 8 pixels at a time with AVX2 (the LUT reads as gathers; GCC
+// leaves the plain loop scalar: its validity tests are float comparisons, which it will not
+// turn into selects under -ftrapping-math); per pixel the taps are summed in the reference's
+// order with the same arithmetic, so the result is the reference's bit for bit (the tests check
+// it). Border pixels take the reference.
 #include <algorithm>
 #include <cmath>
 #include <vector>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 #include "kernels/stereo/bilateral.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona {
 namespace {
+
+#if defined(__AVX2__)
+// One tap over the pixels of a run, 8 at a time: the scalar loop's arithmetic lane by lane, in the
+// same expressions (so the compiler contracts them alike), the LUT read by two gathers. Returns
+// where the scalar loop takes over (the last n % 8 pixels).
+int TapVectors(const float* r, const float* c, int n, float tw, const float* lut, float scale, float* S, float* W) {
+  const __m256 zero = _mm256_setzero_ps(), big = _mm256_set1_ps(1e30f), sc = _mm256_set1_ps(scale);
+  const __m256 cap = _mm256_set1_ps(2.f * Bilateral::kBins), twv = _mm256_set1_ps(tw);
+  const __m256 sign = _mm256_set1_ps(-0.f);
+  const __m256i bins = _mm256_set1_epi32(Bilateral::kBins);
+  int i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256 v = _mm256_loadu_ps(r + i), cc = _mm256_loadu_ps(c + i);
+    const __m256 cok = _mm256_and_ps(_mm256_cmp_ps(cc, zero, _CMP_GT_OQ), _mm256_cmp_ps(cc, big, _CMP_LT_OQ));
+    const __m256 v0 = _mm256_and_ps(cok, cc);
+    const __m256 ok = _mm256_and_ps(_mm256_cmp_ps(v, zero, _CMP_GT_OQ), _mm256_cmp_ps(v, big, _CMP_LT_OQ));
+    __m256 a = _mm256_mul_ps(_mm256_andnot_ps(sign, _mm256_sub_ps(_mm256_blendv_ps(v0, v, ok), v0)), sc);
+    a = _mm256_min_ps(a, cap);  // a < cap ? a : cap
+    const __m256i idx = _mm256_min_epi32(_mm256_cvttps_epi32(a), bins);
+    const __m256 frac = _mm256_sub_ps(a, _mm256_cvtepi32_ps(idx));
+    const __m256 l0 = _mm256_i32gather_ps(lut, idx, 4), l1 = _mm256_i32gather_ps(lut + 1, idx, 4);
+    const __m256 wgt = _mm256_mul_ps(twv, _mm256_add_ps(l0, _mm256_mul_ps(frac, _mm256_sub_ps(l1, l0))));
+    _mm256_storeu_ps(W + i, _mm256_add_ps(_mm256_loadu_ps(W + i), _mm256_and_ps(ok, wgt)));
+    _mm256_storeu_ps(S + i, _mm256_add_ps(_mm256_loadu_ps(S + i), _mm256_and_ps(ok, _mm256_mul_ps(v, wgt))));
+  }
+  return i;
+}
+#endif
 
 void FilterRunInterior(const float* src, float* dst, int w, int y, int x0, int x1, const std::vector<Bilateral::Tap>& taps,
                        const float* lut, float scale, std::vector<float>& sum, std::vector<float>& wsum) {
@@ -24,7 +58,12 @@ void FilterRunInterior(const float* src, float* dst, int w, int y, int x0, int x
   for (const auto& t : taps) {
     const float* r = src + size_t(y + t.dy) * w + x0 + t.dx;
     const float tw = t.w;
-    for (int i = 0; i < n; ++i) {
+#if defined(__AVX2__)
+    int i = TapVectors(r, c, n, tw, lut, scale, S, W);
+#else
+    int i = 0;
+#endif
+    for (; i < n; ++i) {
       // An invalid centre's output is 0 whatever is summed here: 0 stands in for it so that
       // no NaN reaches the LUT index (NaN fails both comparisons of the validity test).
       const float v = r[i], v0 = c[i] > 0.f && c[i] < 1e30f ? c[i] : 0.f;

@@ -43,9 +43,10 @@ Result<cv::Mat3b> ReadPng(const std::string& path, int rows = -1) {
   if (!fs::exists(path)) return Fail(path + ": missing file");
   // Check the signature and the closing IEND chunk first: a truncated or foreign file then
   // gets our one-line error instead of libpng's own messages on stderr.
-  POMONA_ASSIGN(std::string bytes, ReadTextFile(path));
+  POMONA_ASSIGN(const std::string_view bytes, ReadFileReused(path));
   static const char kSig[] = "\x89PNG\r\n\x1a\n";
-  if (bytes.size() < 8 + 12 || bytes.compare(0, 8, kSig, 8) != 0 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0)
+  if (bytes.size() < 8 + 12 || bytes.compare(0, 8, std::string_view(kSig, 8)) != 0 ||
+      bytes.compare(bytes.size() - 8, 4, "IEND") != 0)
     return Fail(path + ": cannot decode image (corrupt or not a PNG)");
   // libpng's sequential reader (png_rows.h): every row, or those down to `rows`.
   return DecodePngRows(bytes, rows >= 0 ? rows : std::numeric_limits<int>::max(), path);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 namespace pomona {
 
@@ -25,6 +26,24 @@ Result<std::string> ReadTextFile(const std::string& path) {
   std::fclose(f);
   if (!ok) return Fail(path + ": cannot read");
   return bytes;
+}
+
+Result<std::string_view> ReadFileReused(const std::string& path) {
+  thread_local std::unique_ptr<char[]> buffer;
+  thread_local size_t capacity = 0;
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return Fail(path + ": cannot open (missing file?)");
+  bool ok = std::fseek(f, 0, SEEK_END) == 0;
+  const long size = ok ? std::ftell(f) : -1;
+  ok = size >= 0 && std::fseek(f, 0, SEEK_SET) == 0;
+  if (ok && size_t(size) > capacity) {
+    buffer.reset(new char[size_t(size)]);  // uninitialised: the read fills it
+    capacity = size_t(size);
+  }
+  ok = ok && std::fread(buffer.get(), 1, size_t(size), f) == size_t(size);
+  std::fclose(f);
+  if (!ok) return Fail(path + ": cannot read");
+  return std::string_view(buffer.get(), size_t(size));
 }
 
 std::string TempSibling(const std::string& path) {

@@ -12,14 +12,14 @@ namespace pomona {
 namespace {
 
 struct Source {
-  const std::string* bytes;
+  std::string_view bytes;
   size_t pos;
 };
 
 void ReadFromMemory(png_structp png, png_bytep out, png_size_t n) {
   auto* s = static_cast<Source*>(png_get_io_ptr(png));
-  if (s->pos + n > s->bytes->size()) png_error(png, "truncated");
-  std::memcpy(out, s->bytes->data() + s->pos, n);
+  if (s->pos + n > s->bytes.size()) png_error(png, "truncated");
+  std::memcpy(out, s->bytes.data() + s->pos, n);
   s->pos += n;
 }
 
@@ -27,14 +27,14 @@ void ReadFromMemory(png_structp png, png_bytep out, png_size_t n) {
 void Quiet(png_structp, png_const_charp) {}
 [[noreturn]] void Abort(png_structp png, png_const_charp) { png_longjmp(png, 1); }
 
-cv::Mat3b DecodeWhole(const std::string& bytes) {
+cv::Mat3b DecodeWhole(std::string_view bytes) {
   cv::Mat img = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
   return img.empty() ? cv::Mat3b() : cv::Mat3b(img);
 }
 
 }  // namespace
 
-Result<cv::Mat3b> DecodePngRows(const std::string& bytes, int rows, const std::string& path) {
+Result<cv::Mat3b> DecodePngRows(std::string_view bytes, int rows, const std::string& path) {
   const std::string bad = path + ": cannot decode image (corrupt or not a PNG)";
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, Abort, Quiet);
   if (!png) return Fail(bad);
@@ -43,7 +43,7 @@ Result<cv::Mat3b> DecodePngRows(const std::string& bytes, int rows, const std::s
     png_destroy_read_struct(&png, nullptr, nullptr);
     return Fail(bad);
   }
-  Source src{&bytes, 0};
+  Source src{bytes, 0};
   cv::Mat3b out;
   bool interlaced = false;
   if (setjmp(png_jmpbuf(png))) {

@@ -5,12 +5,13 @@
 #pragma once
 #include <opencv2/core.hpp>
 #include <string>
+#include <string_view>
 
 #include "runtime/result.h"
 
 namespace pomona {
 
 // `bytes`: the whole file (signature and IEND already checked); `path` names it in errors.
-Result<cv::Mat3b> DecodePngRows(const std::string& bytes, int rows, const std::string& path);
+Result<cv::Mat3b> DecodePngRows(std::string_view bytes, int rows, const std::string& path);
 
 }  // namespace pomona

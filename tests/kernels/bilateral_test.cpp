@@ -37,6 +37,9 @@ TEST_P(BilateralTest, MatchesReferenceOnValidImages) {
     Bilateral::Reference(img.data(), cpu.data(), w, h);
     EXPECT_TRUE(WithinRel(out, cpu, 1e-6)) << "seed " << seed;
     EXPECT_LT(MaxDiff(out, cpu, std::vector<bool>(out.size(), true)), 2e-4) << "seed " << seed;
+    // The native backend sums each pixel's taps in the reference's order with its arithmetic
+    // (8 pixels at a time where the CPU has AVX2): the same floats.
+    if (ctx->native()) EXPECT_EQ(out, cpu) << "seed " << seed;
   });
 }
 
