@@ -12,12 +12,12 @@ std::map<int, cv::Point> DrawMasks(cv::Mat3b view, const Capture& c, int dx) {
   std::map<int, cv::Point> centre;
   for (const auto& m : c.masks) {
     std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(m.mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::findContours(m.mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, m.bbox.tl());
     for (auto& ct : contours)
       for (auto& p : ct) p.x += dx;
     cv::drawContours(view, contours, -1, cv::Scalar(255, 255, 255), 2);
     const cv::Moments mo = cv::moments(m.mask, true);
-    cv::Point p = mo.m00 > 0 ? cv::Point(static_cast<int>(mo.m10 / mo.m00), static_cast<int>(mo.m01 / mo.m00))
+    cv::Point p = mo.m00 > 0 ? m.bbox.tl() + cv::Point(static_cast<int>(mo.m10 / mo.m00), static_cast<int>(mo.m01 / mo.m00))
                              : (m.bbox.tl() + m.bbox.br()) / 2;
     p.x += dx;
     centre[m.id] = p;

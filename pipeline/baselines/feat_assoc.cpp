@@ -49,12 +49,13 @@ Result<CaptureFeatures> Features(const std::string& dir, const FeatAssocParams& 
   cv::Mat1b region = cv::Mat1b::zeros(gray.size());
   auto sift = cv::SIFT::create(p.max_features, 3, p.contrast, 10, 1.6);
   for (const Mask& m : c.masks) {
-    if (m.mask.size() != gray.size())
+    if (m.image != gray.size() || (m.bbox & cv::Rect(0, 0, gray.cols, gray.rows)) != m.bbox)
       return Fail(dir + "/masks.json: mask " + std::to_string(m.id) + " is not the left image's size");
-    region |= m.mask;
+    cv::Mat1b in_box = region(m.bbox);
+    in_box |= m.mask;
     for (int y = m.bbox.y; y < m.bbox.y + m.bbox.height; y += p.dense_step_px)
       for (int x = m.bbox.x; x < m.bbox.x + m.bbox.width; x += p.dense_step_px)
-        if (m.mask(y, x)) f.grid.emplace_back(cv::Point2f(float(x), float(y)), float(p.dense_size_px)), f.grid_mask.push_back(m.id);
+        if (m.mask(y - m.bbox.y, x - m.bbox.x)) f.grid.emplace_back(cv::Point2f(float(x), float(y)), float(p.dense_size_px)), f.grid_mask.push_back(m.id);
   }
   cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * p.margin_px + 1, 2 * p.margin_px + 1)));
   sift->detectAndCompute(gray, region, f.keypoints, f.descriptors);

@@ -9,17 +9,33 @@ namespace pomona {
 
 std::vector<cv::Point> Mask::Pixels() const {
   std::vector<cv::Point> px;
-  if (mask.empty()) return px;
-  cv::Rect r = bbox & cv::Rect(0, 0, mask.cols, mask.rows);
-  for (int y = r.y; y < r.y + r.height; ++y) {
+  for (int y = 0; y < mask.rows; ++y) {
     const uint8_t* row = mask.ptr<uint8_t>(y);
-    for (int x = r.x; x < r.x + r.width; ++x)
-      if (row[x]) px.emplace_back(x, y);
+    for (int x = 0; x < mask.cols; ++x)
+      if (row[x]) px.emplace_back(bbox.x + x, bbox.y + y);
   }
   return px;
 }
 
 int Mask::Area() const { return mask.empty() ? 0 : cv::countNonZero(mask); }
+
+cv::Mat1b Mask::FullFrame() const {
+  cv::Mat1b full = cv::Mat1b::zeros(image);
+  const cv::Rect inside = bbox & cv::Rect(0, 0, image.width, image.height);
+  if (!mask.empty() && inside.area() > 0) mask(inside - bbox.tl()).copyTo(full(inside));
+  return full;
+}
+
+Mask Mask::FromFullFrame(int id, const cv::Mat1b& full, float score) {
+  Mask m;
+  m.id = id;
+  m.score = score;
+  m.image = full.size();
+  m.bbox = cv::boundingRect(full);
+  m.mask = cv::Mat1b(m.bbox.size());
+  if (m.bbox.area() > 0) m.mask.setTo(0), m.mask.setTo(255, full(m.bbox) != 0);
+  return m;
+}
 
 Result<std::vector<Mask>> ReadMasks(const std::string& path, int width, int height) {
   POMONA_ASSIGN(nlohmann::json j, ReadJson(path));
@@ -55,9 +71,10 @@ Result<std::vector<Mask>> ReadMasks(const std::string& path, int width, int heig
           rle.counts.push_back(static_cast<uint32_t>(v));
         }
       }
-      auto dec = DecodeRle(rle, &m.bbox);
+      auto dec = DecodeRleBox(rle, &m.bbox);
       if (!dec.ok()) return Fail(who + ": " + dec.error());
       m.mask = std::move(*dec);
+      m.image = cv::Size(rle.width, rle.height);
       for (const auto& o : out)
         if (o.id == m.id) return Fail(who + ": duplicate mask id");
       out.push_back(std::move(m));
@@ -69,11 +86,11 @@ Result<std::vector<Mask>> ReadMasks(const std::string& path, int width, int heig
 Status WriteMasks(const std::string& path, const std::vector<Mask>& masks, bool compressed) {
   auto arr = nlohmann::json::array();
   for (const auto& m : masks) {
-    Rle r = EncodeRle(m.mask);
+    Rle r = EncodeRle(m.FullFrame());
     nlohmann::json seg = {{"size", {r.height, r.width}}};
     if (compressed) seg["counts"] = RleToString(r.counts);
     else seg["counts"] = r.counts;
-    cv::Rect b = cv::boundingRect(m.mask);
+    const cv::Rect b = cv::boundingRect(m.mask) + m.bbox.tl();
     arr.push_back({{"id", m.id},
                    {"category_id", 1},
                    {"bbox", {b.x, b.y, b.width, b.height}},

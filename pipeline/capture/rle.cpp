@@ -25,7 +25,9 @@ Rle EncodeRle(const cv::Mat1b& mask) {
   return r;
 }
 
-Result<cv::Mat1b> DecodeRle(const Rle& rle, cv::Rect* bbox) {
+namespace {
+
+Status CheckRle(const Rle& rle) {
   if (rle.height <= 0 || rle.width <= 0) return Fail("RLE size [" + std::to_string(rle.height) + ", " + std::to_string(rle.width) + "] is not positive");
   const uint64_t total = static_cast<uint64_t>(rle.height) * rle.width;
   if (total > kMaxRlePixels)
@@ -39,24 +41,56 @@ Result<cv::Mat1b> DecodeRle(const Rle& rle, cv::Rect* bbox) {
   if (sum < total)
     return Fail("RLE runs cover " + std::to_string(sum) + " pixels, fewer than the " + std::to_string(rle.height) +
                 "x" + std::to_string(rle.width) + " image (" + std::to_string(total) + ")");
-  // Each run of ones, column by column (a mask has a few thousand pixels: writing them down the
-  // columns costs less than transposing the whole image), and the box from the runs.
-  cv::Mat1b out(rle.height, rle.width, uint8_t(0));
+  return {};
+}
+
+// Calls f(x, y, n) for each piece of a run of ones within one column (n pixels down from (x, y)).
+template <typename F>
+void ForEachOnPiece(const Rle& rle, F&& f) {
   const uint64_t h = uint64_t(rle.height);
-  int x0 = INT32_MAX, y0 = INT32_MAX, x1 = -1, y1 = -1;
   uint64_t pos = 0;
   bool on = false;
   for (uint32_t c : rle.counts) {
     for (uint64_t left = on ? c : 0, at = pos; left > 0;) {
       const int x = int(at / h), y = int(at % h), n = int(std::min<uint64_t>(left, h - uint64_t(y)));
-      for (int k = 0; k < n; ++k) out(y + k, x) = 255;
-      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y + n - 1);
+      f(x, y, n);
       at += uint64_t(n), left -= uint64_t(n);
     }
     pos += c;
     on = !on;
   }
-  if (bbox) *bbox = x1 < 0 ? cv::Rect() : cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+}
+
+cv::Rect BoxOf(const Rle& rle) {
+  int x0 = INT32_MAX, y0 = INT32_MAX, x1 = -1, y1 = -1;
+  ForEachOnPiece(rle, [&](int x, int y, int n) {
+    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y + n - 1);
+  });
+  return x1 < 0 ? cv::Rect() : cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+}
+
+}  // namespace
+
+// Each run of ones, column by column (a mask has a few thousand pixels: writing them down the
+// columns costs less than transposing the whole image), and the box from the runs.
+Result<cv::Mat1b> DecodeRle(const Rle& rle, cv::Rect* bbox) {
+  POMONA_TRY(CheckRle(rle));
+  cv::Mat1b out(rle.height, rle.width, uint8_t(0));
+  ForEachOnPiece(rle, [&](int x, int y, int n) {
+    for (int k = 0; k < n; ++k) out(y + k, x) = 255;
+  });
+  if (bbox) *bbox = BoxOf(rle);
+  return out;
+}
+
+Result<cv::Mat1b> DecodeRleBox(const Rle& rle, cv::Rect* bbox) {
+  POMONA_TRY(CheckRle(rle));
+  const cv::Rect box = BoxOf(rle);
+  cv::Mat1b out(box.height, box.width, uint8_t(0));
+  ForEachOnPiece(rle, [&](int x, int y, int n) {
+    for (int k = 0; k < n; ++k) out(y - box.y + k, x - box.x) = 255;
+  });
+  *bbox = box;
   return out;
 }
 

@@ -22,7 +22,9 @@ struct Rle {
 Rle EncodeRle(const cv::Mat1b& mask);  // nonzero = inside
 // Fails when the runs overrun (or fall short of) height*width pixels. `bbox`, when given, gets
 // the tight box of the mask's pixels (cv::boundingRect's; empty for an empty mask).
-Result<cv::Mat1b> DecodeRle(const Rle& rle, cv::Rect* bbox = nullptr);  // 0 / 255
+Result<cv::Mat1b> DecodeRle(const Rle& rle, cv::Rect* bbox = nullptr);  // 0 / 255, image-sized
+// The same over the box of its pixels only (*bbox, in image coordinates; empty: none).
+Result<cv::Mat1b> DecodeRleBox(const Rle& rle, cv::Rect* bbox);
 std::string RleToString(const std::vector<uint32_t>& counts);
 Result<std::vector<uint32_t>> RleFromString(const std::string& s);
 

@@ -57,9 +57,11 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
   if (!c.camera) return Fail(who + ": no camera_info, cannot triangulate");
   const int w = c.width(), h = c.height();
   for (const auto& m : c.masks) {
-    if (m.mask.cols != w || m.mask.rows != h)
-      return Fail(who + "/masks.json: mask " + std::to_string(m.id) + " is " + std::to_string(m.mask.cols) + "x" +
-                  std::to_string(m.mask.rows) + ", the images are " + std::to_string(w) + "x" + std::to_string(h));
+    if (m.image != cv::Size(w, h))
+      return Fail(who + "/masks.json: mask " + std::to_string(m.id) + " is " + std::to_string(m.image.width) + "x" +
+                  std::to_string(m.image.height) + ", the images are " + std::to_string(w) + "x" + std::to_string(h));
+    if ((m.bbox & cv::Rect(0, 0, w, h)) != m.bbox || m.mask.size() != m.bbox.size())
+      return Fail(who + "/masks.json: mask " + std::to_string(m.id) + "'s box is not inside the image");
   }
   HostStage hs;
   std::vector<cv::Rect> boxes;

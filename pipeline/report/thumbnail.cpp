@@ -47,7 +47,7 @@ Status WriteCaptureThumbnail(const std::string& capture_dir, const std::map<int,
     auto it = labels.find(m.id);
     const cv::Scalar colour = it == labels.end() ? cv::Scalar(160, 160, 160) : kBgr[ColourOf(it->second)];
     std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(m.mask(box).clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::findContours(m.FullFrame()(box).clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
     for (auto& ct : contours)
       for (auto& p : ct) p = cv::Point(int(std::lround(p.x * scale)), int(std::lround(p.y * scale)));
     cv::drawContours(out, contours, -1, colour, 2, cv::LINE_AA);

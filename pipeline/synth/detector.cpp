@@ -45,11 +45,9 @@ Detections SimulateDetector(const cv::Mat1b& object, const std::vector<int>& uno
       else cv::erode(local, local, kernel);
     }
     if (cv::countNonZero(local) < p.min_mask_pixels / 2) continue;
-    Mask mk;
-    mk.mask = cv::Mat1b::zeros(object.rows, object.cols);
-    local.copyTo(mk.mask(roi));
-    mk.bbox = cv::boundingRect(mk.mask);
-    mk.score = static_cast<float>(std::clamp(0.75 + 0.25 * frac + rng.Normal(0, 0.03), 0.5, 0.999));
+    cv::Mat1b full = cv::Mat1b::zeros(object.rows, object.cols);
+    local.copyTo(full(roi));
+    Mask mk = Mask::FromFullFrame(0, full, static_cast<float>(std::clamp(0.75 + 0.25 * frac + rng.Normal(0, 0.03), 0.5, 0.999)));
     out.detected[k] = true;
     found.push_back({std::move(mk), k});
   }
@@ -60,14 +58,12 @@ Detections SimulateDetector(const cv::Mat1b& object, const std::vector<int>& uno
       const uint8_t kind = object(y, x);
       if (kind != kLeaf && kind != kBud && kind != kBranch) continue;
       const int r = rng.Int(12, 32);
-      Mask mk;
-      mk.mask = cv::Mat1b::zeros(object.rows, object.cols);
-      cv::ellipse(mk.mask, cv::Point(x, y), cv::Size(r, static_cast<int>(r * rng.Uniform(0.7, 1.0))), rng.Uniform(0, 180), 0, 360,
+      cv::Mat1b full = cv::Mat1b::zeros(object.rows, object.cols);
+      cv::ellipse(full, cv::Point(x, y), cv::Size(r, static_cast<int>(r * rng.Uniform(0.7, 1.0))), rng.Uniform(0, 180), 0, 360,
                   cv::Scalar(255), cv::FILLED);
-      mk.mask &= (object == kind);
-      if (cv::countNonZero(mk.mask) < p.min_mask_pixels) continue;
-      mk.bbox = cv::boundingRect(mk.mask);
-      mk.score = static_cast<float>(rng.Uniform(0.5, 0.8));
+      full &= (object == kind);
+      if (cv::countNonZero(full) < p.min_mask_pixels) continue;
+      Mask mk = Mask::FromFullFrame(0, full, static_cast<float>(rng.Uniform(0.5, 0.8)));
       found.push_back({std::move(mk), -1});
       break;
     }

@@ -22,11 +22,9 @@ struct Captures {
     c.camera = pomona::CameraInfo::FromIntrinsics(8, 6, 10.0, 4.0, 3.0, 0.06);
     c.left = cv::Mat3b(6, 8, cv::Vec3b(20, 80, 40));
     c.right = c.left.clone();
-    pomona::Mask m;
-    m.id = 1;
-    m.mask = cv::Mat1b(6, 8, uint8_t(0));
-    m.mask(cv::Rect(2, 1, 3, 2)) = 255;
-    c.masks = {m};
+    cv::Mat1b full(6, 8, uint8_t(0));
+    full(cv::Rect(2, 1, 3, 2)) = 255;
+    c.masks = {pomona::Mask::FromFullFrame(1, full)};
     c.disparity = cv::Mat1f(6, 8, 2.5f);
     c.gt_disparity = c.disparity.clone();
     pomona::Labels l;

@@ -39,12 +39,9 @@ Capture SmallCapture() {
   c.camera = CameraInfo::FromIntrinsics(64, 48, 100.0, 31.5, 23.5, 0.06);
   c.left = cv::Mat3b(48, 64, cv::Vec3b(10, 20, 30));
   c.right = cv::Mat3b(48, 64, cv::Vec3b(40, 50, 60));
-  Mask m;
-  m.id = 3;
-  m.mask = cv::Mat1b::zeros(48, 64);
-  cv::circle(m.mask, {20, 20}, 6, cv::Scalar(255), cv::FILLED);
-  m.bbox = cv::boundingRect(m.mask);
-  c.masks.push_back(m);
+  cv::Mat1b full = cv::Mat1b::zeros(48, 64);
+  cv::circle(full, {20, 20}, 6, cv::Scalar(255), cv::FILLED);
+  c.masks.push_back(Mask::FromFullFrame(3, full));
   c.disparity = cv::Mat1f(48, 64, 12.5f);
   c.gt_disparity = cv::Mat1f(48, 64, 12.25f);
   Labels l;
@@ -89,11 +86,17 @@ TEST(CaptureRle, DecodeGivesTheMaskAndItsBox) {
                   360, cv::Scalar(255), cv::FILLED);
       for (int k = 0; k < 5; ++k) m(int(rng() % h), int(rng() % w)) = 255;
     }
-    cv::Rect box(-1, -1, -1, -1);
+    cv::Rect box(-1, -1, -1, -1), tight(-1, -1, -1, -1);
     auto back = DecodeRle(EncodeRle(m), &box);
     ASSERT_TRUE(back.ok()) << back.error();
     EXPECT_EQ(cv::countNonZero(*back != m), 0) << "trial " << trial << " seed " << seed;
     EXPECT_EQ(box, cv::boundingRect(m)) << "trial " << trial << " seed " << seed;
+    // Over its box only (how masks.json is read): the same pixels.
+    auto boxed = DecodeRleBox(EncodeRle(m), &tight);
+    ASSERT_TRUE(boxed.ok()) << boxed.error();
+    EXPECT_EQ(tight, box) << "trial " << trial << " seed " << seed;
+    EXPECT_EQ(boxed->size(), box.size());
+    if (box.area() > 0) EXPECT_EQ(cv::countNonZero(*boxed != m(box)), 0) << "trial " << trial << " seed " << seed;
   }
 }
 
@@ -200,8 +203,8 @@ TEST(CaptureFormat, ExtractionReadsTheRightImageDownToTheMasks) {
   c.left = cv::Mat3b(160, 64), c.right = cv::Mat3b(160, 64);
   rng.fill(c.left, cv::RNG::UNIFORM, 0, 256), rng.fill(c.right, cv::RNG::UNIFORM, 0, 256);
   cv::Mat1b m = cv::Mat1b::zeros(160, 64);
-  c.masks[0].mask.copyTo(m(cv::Rect(0, 0, 64, 48)));
-  c.masks[0].mask = m;
+  c.masks[0].FullFrame().copyTo(m(cv::Rect(0, 0, 64, 48)));
+  c.masks[0] = Mask::FromFullFrame(c.masks[0].id, m);
   c.disparity.release();
   c.gt_disparity = cv::Mat1f(160, 64, 12.25f);
   ASSERT_TRUE(c.Save(dir).ok());

@@ -87,9 +87,8 @@ TEST_F(ExtractBadInput, TinyMaskIsADetectionWithoutACloud) {
   ASSERT_FALSE(cap.masks.empty());
   Mask& m = cap.masks[0];
   const cv::Point centre = (m.bbox.tl() + m.bbox.br()) / 2;
-  m.mask.setTo(0);
-  m.mask(cv::Rect(centre.x, centre.y, 3, 3)).setTo(255);  // 9 pixels: far under 50 points
   m.bbox = cv::Rect(centre.x, centre.y, 3, 3);
+  m.mask = cv::Mat1b(3, 3, uint8_t(255));  // 9 pixels: far under 50 points
   ASSERT_TRUE(cap.Save(c).ok());
   ASSERT_EQ(Cli("extract " + c + " --out " + root_ + "/z.ply").code, 0);
   auto cloud = LoadClusterCloud(root_ + "/z.ply").value();
