@@ -23,6 +23,7 @@ struct Mask {
   std::vector<cv::Point> Pixels() const;  // (x=u, y=v) of every pixel inside, row-major order
   int Area() const;
   cv::Mat1b FullFrame() const;            // image-sized: 255 inside, 0 outside
+  bool BoxInImage() const;                // bbox inside `image`, mask the box's size
   // From an image-sized mask (nonzero inside): its tight box and the box's pixels.
   static Mask FromFullFrame(int id, const cv::Mat1b& full, float score = 1.0f);
 };

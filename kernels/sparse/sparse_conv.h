@@ -8,7 +8,7 @@
 //  - offsets (sparse_conv_pairs.comp builds a pair list per offset, then one
 //    sparse_conv_offset.comp dispatch per offset computes only the present neighbours, the
 //    centre's last over every row with bias and activation: ~2.4x fewer products on fruitlet
-//    voxel shells, for KV + 1 dispatches and two fills; CPU drivers from 64 input channels);
+//    voxel shells, for KV + 1 dispatches and one fill; CPU drivers from 64 input channels);
 //  - gather, the GPU schedule (the same pair lists; sparse_conv_gather.comp: per offset a
 //    shared-memory tiled GEMM over the gathered rows, then a scatter-add into the outputs).
 #pragma once

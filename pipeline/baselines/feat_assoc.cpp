@@ -49,7 +49,7 @@ Result<CaptureFeatures> Features(const std::string& dir, const FeatAssocParams& 
   cv::Mat1b region = cv::Mat1b::zeros(gray.size());
   auto sift = cv::SIFT::create(p.max_features, 3, p.contrast, 10, 1.6);
   for (const Mask& m : c.masks) {
-    if (m.image != gray.size() || (m.bbox & cv::Rect(0, 0, gray.cols, gray.rows)) != m.bbox)
+    if (m.image != gray.size() || !m.BoxInImage())
       return Fail(dir + "/masks.json: mask " + std::to_string(m.id) + " is not the left image's size");
     cv::Mat1b in_box = region(m.bbox);
     in_box |= m.mask;

@@ -19,6 +19,10 @@ std::vector<cv::Point> Mask::Pixels() const {
 
 int Mask::Area() const { return mask.empty() ? 0 : cv::countNonZero(mask); }
 
+bool Mask::BoxInImage() const {
+  return (bbox & cv::Rect(0, 0, image.width, image.height)) == bbox && mask.size() == bbox.size();
+}
+
 cv::Mat1b Mask::FullFrame() const {
   cv::Mat1b full = cv::Mat1b::zeros(image);
   const cv::Rect inside = bbox & cv::Rect(0, 0, image.width, image.height);

@@ -72,17 +72,7 @@ cv::Rect BoxOf(const Rle& rle) {
 }  // namespace
 
 // Each run of ones, column by column (a mask has a few thousand pixels: writing them down the
-// columns costs less than transposing the whole image), and the box from the runs.
-Result<cv::Mat1b> DecodeRle(const Rle& rle, cv::Rect* bbox) {
-  POMONA_TRY(CheckRle(rle));
-  cv::Mat1b out(rle.height, rle.width, uint8_t(0));
-  ForEachOnPiece(rle, [&](int x, int y, int n) {
-    for (int k = 0; k < n; ++k) out(y + k, x) = 255;
-  });
-  if (bbox) *bbox = BoxOf(rle);
-  return out;
-}
-
+// columns costs less than transposing the whole image), into the box the runs span.
 Result<cv::Mat1b> DecodeRleBox(const Rle& rle, cv::Rect* bbox) {
   POMONA_TRY(CheckRle(rle));
   const cv::Rect box = BoxOf(rle);
@@ -91,6 +81,15 @@ Result<cv::Mat1b> DecodeRleBox(const Rle& rle, cv::Rect* bbox) {
     for (int k = 0; k < n; ++k) out(y - box.y + k, x - box.x) = 255;
   });
   *bbox = box;
+  return out;
+}
+
+Result<cv::Mat1b> DecodeRle(const Rle& rle, cv::Rect* bbox) {
+  cv::Rect box;
+  POMONA_ASSIGN(cv::Mat1b inside, DecodeRleBox(rle, &box));
+  cv::Mat1b out(rle.height, rle.width, uint8_t(0));
+  if (box.area() > 0) inside.copyTo(out(box));
+  if (bbox) *bbox = box;
   return out;
 }
 

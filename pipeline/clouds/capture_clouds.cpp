@@ -60,7 +60,7 @@ Result<HostStage> RunHostStage(const Capture& c, const CaptureCloudOptions& opt,
     if (m.image != cv::Size(w, h))
       return Fail(who + "/masks.json: mask " + std::to_string(m.id) + " is " + std::to_string(m.image.width) + "x" +
                   std::to_string(m.image.height) + ", the images are " + std::to_string(w) + "x" + std::to_string(h));
-    if ((m.bbox & cv::Rect(0, 0, w, h)) != m.bbox || m.mask.size() != m.bbox.size())
+    if (!m.BoxInImage())
       return Fail(who + "/masks.json: mask " + std::to_string(m.id) + "'s box is not inside the image");
   }
   HostStage hs;

@@ -20,12 +20,12 @@
 #include "pipeline/track/store.h"
 #include "pipeline/track/track_association.h"
 #include "runtime/context.h"
+#include "runtime/ms_since.h"
 
 namespace pomona {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 // A stored capture as the associator sees it: its masks (those with a cloud carry it), its
 // centring offset and tag.
@@ -44,8 +44,6 @@ ClusterCloud FromStore(const StoredCapture& c, const std::vector<StoredObservati
 // and the associator.
 struct Tracker::Impl {
   TrackerOptions opt;
-  CaptureCloudOptions extract;
-  DiameterOptions diameter;
   std::shared_ptr<Context> ctx;
   std::unique_ptr<SeasonStore> store;
   std::unique_ptr<Associator> associator;
@@ -73,9 +71,10 @@ Result<std::unique_ptr<Tracker>> Tracker::Open(const std::string& store_path, co
   t->impl_->ctx = ctx;
   // Warm-up: the extractor's device ops and an AprilTag detector (its decode table) are made
   // here rather than at the first capture, whose answer is as urgent as any other's.
-  POMONA_ASSIGN(auto x, CaptureExtractor::Create(ctx, t->impl_->extract));
+  const CaptureCloudOptions extract;  // the defaults: TrackerOptions has no extraction settings
+  POMONA_ASSIGN(auto x, CaptureExtractor::Create(ctx, extract));
   t->impl_->extractor = std::make_unique<CaptureExtractor>(std::move(x));
-  if (t->impl_->extract.detect_tag) WarmTagDetectors(1);
+  if (extract.detect_tag) WarmTagDetectors(1);
   POMONA_ASSIGN(t->impl_->associator, MakeAssociator(options.method, ctx));
   if (options.warm_up) POMONA_TRY(t->impl_->WarmUp());
   t->impl_->method = t->impl_->associator->name();
@@ -132,7 +131,7 @@ Result<TrackResult> Tracker::AddCapture(const Capture& capture) {
     lat = {{"stereo", e.stereo_ms, ""}, {"refine", e.refine_ms, ""}, {"tag", e.tag_ms, ""}, {"clouds", e.clouds_ms, ""}};
     cloud = ClusterFromPly(ToPly(cc[0]), capture.name);
   }
-  lat.push_back({"extract", Ms(t0), "wall"});
+  lat.push_back({"extract", MsSince(t0), "wall"});
   return AddClouds({capture.name, capture.cluster_id, capture.date, capture.tag_id}, cloud, std::move(lat));
 }
 
@@ -142,7 +141,7 @@ Result<TrackResult> Tracker::AddCaptureFolder(const std::string& dir) {
   POMONA_ASSIGN(auto have, impl_->store->FindCapture(meta.name));
   if (have) return impl_->Existing(*have);
   POMONA_ASSIGN(Capture c, Capture::Load(dir, CaptureFiles::ForExtraction()));
-  const double load_ms = Ms(t0);
+  const double load_ms = MsSince(t0);
   POMONA_ASSIGN(TrackResult r, AddCapture(c));
   r.latency.insert(r.latency.begin(), {"load", load_ms, "capture folder"});
   r.total_ms += load_ms;
@@ -182,11 +181,11 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
     }
     for (size_t i = 0; i < history.size(); ++i) history[i].cloud = &hist_clouds[i];
   }
-  latency.push_back({"history", Ms(ts), std::to_string(history.size()) + " captures"});
+  latency.push_back({"history", MsSince(ts), std::to_string(history.size()) + " captures"});
 
   ts = Clock::now();
   POMONA_ASSIGN(std::vector<TrackMatch> matches, AssociateWithTrack(cloud, history, *impl_->associator, impl_->opt.min_score));
-  latency.push_back({"associate", Ms(ts), std::to_string(history.size()) + " pairs"});
+  latency.push_back({"associate", MsSince(ts), std::to_string(history.size()) + " pairs"});
 
   ts = Clock::now();
   NewCapture nc;
@@ -210,7 +209,7 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
     if (!f->points.empty()) {
       o.points = &f->points;
       o.centroid = f->Centroid() + cloud.offset;
-      const DiameterEstimate d = FitDiameter(f->points, -cloud.offset, impl_->diameter);
+      const DiameterEstimate d = FitDiameter(f->points, -cloud.offset);
       if (d.ok) o.diameter_mm = d.diameter_mm;
       auto m = match_of.find(f->id);
       if (m != match_of.end() && m->second->fruitlet > 0) {
@@ -222,14 +221,14 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
     }
     nc.observations.push_back(o);
   }
-  latency.push_back({"diameter", Ms(ts), ""});
+  latency.push_back({"diameter", MsSince(ts), ""});
 
   ts = Clock::now();
   POMONA_ASSIGN(const int64_t id, impl_->store->Add(nc));
   POMONA_ASSIGN(auto stored, impl_->store->Observations(id, false));  // the numbers of the new fruitlets
   POMONA_ASSIGN(auto cl, impl_->store->FindCluster(key));
   POMONA_TRY(tx.Commit());
-  latency.push_back({"store", Ms(ts), "one transaction"});
+  latency.push_back({"store", MsSince(ts), "one transaction"});
 
   TrackResult r;
   r.capture = info.name;
@@ -243,7 +242,7 @@ Result<TrackResult> Tracker::AddClouds(const CaptureInfo& info, const ClusterClo
     r.fruitlets.push_back({o.mask, o.fruitlet, o.number, is_new, o.score, o.diameter_mm, o.centroid});
   }
   r.latency = std::move(latency);
-  r.total_ms = before + Ms(t0);
+  r.total_ms = before + MsSince(t0);
   return r;
 }
 
