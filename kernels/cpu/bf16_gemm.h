@@ -29,7 +29,7 @@ struct Bf16Weights {
 void GemmBf16ScatterAdd(Bf16Isa isa, const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B,
                         float* C, uint32_t ldc);
 
-// The transformer's GEMMs stay fp32: in bf16 the golden pairs' log assignment moved 1.1e-3
-// (matches unchanged), past the 1e-3 the encoder keeps (1.4e-4 descriptors, 4.6e-5 assignment).
+// The transformer's branch-output GEMMs (out, fc1, fc2) use it too, through Gemm's bf16 option
+// (kernels/nn/gemm.h): each row its own source row and destination, C prefilled with the bias.
 
 }  // namespace pomona

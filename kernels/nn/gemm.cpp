@@ -21,6 +21,7 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   g.k_ = K;
   g.bias_ = o.bias;
   g.act_ = o.act;
+  g.want_bf16_ = o.bf16 && ctx->native() && ctx->bf16() && K >= 32;
   // The device type's schedule (Context::gpu_schedule: a GPU-type device, or POMONA_SCHEDULE=gpu,
   // which runs the GPU schedules on lavapipe in CI).
   const bool cpu = !ctx->gpu_schedule();

@@ -26,7 +26,12 @@ struct GemmOptions {
   GemmSchedule schedule = GemmSchedule::kByDevice;
   uint32_t wg = 0;       // 0: default per schedule
   uint32_t rm = 0, rn = 0;
+  // The native backend with Context::bf16() takes bf16 inputs with fp32 sums (kernels/cpu/bf16_gemm.h)
+  // for this layer, where K >= 32; every other backend and context stays fp32.
+  bool bf16 = false;
 };
+
+struct Bf16Weights;  // kernels/cpu/bf16_gemm.h
 
 class Gemm {
  public:
@@ -34,6 +39,10 @@ class Gemm {
   // W [N, K] (PyTorch's [out, in]) as this schedule reads it: itself, or W^T [K, N] for the
   // outer schedule. Upload this once and pass it to Record.
   std::vector<float> PackWeights(const std::vector<float>& W) const;
+  // With opts.bf16 on a native bf16 context: W [N, K] packed once for the bf16 tiles, which
+  // Record then reads instead of w. Elsewhere nothing.
+  void PackBf16(const std::vector<float>& W);
+  bool bf16() const { return w_bf16_ != nullptr; }
   // w: PackWeights(W) on the device; bias may be null when opts.bias is false.
   Status Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
   uint32_t N() const { return n_; }
@@ -51,7 +60,8 @@ class Gemm {
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;
   uint32_t n_ = 0, k_ = 0, wg_ = 0, rm_ = 0, rn_ = 0, bm_ = 0, bn_ = 0;
-  bool tiled_ = false, outer_ = false, coop_ = false, bias_ = true;
+  bool tiled_ = false, outer_ = false, coop_ = false, bias_ = true, want_bf16_ = false;
+  std::shared_ptr<const Bf16Weights> w_bf16_;
 };
 
 }  // namespace pomona

@@ -1,14 +1,24 @@
 // Gemm on the native CPU backend: row blocks across the thread pool, each one Sgemm (OpenBLAS,
-// else Eigen), bias and activation fused per block.
+// else Eigen) or, for a layer packed with PackBf16, the bf16 tiles; bias and activation fused
+// per block.
 #include "kernels/nn/gemm.h"
 
 #include <cstring>
 
 #include "kernels/cpu/activation_simd.h"
+#include "kernels/cpu/bf16_gemm.h"
 #include "kernels/cpu/sgemm.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona {
+
+void Gemm::PackBf16(const std::vector<float>& W) {
+  if (!want_bf16_ || W.size() != uint64_t{n_} * k_) return;
+  std::vector<float> t(W.size());  // [K, N], as the tiles' B
+  for (uint32_t n = 0; n < n_; ++n)
+    for (uint32_t k = 0; k < k_; ++k) t[uint64_t{k} * n_ + n] = W[uint64_t{n} * k_ + k];
+  w_bf16_ = std::make_shared<const Bf16Weights>(Bf16Weights::Pack(t.data(), k_, n_));
+}
 
 void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {
   const float* X = HostPtr<const float>(x);
@@ -17,6 +27,8 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
   float* Y = HostPtr<float>(y);
   const uint32_t N = n_, K = k_;
   const Activation act = act_;
+  const std::shared_ptr<const Bf16Weights> w16 = w_bf16_;
+  const Bf16Isa isa = BestBf16Isa();
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
     // ~64 rows a task keeps each block's output in L2 next to the whole weight matrix.
@@ -27,7 +39,18 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
       // block's output fewer than adding it after.
       if (B)
         for (int64_t r = 0; r < rows; ++r) std::memcpy(Yb + r * N, B, N * sizeof(float));
-      Sgemm(true, rows, N, K, X + r0 * K, K, W, K, B ? 1.f : 0.f, Yb, N);
+      if (w16) {
+        if (!B) std::memset(Yb, 0, size_t(rows) * N * sizeof(float));
+        std::vector<const float*> src(static_cast<size_t>(rows));
+        std::vector<uint32_t> dst(static_cast<size_t>(rows));
+        for (int64_t r = 0; r < rows; ++r) {
+          src[size_t(r)] = X + (r0 + uint64_t(r)) * K;
+          dst[size_t(r)] = uint32_t(r);
+        }
+        GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(rows), *w16, Yb, N);
+      } else {
+        Sgemm(true, rows, N, K, X + r0 * K, K, W, K, B ? 1.f : 0.f, Yb, N);
+      }
       ActivateRow(act, Yb, rows * N);
     });
   }, "gemm");

@@ -3,9 +3,10 @@
 namespace pomona {
 
 Result<Linear> Linear::Make(std::shared_ptr<Context> ctx, const std::vector<float>& W, const std::vector<float>& b,
-                            uint32_t in, uint32_t out, Activation act) {
+                            uint32_t in, uint32_t out, Activation act, bool bf16) {
   Linear l;
-  POMONA_ASSIGN(l.gemm_, Gemm::Create(ctx, out, in, {.act = act}));
+  POMONA_ASSIGN(l.gemm_, Gemm::Create(ctx, out, in, {.act = act, .bf16 = bf16}));
+  l.gemm_.PackBf16(W);
   // In the layout the GEMM's schedule reads ([out, in], or [in, out] for the outer schedule).
   POMONA_ASSIGN(l.weight_, Tensor::FromHost(ctx, l.gemm_.PackWeights(W), {out, in}));
   POMONA_ASSIGN(l.bias_, Tensor::FromHost(ctx, b, {out}));
@@ -13,12 +14,12 @@ Result<Linear> Linear::Make(std::shared_ptr<Context> ctx, const std::vector<floa
 }
 
 Result<Linear> Linear::Load(std::shared_ptr<Context> ctx, const Weights& w, const std::string& name, uint32_t in,
-                            uint32_t out, Activation act, float scale) {
+                            uint32_t out, Activation act, float scale, bool bf16) {
   POMONA_ASSIGN(auto W, w.Get(name + ".weight", {out, in}));
   POMONA_ASSIGN(auto b, w.Get(name + ".bias", {out}));
   if (scale != 1.f)
     for (auto& v : W) v *= scale;
-  return Make(std::move(ctx), W, b, in, out, act);
+  return Make(std::move(ctx), W, b, in, out, act, bf16);
 }
 
 Result<Linear> Linear::LoadStacked(std::shared_ptr<Context> ctx, const Weights& w,
@@ -32,7 +33,7 @@ Result<Linear> Linear::LoadStacked(std::shared_ptr<Context> ctx, const Weights& 
     B.insert(B.end(), bi.begin(), bi.end());
     out += n;
   }
-  return Make(std::move(ctx), W, B, in, out, Activation::kNone);
+  return Make(std::move(ctx), W, B, in, out, Activation::kNone, false);
 }
 
 Status Linear::Record(Stream& s, BufferView x, BufferView y, uint64_t M) const {

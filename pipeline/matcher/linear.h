@@ -14,9 +14,10 @@ namespace pomona {
 class Linear {
  public:
   // `name`.weight [out, in] and `name`.bias [out]. `scale` multiplies the weight, which folds
-  // a constant input scale (the positional encoder's pos_scale) into the layer.
+  // a constant input scale (the positional encoder's pos_scale) into the layer. `bf16`: bf16
+  // inputs with fp32 sums on a native bf16 context (GemmOptions::bf16).
   static Result<Linear> Load(std::shared_ptr<Context> ctx, const Weights& w, const std::string& name, uint32_t in,
-                             uint32_t out, Activation act = Activation::kNone, float scale = 1.f);
+                             uint32_t out, Activation act = Activation::kNone, float scale = 1.f, bool bf16 = false);
   // Linears of one input stacked along the output ({name, out} each, e.g. q | k | v): one gemm.
   static Result<Linear> LoadStacked(std::shared_ptr<Context> ctx, const Weights& w,
                                     const std::vector<std::pair<std::string, uint32_t>>& parts, uint32_t in);
@@ -25,7 +26,7 @@ class Linear {
 
  private:
   static Result<Linear> Make(std::shared_ptr<Context> ctx, const std::vector<float>& W, const std::vector<float>& b,
-                             uint32_t in, uint32_t out, Activation act);
+                             uint32_t in, uint32_t out, Activation act, bool bf16);
   Gemm gemm_;
   Tensor weight_, bias_;
 };

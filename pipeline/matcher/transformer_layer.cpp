@@ -43,9 +43,14 @@ Result<AttentionBlock> AttentionBlock::Load(std::shared_ptr<Context> ctx, const 
   POMONA_TRY(vec(".norm2.bias", b.norm2_bias_));
   const std::string a = prefix + ".attn";
   POMONA_ASSIGN(b.qkv_, Linear::LoadStacked(ctx, w, {{a + ".q", d}, {a + ".k", d}, {a + ".v", d}}, d));
-  POMONA_ASSIGN(b.out_, Linear::Load(ctx, w, a + ".out", d, d));
-  POMONA_ASSIGN(b.fc1_, Linear::Load(ctx, w, prefix + ".ffn.fc1", d, hidden, Activation::kGelu));
-  POMONA_ASSIGN(b.fc2_, Linear::Load(ctx, w, prefix + ".ffn.fc2", hidden, d));
+  // The branch outputs (out, fc1, fc2) take bf16 products on a native bf16 context: 5/8 of the
+  // block's GEMM work. q | k | v stays fp32: the attention's softmax exponentiates their errors,
+  // and with them the golden pairs' log assignment moved 1.1e-3, past the 1e-3 limit (5.7e-4
+  // without them).
+  constexpr bool kBf16 = true;
+  POMONA_ASSIGN(b.out_, Linear::Load(ctx, w, a + ".out", d, d, Activation::kNone, 1.f, kBf16));
+  POMONA_ASSIGN(b.fc1_, Linear::Load(ctx, w, prefix + ".ffn.fc1", d, hidden, Activation::kGelu, 1.f, kBf16));
+  POMONA_ASSIGN(b.fc2_, Linear::Load(ctx, w, prefix + ".ffn.fc2", hidden, d, Activation::kNone, 1.f, kBf16));
   return b;
 }
 

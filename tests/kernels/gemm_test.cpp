@@ -28,18 +28,24 @@ void PrintTo(const GemmCase& c, std::ostream* os) {
       << " " << Name(c.schedule);
 }
 
+// bf16: the layer asks for bf16 products (GemmOptions::bf16); `rounded`: the reference takes x
+// and W rounded to bf16 as the tiles do.
 double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t seed, uint32_t* dispatches = nullptr,
-               float x_range = 1.f) {
+               float x_range = 1.f, bool bf16 = false, bool rounded = false) {
   auto x = Random(c.M * c.K, seed, -x_range, x_range), w = Random(uint64_t{c.N} * c.K, seed + 1), b = Random(c.N, seed + 2);
   std::vector<float> ref(c.M * c.N);
-  Gemm::Reference(x.data(), w.data(), c.bias ? b.data() : nullptr, ref.data(), c.M, c.N, c.K, c.act);
+  const auto rx = rounded ? RoundToBf16(x) : x, rw = rounded ? RoundToBf16(w) : w;
+  Gemm::Reference(rx.data(), rw.data(), c.bias ? b.data() : nullptr, ref.data(), c.M, c.N, c.K, c.act);
   GemmOptions o;
   o.act = c.act;
   o.bias = c.bias;
   o.schedule = c.schedule;
+  o.bf16 = bf16;
   auto op = Gemm::Create(ctx, c.N, c.K, o);
   EXPECT_TRUE(op.ok()) << (op.ok() ? "" : op.error());
   if (!op.ok()) return INFINITY;
+  op->PackBf16(w);
+  EXPECT_EQ(op->bf16(), bf16 && ctx->native() && ctx->bf16() && c.K >= 32);
   auto dx = Upload(ctx, x), dw = Upload(ctx, op->PackWeights(w)), db = Upload(ctx, b), dy = PoisonedBuffer(ctx, c.M * c.N);
   auto s = Stream::Create(ctx).value();
   BufferView bv(*db);
@@ -130,6 +136,31 @@ TEST_F(DeviceTest, GemmGeluOfLargeSums) {
           << "seed " << seed << " " << Name(sched);
     }
   });
+}
+
+// bf16 layers (the transformer's branch outputs and feed-forward layers, on the native backend
+// with AMX tiles or AVX512-BF16): against the reference on bf16-rounded inputs up to fp32
+// summation order and the vector GELU (1e-5), and within bf16's stated 5e-3 of the fp32
+// reference (~2e-3 seen). Below one tile's depth (K < 32) the layer stays fp32.
+TEST_F(DeviceTest, GemmBf16MatchesReferenceOnRoundedInputs) {
+  const auto bf16 = NativeBf16Context();
+  if (!bf16) POMONA_SKIP_LACKING("bf16 products: AMX-BF16 or AVX512-BF16 (this CPU)");
+  int i = 0;
+  for (auto [M, N, K] : std::vector<std::tuple<uint64_t, uint32_t, uint32_t>>{
+           {96, 256, 256}, {65, 512, 256}, {33, 256, 512}, {7, 12, 40}, {200, 31, 33}, {70, 40, 17}}) {
+    const GemmCase c{M, N, K, i % 3 == 0 ? Activation::kGelu : i % 3 == 1 ? Activation::kNone : Activation::kRelu,
+                     i % 4 != 3, GemmSchedule::kByDevice};
+    ++i;
+    const uint64_t seed = FreshSeed();
+    if (K < 32) {
+      EXPECT_TRUE(ErrorWithin(RunGemm(bf16, c, seed, nullptr, 1.f, true), 1e-5)) << "seed " << seed;
+      continue;
+    }
+    EXPECT_TRUE(ErrorWithin(RunGemm(bf16, c, seed, nullptr, 1.f, true, true), 1e-5)) << "seed " << seed;
+    EXPECT_TRUE(ErrorWithin(RunGemm(bf16, c, seed, nullptr, 1.f, true), 5e-3)) << "seed " << seed;
+  }
+  // Without the layer's request, the same context's Gemm stays fp32.
+  EXPECT_TRUE(ErrorWithin(RunGemm(bf16, {96, 256, 256, Activation::kGelu, true, GemmSchedule::kByDevice}, FreshSeed()), 1e-5));
 }
 
 // Cooperative matrices (tensor cores) where the device has them: fp16 inputs (11 significant
