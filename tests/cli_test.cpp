@@ -118,7 +118,10 @@ TEST(Cli, BackendsGiveIdenticalMatches) {
   fs::create_directories(dir);
   const std::string ds = (dir / "ds").string();
   auto sh = [&](const std::string& device, const std::string& args, const std::string& out) {
-    const std::string cmd = "cd /tmp && env POMONA_DEVICE=" + device + " " + POMONA_CLI + " " + args + " > " + out +
+    // Both backends in fp32: on CPUs with bf16 products the native backend's default rounds the
+    // encoder's and the transformer's GEMM inputs to bf16 (MatcherMatchesShippedGoldenInBf16
+    // holds that to the golden pairs), which this comparison of the two backends is not about.
+    const std::string cmd = "cd /tmp && env POMONA_PRECISION=fp32 POMONA_DEVICE=" + device + " " + POMONA_CLI + " " + args + " > " + out +
                             " 2> " + (dir / "stderr.txt").string();
     const auto t0 = std::chrono::steady_clock::now();
     const int st = std::system(cmd.c_str());

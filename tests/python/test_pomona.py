@@ -31,6 +31,15 @@ def dataset():
         yield d
 
 
+def same_scores(x, y):
+    """Scores of one pair in two batches: equal up to the batch's summation order in fp32. With
+    bf16 products (the native backend's default on AVX512-BF16 / AMX CPUs) a bf16 rounding that
+    flips on a last-bit difference moves a score by up to a few 1e-3."""
+    native = next(d for d in pomona.devices() if d["type"] == "cpu-native")
+    tol = dict(rtol=0, atol=1e-2) if native["bf16"] else dict(rtol=1e-4, atol=1e-5)
+    return np.allclose(x, y, **tol)
+
+
 def test_devices_lists_the_native_backend():
     devs = pomona.devices()
     assert any(d["type"] == "cpu-native" for d in devs)
@@ -49,9 +58,9 @@ def test_matcher_matches_a_cluster_with_itself_moved(method):
     assert right >= 4, r  # five fruitlets; one more or less
     many = m.match_many([(a, b), (b, a)])
     assert len(many) == 2
-    # the same pair in a batch of two: the same matches, scores equal up to the batch's summation order
+    # the same pair in a batch of two: the same matches, scores as same_scores says
     assert [(x["a_mask"], x["b_mask"]) for x in many[0]["matches"]] == [(x["a_mask"], x["b_mask"]) for x in r["matches"]]
-    assert np.allclose([x["score"] for x in many[0]["matches"]], [x["score"] for x in r["matches"]], rtol=1e-4, atol=1e-5)
+    assert same_scores([x["score"] for x in many[0]["matches"]], [x["score"] for x in r["matches"]])
 
 
 def test_vulkan_and_native_give_the_same_matches():
@@ -86,12 +95,12 @@ def test_extract_track_and_evaluate_a_synthetic_orchard(dataset):
     r = m.match(a, b)
     assert r["matches"]
     # folders repeated across pairs, and a folder beside a dict of clouds: each extracted once
-    # (the same matches; scores equal up to the batch's summation order)
+    # (the same matches; scores as same_scores says)
     many = m.match_many([(a, b), (a, b), (clouds, b)])
     ids = lambda res: [(x["a_mask"], x["b_mask"]) for x in res["matches"]]
     for x in many:
         assert ids(x) == ids(r)
-        assert np.allclose([y["score"] for y in x["matches"]], [y["score"] for y in r["matches"]], rtol=1e-4, atol=1e-5)
+        assert same_scores([y["score"] for y in x["matches"]], [y["score"] for y in r["matches"]])
     with tempfile.TemporaryDirectory() as d:
         t = pomona.Tracker(os.path.join(d, "season.db"), device="cpu-native")
         first_line, second_line = t.add_capture(a), t.add_capture(b)
