@@ -51,6 +51,8 @@ find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)  # ROS camera_info files (pipeline/capture/camera_info_ros.cpp)
 find_package(SQLite3 REQUIRED)  # the season store (pipeline/track/store.cpp)
 find_package(PNG REQUIRED)  # a PNG's first rows only (pipeline/capture/png_rows.cpp)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # whole-buffer inflate of capture PNGs (png_rows.cpp)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 # --- shaders: every shaders/**/*.comp becomes SPIR-V embedded in the library ---
@@ -113,7 +115,7 @@ target_compile_definitions(pomona PUBLIC $<BUILD_INTERFACE:EIGEN_MAX_ALIGN_BYTES
 target_link_libraries(pomona
   PUBLIC pomona_core
   PUBLIC ${OpenCV_LIBS}
-  PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${YAML_CPP_LIBRARIES} SQLite::SQLite3 PNG::PNG)
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${YAML_CPP_LIBRARIES} SQLite::SQLite3 PNG::PNG PkgConfig::LIBDEFLATE)
 target_include_directories(pomona PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_options(pomona PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 

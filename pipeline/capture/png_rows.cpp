@@ -1,8 +1,13 @@
 #include "pipeline/capture/png_rows.h"
 
+#include <libdeflate.h>
 #include <png.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <memory>
+#include <optional>
+#include <vector>
 #include <csetjmp>
 #include <cstring>
 #include <string>
@@ -32,9 +37,117 @@ cv::Mat3b DecodeWhole(std::string_view bytes) {
   return img.empty() ? cv::Mat3b() : cv::Mat3b(img);
 }
 
+uint32_t Be32(const char* p) {
+  const auto* u = reinterpret_cast<const unsigned char*>(p);
+  return uint32_t{u[0]} << 24 | uint32_t{u[1]} << 16 | uint32_t{u[2]} << 8 | u[3];
+}
+
+uint8_t Paeth(int a, int b, int c) {
+  const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+  return uint8_t(pa <= pb && pa <= pc ? a : pb <= pc ? b : c);
+}
+
+// One row's filter undone in place (PNG spec 9.2), prev the row above unfiltered (zeros for the
+// first). BPP as a constant lets the compiler keep the left neighbour in registers.
+template <int BPP>
+bool Unfilter(uint8_t type, uint8_t* cur, const uint8_t* prev, size_t n) {
+  switch (type) {
+    case 0: return true;
+    case 1:
+      for (size_t i = BPP; i < n; ++i) cur[i] = uint8_t(cur[i] + cur[i - BPP]);
+      return true;
+    case 2:
+      for (size_t i = 0; i < n; ++i) cur[i] = uint8_t(cur[i] + prev[i]);
+      return true;
+    case 3:
+      for (size_t i = 0; i < BPP; ++i) cur[i] = uint8_t(cur[i] + (prev[i] >> 1));
+      for (size_t i = BPP; i < n; ++i) cur[i] = uint8_t(cur[i] + ((cur[i - BPP] + prev[i]) >> 1));
+      return true;
+    case 4:
+      for (size_t i = 0; i < BPP; ++i) cur[i] = uint8_t(cur[i] + prev[i]);
+      for (size_t i = BPP; i < n; ++i) cur[i] = uint8_t(cur[i] + Paeth(cur[i - BPP], prev[i], prev[i - BPP]));
+      return true;
+    default: return false;
+  }
+}
+
+// The capture's own kind of PNG (what cv::imwrite writes: 8-bit RGB or RGBA, not interlaced):
+// the IDAT chunks joined and inflated whole by libdeflate, about twice zlib's rate, then the
+// first `rows` rows unfiltered into BGR. Anything else, or any flaw (a CRC, the stream, a
+// filter type), returns nothing: libpng's reader then decodes the file, or names the problem.
+std::optional<cv::Mat3b> DecodeRgb8(std::string_view bytes, int rows) {
+  size_t pos = 8;
+  uint32_t w = 0, h = 0;
+  int channels = 0;
+  thread_local std::vector<char> idat;
+  idat.clear();
+  std::string_view one_idat;
+  int idat_chunks = 0;
+  while (pos + 12 <= bytes.size()) {
+    const uint32_t len = Be32(bytes.data() + pos);
+    if (len > bytes.size() - pos - 12) return std::nullopt;
+    const std::string_view type = bytes.substr(pos + 4, 4), data = bytes.substr(pos + 8, len);
+    const uint32_t crc = libdeflate_crc32(0, bytes.data() + pos + 4, size_t{len} + 4);
+    if (crc != Be32(bytes.data() + pos + 8 + len)) return std::nullopt;
+    pos += size_t{len} + 12;
+    if (type == "IHDR") {
+      if (len != 13) return std::nullopt;
+      w = Be32(data.data());
+      h = Be32(data.data() + 4);
+      const uint8_t depth = uint8_t(data[8]), color = uint8_t(data[9]);
+      if (depth != 8 || (color != 2 && color != 6) || data[10] || data[11] || data[12]) return std::nullopt;
+      channels = color == 2 ? 3 : 4;
+    } else if (type == "IDAT") {
+      if (!channels) return std::nullopt;
+      if (idat_chunks++ == 1) idat.assign(one_idat.begin(), one_idat.end());
+      if (idat_chunks == 1) one_idat = data;
+      else idat.insert(idat.end(), data.begin(), data.end());
+    } else if (type == "IEND") {
+      break;
+    } else if (type == "PLTE" || !(type[0] & 0x20)) {
+      return std::nullopt;  // a critical chunk this path does not know
+    }
+  }
+  if (!channels || !idat_chunks || w == 0 || h == 0 || uint64_t{w} * h > (uint64_t{1} << 28)) return std::nullopt;
+  const std::string_view stream = idat_chunks == 1 ? one_idat : std::string_view(idat.data(), idat.size());
+  const size_t stride = size_t{w} * channels, raw_bytes = (stride + 1) * h;
+  thread_local std::vector<uint8_t> raw;
+  if (raw.size() < raw_bytes) raw.resize(raw_bytes);
+  thread_local std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> inflater(
+      libdeflate_alloc_decompressor(), libdeflate_free_decompressor);
+  if (!inflater) return std::nullopt;
+  size_t got = 0;
+  if (libdeflate_zlib_decompress(inflater.get(), stream.data(), stream.size(), raw.data(), raw_bytes, &got) !=
+          LIBDEFLATE_SUCCESS ||
+      got != raw_bytes)
+    return std::nullopt;
+  cv::Mat3b out(static_cast<int>(h), static_cast<int>(w));
+  const int n = std::clamp(rows, 0, int(h));
+  thread_local std::vector<uint8_t> zeros;
+  zeros.assign(stride, 0);
+  const uint8_t* prev = zeros.data();
+  for (int y = 0; y < n; ++y) {
+    uint8_t* cur = raw.data() + size_t(y) * (stride + 1);
+    const bool ok = channels == 3 ? Unfilter<3>(cur[0], cur + 1, prev, stride) : Unfilter<4>(cur[0], cur + 1, prev, stride);
+    if (!ok) return std::nullopt;
+    ++cur;
+    uint8_t* o = out.ptr<uint8_t>(y);
+    for (uint32_t x = 0; x < w; ++x, o += 3) {
+      const uint8_t* px = cur + size_t{x} * channels;
+      o[0] = px[2];
+      o[1] = px[1];
+      o[2] = px[0];
+    }
+    prev = cur;
+  }
+  if (n < int(h)) std::memset(out.ptr<uint8_t>(n), 0, size_t(int(h) - n) * w * 3);
+  return out;
+}
+
 }  // namespace
 
 Result<cv::Mat3b> DecodePngRows(std::string_view bytes, int rows, const std::string& path) {
+  if (auto fast = DecodeRgb8(bytes, rows)) return std::move(*fast);
   const std::string bad = path + ": cannot decode image (corrupt or not a PNG)";
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, Abort, Quiet);
   if (!png) return Fail(bad);

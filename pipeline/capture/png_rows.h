@@ -1,7 +1,9 @@
-// A PNG's first rows only: libpng's sequential reader stopped after `rows` rows, as BGR 8-bit
-// (what cv::imdecode(IMREAD_COLOR) gives for the same rows), the rows past them zero. The
-// stereo matcher's right image needs only the rows down to the masks' band; the rest of its
-// inflate is skipped. Interlaced files (whose first pass spans every row) decode whole.
+// A PNG's first rows only, as BGR 8-bit (what cv::imdecode(IMREAD_COLOR) gives for the same
+// rows), the rows past them zero: the stereo matcher's right image needs only the rows down to
+// the masks' band. The captures' own kind (8-bit RGB or RGBA, not interlaced) is inflated whole
+// by libdeflate, about twice zlib's rate, and only the rows asked for are unfiltered; any other
+// PNG goes through libpng's sequential reader, which stops inflating after `rows` rows.
+// Interlaced files (whose first pass spans every row) decode whole.
 #pragma once
 #include <opencv2/core.hpp>
 #include <string>

@@ -5,6 +5,7 @@
 #include <tuple>
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 
@@ -190,6 +191,85 @@ TEST(CapturePngRows, FirstRowsAsOpenCvDecodesThem) {
     auto big = DecodePngRows(huge, 10, "x.png");
     ASSERT_FALSE(big.ok());
     EXPECT_EQ(big.error(), "x.png: image of 32768x32768 pixels is too large");
+  }
+}
+
+// A PNG of img (8-bit, 3 or 4 channels, BGR(A) as OpenCV holds it) whose row y carries filter
+// filters[y % size] (PNG spec 9.2), written here because encoders choose filters themselves;
+// the IDAT stream split into chunks of `chunk` bytes.
+std::string PngWithFilters(const cv::Mat& img, const std::vector<uint8_t>& filters, size_t chunk) {
+  const int ch = img.channels(), w = img.cols, h = img.rows;
+  const size_t stride = size_t(w) * ch;
+  std::vector<uint8_t> raw, prev(stride, 0), cur(stride);
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* p = img.ptr<uint8_t>(y);
+    for (int x = 0; x < w; ++x)  // BGR(A) -> RGB(A)
+      for (int c = 0; c < ch; ++c) cur[size_t(x) * ch + c] = p[x * ch + (c < 3 ? 2 - c : c)];
+    const uint8_t f = filters[size_t(y) % filters.size()];
+    raw.push_back(f);
+    for (size_t i = 0; i < stride; ++i) {
+      const int a = i >= size_t(ch) ? cur[i - ch] : 0, b = prev[i], c = i >= size_t(ch) ? prev[i - ch] : 0;
+      const int pp = a + b - c, pa = std::abs(pp - a), pb = std::abs(pp - b), pc = std::abs(pp - c);
+      const int pred = f == 1 ? a : f == 2 ? b : f == 3 ? (a + b) / 2 : f == 4 ? (pa <= pb && pa <= pc ? a : pb <= pc ? b : c) : 0;
+      raw.push_back(uint8_t(cur[i] - pred));
+    }
+    prev = cur;
+  }
+  std::vector<uint8_t> z(compressBound(raw.size()));
+  uLongf zn = z.size();
+  EXPECT_EQ(compress2(z.data(), &zn, raw.data(), raw.size(), 6), Z_OK);
+  std::string out("\x89PNG\r\n\x1a\n", 8);
+  auto put32 = [&](uint32_t v) { for (int k = 0; k < 4; ++k) out.push_back(char(v >> (24 - 8 * k))); };
+  auto chunk_out = [&](const char* type, const std::string& data) {
+    put32(uint32_t(data.size()));
+    const std::string body = type + data;
+    out += body;
+    put32(uint32_t(crc32(0, reinterpret_cast<const Bytef*>(body.data()), uInt(body.size()))));
+  };
+  std::string ihdr;
+  for (uint32_t v : {uint32_t(w), uint32_t(h)})
+    for (int k = 0; k < 4; ++k) ihdr.push_back(char(v >> (24 - 8 * k)));
+  ihdr += std::string{char(8), char(ch == 3 ? 2 : 6), 0, 0, 0};
+  chunk_out("IHDR", ihdr);
+  for (size_t i = 0; i < zn; i += chunk) chunk_out("IDAT", std::string(reinterpret_cast<const char*>(z.data()) + i, std::min(chunk, zn - i)));
+  chunk_out("IEND", "");
+  return out;
+}
+
+// The captures' own kind of PNG (8-bit RGB or RGBA: libdeflate's path) under every filter
+// type, alone and mixed row by row, in one IDAT chunk or many: cv::imdecode's rows exactly.
+TEST(CapturePngRows, EveryFilterTypeAsOpenCvDecodesIt) {
+  const uint64_t seed = pomona::test::FreshSeed();
+  cv::RNG rng(seed);
+  for (int ch : {3, 4}) {
+    // Smooth rows plus noise, so that each predictor has something to predict.
+    cv::Mat img(41, 67, CV_8UC(ch));
+    rng.fill(img, cv::RNG::UNIFORM, 0, 40);
+    for (int y = 0; y < img.rows; ++y)
+      for (int x = 0; x < img.cols * ch; ++x) img.ptr<uint8_t>(y)[x] += uint8_t((x * 3 + y * 5) % 200);
+    for (const auto& filters : std::vector<std::vector<uint8_t>>{{0}, {1}, {2}, {3}, {4}, {4, 3, 0, 2, 1, 3, 4}}) {
+      for (size_t chunk : {size_t(1) << 20, size_t(97)}) {
+        const std::string bytes = PngWithFilters(img, filters, chunk);
+        const cv::Mat3b whole = cv::imdecode(std::vector<uchar>(bytes.begin(), bytes.end()), cv::IMREAD_COLOR);
+        ASSERT_FALSE(whole.empty());
+        for (int rows : {0, 1, 20, 41}) {
+          auto got = DecodePngRows(bytes, rows, "x.png");
+          ASSERT_TRUE(got.ok()) << got.error();
+          const int n = std::min(rows, whole.rows);
+          if (n > 0)
+            EXPECT_EQ(cv::countNonZero(got->rowRange(0, n).reshape(1) != whole.rowRange(0, n).reshape(1)), 0)
+                << "channels " << ch << " filter " << int(filters[0]) << " of " << filters.size() << " rows " << rows;
+          if (n < whole.rows) EXPECT_EQ(cv::countNonZero(got->rowRange(n, whole.rows).reshape(1)), 0);
+        }
+      }
+    }
+    // A flipped bit in the stream: its chunk's CRC fails, and so does libpng's reader.
+    std::string bytes = PngWithFilters(img, {1}, 1 << 20);
+    std::string flipped = bytes;
+    flipped[33 + 8 + 40] ^= 0x10;
+    auto bad = DecodePngRows(flipped, 41, "x.png");
+    ASSERT_FALSE(bad.ok());
+    EXPECT_EQ(bad.error(), "x.png: cannot decode image (corrupt or not a PNG)");
   }
 }
 
