@@ -1,7 +1,10 @@
 #include "pomona/capture.h"
 
-#include <limits>
+#include <condition_variable>
 #include <filesystem>
+#include <functional>
+#include <limits>
+#include <mutex>
 #include <optional>
 #include <thread>
 #include <opencv2/imgcodecs.hpp>
@@ -51,6 +54,53 @@ Result<cv::Mat3b> ReadPng(const std::string& path, int rows = -1) {
   // libpng's sequential reader (png_rows.h): every row, or those down to `rows`.
   return DecodePngRows(bytes, rows >= 0 ? rows : std::numeric_limits<int>::max(), path);
 }
+
+// A thread kept for the life of the thread that owns it, running one task at a time for it: a
+// capture's right image decodes there beside the left. Its per-thread buffers (the file's bytes,
+// the inflate's rows) then stay warm from capture to capture, where a thread started per
+// capture faulted in fresh pages for each right image.
+class Helper {
+ public:
+  Helper() : thread_([this] { Loop(); }) {}
+  ~Helper() {
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  // Runs `task` there and returns when it is done.
+  void Run(const std::function<void()>& task, const std::function<void()>& meanwhile) {
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      task_ = &task;
+    }
+    wake_.notify_all();
+    meanwhile();
+    std::unique_lock<std::mutex> l(mu_);
+    done_.wait(l, [&] { return task_ == nullptr; });
+  }
+
+ private:
+  void Loop() {
+    std::unique_lock<std::mutex> l(mu_);
+    for (;;) {
+      wake_.wait(l, [&] { return task_ != nullptr || stop_; });
+      if (!task_) return;
+      l.unlock();
+      (*task_)();
+      l.lock();
+      task_ = nullptr;
+      done_.notify_all();
+    }
+  }
+  std::mutex mu_;
+  std::condition_variable wake_, done_;
+  const std::function<void()>* task_ = nullptr;
+  bool stop_ = false;
+  std::thread thread_;  // last: started once the rest is constructed
+};
 
 // capture.json and labels.json name files of their capture: a path out of the folder would let
 // a dataset read (and extract with) any file of the machine, or a save write anywhere.
@@ -137,9 +187,8 @@ Result<Capture> Capture::Load(const std::string& dir, const CaptureFiles& files)
     std::optional<Result<cv::Mat3b>> decoded[2];
     auto decode = [&](int v) { decoded[v].emplace(ReadPng(file(views[v].first), v == 1 ? right_rows : -1)); };
     if (views[0].second && views[1].second) {
-      std::thread right_view(decode, 1);
-      decode(0);
-      right_view.join();
+      thread_local Helper helper;
+      helper.Run([&] { decode(1); }, [&] { decode(0); });
     } else {
       for (int v = 0; v < 2; ++v)
         if (views[v].second) decode(v);

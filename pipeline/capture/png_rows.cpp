@@ -111,13 +111,14 @@ std::optional<cv::Mat3b> DecodeRgb8(std::string_view bytes, int rows) {
   if (!channels || !idat_chunks || w == 0 || h == 0 || uint64_t{w} * h > (uint64_t{1} << 28)) return std::nullopt;
   const std::string_view stream = idat_chunks == 1 ? one_idat : std::string_view(idat.data(), idat.size());
   const size_t stride = size_t{w} * channels, raw_bytes = (stride + 1) * h;
-  thread_local std::vector<uint8_t> raw;
-  if (raw.size() < raw_bytes) raw.resize(raw_bytes);
+  thread_local std::unique_ptr<uint8_t[]> raw;  // uninitialised: the inflate fills it
+  thread_local size_t raw_capacity = 0;
+  if (raw_capacity < raw_bytes) raw.reset(new uint8_t[raw_bytes]), raw_capacity = raw_bytes;
   thread_local std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> inflater(
       libdeflate_alloc_decompressor(), libdeflate_free_decompressor);
   if (!inflater) return std::nullopt;
   size_t got = 0;
-  if (libdeflate_zlib_decompress(inflater.get(), stream.data(), stream.size(), raw.data(), raw_bytes, &got) !=
+  if (libdeflate_zlib_decompress(inflater.get(), stream.data(), stream.size(), raw.get(), raw_bytes, &got) !=
           LIBDEFLATE_SUCCESS ||
       got != raw_bytes)
     return std::nullopt;
@@ -127,7 +128,7 @@ std::optional<cv::Mat3b> DecodeRgb8(std::string_view bytes, int rows) {
   zeros.assign(stride, 0);
   const uint8_t* prev = zeros.data();
   for (int y = 0; y < n; ++y) {
-    uint8_t* cur = raw.data() + size_t(y) * (stride + 1);
+    uint8_t* cur = raw.get() + size_t(y) * (stride + 1);
     const bool ok = channels == 3 ? Unfilter<3>(cur[0], cur + 1, prev, stride) : Unfilter<4>(cur[0], cur + 1, prev, stride);
     if (!ok) return std::nullopt;
     ++cur;

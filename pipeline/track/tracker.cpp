@@ -9,6 +9,7 @@
 
 #include "pipeline/assoc/associator.h"
 #include "pipeline/assoc/capture_cluster.h"
+#include "pipeline/capture/file_util.h"
 #include "pipeline/capture/tag_detect.h"
 #include "pipeline/clouds/capture_clouds.h"
 #include "pipeline/clouds/cloud_ply.h"
@@ -93,6 +94,17 @@ Status Tracker::Impl::WarmUp() {
   const std::string date = p.season_starts.at(0);
   POMONA_ASSIGN(Capture c, SynthesizeCapture(p, rigs, 0, 0, 0, 0, date));
   c.name = "warm-up";
+  // Through a folder, as AddCaptureFolder reads one: the reading threads' buffers and
+  // decoders are sized here too (without its disparity the capture reads both images, as a
+  // robot's capture does).
+  c.disparity = cv::Mat();
+  const std::string dir = TempSibling((std::filesystem::temp_directory_path() / "pomona-warm-up").string());
+  if (c.Save(dir).ok()) {
+    auto read = Capture::Load(dir, CaptureFiles::ForExtraction());
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+    if (read.ok()) c = std::move(*read);
+  }
   POMONA_ASSIGN(auto cc, extractor->Run({&c}));
   // The transformer's first run sizes its buffers; the baselines keep nothing between pairs
   // (and Feat-Assoc reads the capture folders, which a synthetic capture has none of).
