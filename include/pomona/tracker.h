@@ -28,7 +28,7 @@ namespace pomona {
 
 struct TrackerOptions {
   AssociatorOptions method;       // the pairwise associator (default: the shipped transformer)
-  int history = 3;                // captures of the cluster's track matched against; 1 = chained pairwise
+  int history = 9;                // captures of the cluster's track matched against; 1 = chained pairwise
   double min_score = 0;           // summed votes an id needs to be kept (else the fruitlet is new)
   // Open runs one synthetic capture (the orchard generator's, at the hand-held rig's 1440x1080)
   // through extraction and the matcher, untimed and not stored, so that the first capture of

@@ -27,7 +27,7 @@ namespace {
 const char* kUsage =
     "usage: pomona eval-track DATASET [--split test|val|train|all] [--history K] [--min-score S] [--json]\n"
     "                         [--store-prefix P] [--method transformer|icp|desc] [--model F] [--params F]\n"
-    "  --history: captures the track-level rule matches against (default 3); the chained rule uses 1\n"
+    "  --history: captures the track-level rule matches against (default 9); the chained rule uses 1\n"
     "  --min-score: summed match score an id needs, both rules (default 0)\n"
     "  --store-prefix: keep the replays' season stores as P.track.db and P.chain.db (default: in memory)\n";
 
@@ -52,7 +52,7 @@ int EvalTrack(const std::vector<std::string>& argv) {
     std::fprintf(stderr, "pomona eval-track: %s\n%s", args.ok() ? "expected one DATASET" : args.error().c_str(), kUsage);
     return kExitUsage;
   }
-  const auto history = args.integer("--history", 3, 1);
+  const auto history = args.integer("--history", 9, 1);
   if (!history.ok()) return std::fprintf(stderr, "pomona eval-track: %s\n", history.error().c_str()), kExitUsage;
   auto ds = Dataset::Load(args.positional()[0]);
   if (!ds.ok()) return std::fprintf(stderr, "pomona eval-track: %s\n", ds.error().c_str()), kExitError;

@@ -34,7 +34,7 @@ const char* kUsage =
     "       pomona track --store SEASON.db --watch DIR [--poll-ms N] [--idle-exit S]\n"
     "                    [--history K] [--min-score S] [--method transformer|icp|desc] [--model F] [--params F] [--threads N]\n"
     "  CAPTURE: a capture folder, or a dataset folder standing for all its captures (sorted)\n"
-    "  --history: captures of the cluster's track each new capture is matched against (default 3; 1 = chained pairwise)\n"
+    "  --history: captures of the cluster's track each new capture is matched against (default 9; 1 = chained pairwise)\n"
     "  --watch: capture folders of DIR (sorted by name) as they appear; --idle-exit: stop after S seconds without one\n";
 
 volatile std::sig_atomic_t g_stop = 0;
@@ -67,7 +67,7 @@ int Track(const std::vector<std::string>& argv) {
                  kUsage);
     return kExitUsage;
   }
-  const auto history = args.integer("--history", 3, 1);
+  const auto history = args.integer("--history", 9, 1);
   const auto poll_ms = args.integer("--poll-ms", 500, 1);
   const auto idle = args.integer("--idle-exit", 0, 0);
   for (const auto* r : {&history, &poll_ms, &idle})

@@ -184,7 +184,7 @@ class PyMatcher {
   std::unique_ptr<Associator> assoc_;
 };
 
-// Tracker(store, method="transformer", history=3, device=None): the season store (SQLite) and
+// Tracker(store, method="transformer", history=9, device=None): the season store (SQLite) and
 // its tracker; add_capture(folder) gives each fruitlet its persistent id and diameter (the
 // `pomona track` JSON line as a dict).
 class PyTracker {
@@ -274,7 +274,7 @@ PYBIND11_MODULE(_pomona, m) {
       .def("match_many", &PyMatcher::MatchMany, py::arg("pairs"), "match() over many pairs in one device submission.");
   py::class_<PyTracker>(m, "Tracker")
       .def(py::init<const std::string&, std::string, int, std::optional<std::string>>(), py::arg("store"),
-           py::arg("method") = "transformer", py::arg("history") = 3, py::arg("device") = py::none())
+           py::arg("method") = "transformer", py::arg("history") = 9, py::arg("device") = py::none())
       .def("add_capture", &PyTracker::AddCapture, py::arg("folder"))
       .def("observations", &PyTracker::Observations, py::arg("capture"));
   m.def("evaluate", &Evaluate, py::arg("dataset"), py::arg("method") = "transformer", py::arg("split") = "test",
