@@ -111,6 +111,9 @@ std::optional<cv::Mat3b> DecodeRgb8(std::string_view bytes, int rows) {
   if (!channels || !idat_chunks || w == 0 || h == 0 || uint64_t{w} * h > (uint64_t{1} << 28)) return std::nullopt;
   const std::string_view stream = idat_chunks == 1 ? one_idat : std::string_view(idat.data(), idat.size());
   const size_t stride = size_t{w} * channels, raw_bytes = (stride + 1) * h;
+  // Deflate expands at most ~1032 times: a header promising more than its stream can hold is not
+  // given the buffer it asks for.
+  if (raw_bytes / 1032 > stream.size() + 64) return std::nullopt;
   thread_local std::unique_ptr<uint8_t[]> raw;  // uninitialised: the inflate fills it
   thread_local size_t raw_capacity = 0;
   if (raw_capacity < raw_bytes) raw.reset(new uint8_t[raw_bytes]), raw_capacity = raw_bytes;

@@ -8,7 +8,9 @@
 # order, the same matches and unmatched detections, scores within 1e-4, the golden tests'
 # tolerance: a shard batches other pairs together, which changes the GEMMs' row blocks and the
 # kernels OpenBLAS picks for them (scores of a 60-cluster orchard batched 16 or 256 pairs at a
-# time differ by up to 3e-6, in fp32 and bf16 alike; a CI run saw 1.4e-5 between shards).
+# time differ by up to 3e-6 in fp32; a CI run saw 1.4e-5 between shards). Where the native
+# backend has bf16 products (`pomona devices` says so), a bf16 rounding that flips on such a
+# last-bit difference moves a score by up to a few 1e-3: there the bound is 1e-2.
 # Usage: check.sh BUILD_DIR SOURCE_DIR. Exit 77 (skipped) without slurm or munge, unless
 # POMONA_REQUIRE_PEERS is set (ctest), where that is a failure.
 set -euo pipefail
@@ -110,7 +112,9 @@ jid=$(sbatch --parsable --wait --array=0-11 --export=ALL,DATASET="$ds",POMONA_DE
 shards=$(ls "$ds"/results.*.jsonl | wc -l)
 [[ $shards == 12 ]] || fail "$shards shard files, not 12"
 cat "$ds"/results.*.jsonl > "$tmp/joined.jsonl"
-/usr/bin/python3 - "$tmp/whole.jsonl" "$tmp/joined.jsonl" << 'PY' || fail "the joined shards differ from one batch run"
+tol=1e-4
+if pomona devices 2>/dev/null | grep "bf16 products:" > /dev/null; then tol=1e-2; fi
+/usr/bin/python3 - "$tmp/whole.jsonl" "$tmp/joined.jsonl" "$tol" << 'PY' || fail "the joined shards differ from one batch run"
 import json, sys
 whole = [json.loads(l) for l in open(sys.argv[1])]
 joined = [json.loads(l) for l in open(sys.argv[2])]
@@ -120,6 +124,6 @@ for n, (w, j) in enumerate(zip(whole, joined), 1):
         return {k: v for k, v in r.items() if k != "matches"}, [(m["a_mask"], m["b_mask"]) for m in r["matches"]]
     assert shape(w) == shape(j), f"line {n}: {w['a']} -> {w['b']} differs: {shape(w)} vs {shape(j)}"
     for m, k in zip(w["matches"], j["matches"]):
-        assert abs(m["score"] - k["score"]) <= 1e-4, f"line {n}: score {m['score']} vs {k['score']}"
+        assert abs(m["score"] - k["score"]) <= float(sys.argv[3]), f"line {n}: score {m['score']} vs {k['score']}"
 PY
 echo "check.sh: Slurm job array $jid: 12 shards, $pairs pairs, joined equal to one batch run"

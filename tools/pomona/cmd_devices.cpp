@@ -43,7 +43,7 @@ int Devices(const std::vector<std::string>& args) {
       if (isa == pomona::Bf16Isa::kNone)
         std::printf("      bf16 products: none, fp32 throughout\n");
       else
-        std::printf("      bf16 products: %s, sparse convolutions in bf16 unless POMONA_PRECISION=fp32\n",
+        std::printf("      bf16 products: %s, the encoder's sparse convolutions and the transformer's out / fc1 / fc2 in bf16 unless POMONA_PRECISION=fp32\n",
                     isa == pomona::Bf16Isa::kAmx ? "AMX-BF16 tiles" : "AVX512-BF16");
       continue;
     }
