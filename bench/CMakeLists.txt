@@ -6,7 +6,7 @@ find_package(benchmark REQUIRED)
 #  - pomona-bench adds the pipeline's benches beside their OpenCV peers (bilateral, the whole
 #    capture) and reads a dataset's clouds for the encoder ($POMONA_BENCH_CLOUDS).
 set(POMONA_CORE_BENCH_SOURCES add_bench.cpp gemm_bench.cpp softmax_bench.cpp sparse_conv_bench.cpp
-  encoder_bench.cpp matcher_bench.cpp bench_clouds_golden.cpp)
+  encoder_bench.cpp matcher_bench.cpp bench_clouds_golden.cpp heap_policy_bench.cpp)
 add_library(pomona_core_bench_objs OBJECT ${POMONA_CORE_BENCH_SOURCES})
 target_link_libraries(pomona_core_bench_objs PUBLIC pomona_core benchmark::benchmark Threads::Threads)
 target_include_directories(pomona_core_bench_objs PUBLIC ${CMAKE_SOURCE_DIR})
@@ -27,7 +27,7 @@ install(TARGETS pomona_bench pomona_core_bench RUNTIME DESTINATION ${CMAKE_INSTA
 file(GLOB POMONA_PCL_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_pcl_bench.cpp)
 if(POMONA_PCL_BENCH_SOURCES)
   find_package(PCL REQUIRED COMPONENTS common filters kdtree search)
-  add_executable(pomona_pcl_bench ${POMONA_PCL_BENCH_SOURCES})
+  add_executable(pomona_pcl_bench ${POMONA_PCL_BENCH_SOURCES} heap_policy_bench.cpp)
   target_link_libraries(pomona_pcl_bench PRIVATE pomona benchmark::benchmark benchmark::benchmark_main ${PCL_LIBRARIES} Threads::Threads)
   target_compile_options(pomona_pcl_bench PRIVATE ${POMONA_PCL_ARCH})  # PCL's instruction set
   set_target_properties(pomona_pcl_bench PROPERTIES OUTPUT_NAME pomona-pcl-bench)

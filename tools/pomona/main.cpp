@@ -3,13 +3,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 #include <string>
 #include <vector>
 #include <exception>
 
+#include "runtime/heap_policy.h"
 #include "runtime/validation_count.h"
 #include "tools/pomona/command.h"
 
@@ -42,16 +40,7 @@ void PrintHelp(FILE* to = stdout) {
 }  // namespace
 
 int main(int argc, char** argv) {
-#ifdef __GLIBC__
-  // A batch of captures allocates and frees tens of MB (images, disparities, the device's host
-  // buffers) capture after capture. glibc's defaults map each block over 32 MB fresh and hand
-  // freed memory back, so every batch paid its page faults again: half of extract-dataset's
-  // wall time on a VM. Keep every block in the heap and the heap in the process (the peak
-  // resident size grows ~20 %: 0.70 -> 0.82 GB on a 20-cluster orchard).
-  mallopt(M_MMAP_MAX, 0);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  mallopt(M_TOP_PAD, 64 << 20);
-#endif
+  pomona::KeepHeapInProcess();  // runtime/heap_policy.h
   if (argc < 2) {
     PrintHelp(stderr);
     return pomona::cli::kExitUsage;
