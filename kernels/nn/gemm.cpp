@@ -89,12 +89,16 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
   return g;
 }
 
-std::vector<float> Gemm::PackWeights(const std::vector<float>& W) const {
-  if (!outer_ || W.size() != uint64_t{n_} * k_) return W;
+std::vector<float> Gemm::Transposed(const std::vector<float>& W) const {
   std::vector<float> t(W.size());
   for (uint32_t n = 0; n < n_; ++n)
     for (uint32_t k = 0; k < k_; ++k) t[uint64_t{k} * n_ + n] = W[uint64_t{n} * k_ + k];
   return t;
+}
+
+std::vector<float> Gemm::PackWeights(const std::vector<float>& W) const {
+  if (!outer_ || W.size() != uint64_t{n_} * k_) return W;
+  return Transposed(W);
 }
 
 Status Gemm::Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {

@@ -56,6 +56,7 @@ class Gemm {
 
  private:
   void RecordNative(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
+  std::vector<float> Transposed(const std::vector<float>& W) const;  // [N, K] -> [K, N]
   Activation act_ = Activation::kNone;
   std::shared_ptr<Context> ctx_;
   std::shared_ptr<Kernel> kernel_;

@@ -14,9 +14,7 @@ namespace pomona {
 
 void Gemm::PackBf16(const std::vector<float>& W) {
   if (!want_bf16_ || W.size() != uint64_t{n_} * k_) return;
-  std::vector<float> t(W.size());  // [K, N], as the tiles' B
-  for (uint32_t n = 0; n < n_; ++n)
-    for (uint32_t k = 0; k < k_; ++k) t[uint64_t{k} * n_ + n] = W[uint64_t{n} * k_ + k];
+  const std::vector<float> t = Transposed(W);  // [K, N], as the tiles' B
   w_bf16_ = std::make_shared<const Bf16Weights>(Bf16Weights::Pack(t.data(), k_, n_));
 }
 
