@@ -33,7 +33,19 @@ const OpenBlas& Blas() {
     if (want && std::strcmp(want, "eigen") == 0) return b;
     void* lib = nullptr;
     for (const char* so : {"libopenblas.so.0", "libopenblasp.so.0", "libopenblas.so"})
-      if ((lib = dlopen(so, RTLD_NOW | RTLD_LOCAL))) break;
+      if ((lib = dlopen(so, RTLD_NOW | RTLD_LOCAL | RTLD_NOLOAD))) break;
+    if (!lib) {
+      // Not yet in the process: loaded with OPENBLAS_NUM_THREADS=1 it starts no threads of its
+      // own (set to 1 after the load, its threads would still spin in sched_yield for ~0.1 s
+      // on the cores the pool needs). The variable is put back as it was.
+      const char* had = std::getenv("OPENBLAS_NUM_THREADS");
+      const std::string saved = had ? had : "";
+      setenv("OPENBLAS_NUM_THREADS", "1", 1);
+      for (const char* so : {"libopenblas.so.0", "libopenblasp.so.0", "libopenblas.so"})
+        if ((lib = dlopen(so, RTLD_NOW | RTLD_LOCAL))) break;
+      if (had) setenv("OPENBLAS_NUM_THREADS", saved.c_str(), 1);
+      else unsetenv("OPENBLAS_NUM_THREADS");
+    }
     if (!lib) return b;
     auto sgemm = reinterpret_cast<SgemmFn>(dlsym(lib, "cblas_sgemm"));
     auto threads = reinterpret_cast<SetThreadsFn>(dlsym(lib, "openblas_set_num_threads"));

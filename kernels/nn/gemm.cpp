@@ -91,8 +91,13 @@ Result<Gemm> Gemm::Create(std::shared_ptr<Context> ctx, uint32_t N, uint32_t K, 
 
 std::vector<float> Gemm::Transposed(const std::vector<float>& W) const {
   std::vector<float> t(W.size());
-  for (uint32_t n = 0; n < n_; ++n)
-    for (uint32_t k = 0; k < k_; ++k) t[uint64_t{k} * n_ + n] = W[uint64_t{n} * k_ + k];
+  // 16 x 16 blocks: each block's reads and writes stay in a few cache lines (a 768 x 256
+  // layer's column-order writes had missed on every store).
+  constexpr uint32_t kB = 16;
+  for (uint32_t n0 = 0; n0 < n_; n0 += kB)
+    for (uint32_t k0 = 0; k0 < k_; k0 += kB)
+      for (uint32_t n = n0; n < std::min(n_, n0 + kB); ++n)
+        for (uint32_t k = k0; k < std::min(k_, k0 + kB); ++k) t[uint64_t{k} * n_ + n] = W[uint64_t{n} * k_ + k];
   return t;
 }
 

@@ -40,7 +40,7 @@ class Gemm {
   // outer schedule. Upload this once and pass it to Record.
   std::vector<float> PackWeights(const std::vector<float>& W) const;
   // With opts.bf16 on a native bf16 context: W [N, K] packed once for the bf16 tiles, which
-  // Record then reads instead of w. Elsewhere nothing.
+  // Record then reads instead of w (w need not hold W then: any buffer). Elsewhere nothing.
   void PackBf16(const std::vector<float>& W);
   bool bf16() const { return w_bf16_ != nullptr; }
   // w: PackWeights(W) on the device; bias may be null when opts.bias is false.

@@ -7,8 +7,13 @@ Result<Linear> Linear::Make(std::shared_ptr<Context> ctx, const std::vector<floa
   Linear l;
   POMONA_ASSIGN(l.gemm_, Gemm::Create(ctx, out, in, {.act = act, .bf16 = bf16}));
   l.gemm_.PackBf16(W);
-  // In the layout the GEMM's schedule reads ([out, in], or [in, out] for the outer schedule).
-  POMONA_ASSIGN(l.weight_, Tensor::FromHost(ctx, l.gemm_.PackWeights(W), {out, in}));
+  // In the layout the GEMM's schedule reads ([out, in], or [in, out] for the outer schedule);
+  // a layer packed for the bf16 tiles reads only those, and keeps one float in its place.
+  if (l.gemm_.bf16()) {
+    POMONA_ASSIGN(l.weight_, Tensor::FromHost(ctx, std::vector<float>{0.f}, {1}));
+  } else {
+    POMONA_ASSIGN(l.weight_, Tensor::FromHost(ctx, l.gemm_.PackWeights(W), {out, in}));
+  }
   POMONA_ASSIGN(l.bias_, Tensor::FromHost(ctx, b, {out}));
   return l;
 }

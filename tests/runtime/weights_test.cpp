@@ -215,6 +215,29 @@ TEST(Weights, Crc32MatchesZlib) {
   EXPECT_EQ(Crc32(nullptr, 0), 0u);
 }
 
+// The table-driven CRC (eight bytes a step) against the bit-by-bit definition, on random bytes
+// of every length 0-64 at every alignment, and chained over a buffer's two halves.
+TEST(Weights, Crc32MatchesTheBitwiseDefinition) {
+  auto bitwise = [](const uint8_t* p, size_t n, uint32_t crc) {
+    crc = ~crc;
+    for (size_t i = 0; i < n; ++i) {
+      crc ^= p[i];
+      for (int k = 0; k < 8; ++k) crc = (crc & 1) ? 0xedb88320u ^ (crc >> 1) : crc >> 1;
+    }
+    return ~crc;
+  };
+  std::mt19937 rng(std::random_device{}());
+  std::vector<uint8_t> buf(4096 + 16);
+  for (auto& b : buf) b = uint8_t(rng());
+  for (size_t off = 0; off < 8; ++off)
+    for (size_t n = 0; n <= 64; ++n)
+      ASSERT_EQ(Crc32(buf.data() + off, n), bitwise(buf.data() + off, n, 0)) << "offset " << off << " length " << n;
+  const size_t half = 1000 + rng() % 2000;
+  const uint32_t whole = bitwise(buf.data() + 3, 4096, 0);
+  EXPECT_EQ(Crc32(buf.data() + 3, 4096), whole);
+  EXPECT_EQ(Crc32(buf.data() + 3 + half, 4096 - half, Crc32(buf.data() + 3, half)), whole);
+}
+
 // The shared shape encoder: a model file names it in shape_encoder_file (relative to its own
 // folder) and gets its shape_encoder.* tensors; a missing, corrupt or mismatching file fails
 // with one line naming both files.
