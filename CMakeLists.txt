@@ -46,11 +46,16 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 find_package(Vulkan REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d ximgproc)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d ximgproc)
+# What libpomona and the CLI link: not imgcodecs, whose ~140 libraries would cost every process
+# 0.1 s to load (PNG and JPEG go through libpng and libjpeg, pipeline/capture/image_file.h).
+# Tests and benches link ${OpenCV_LIBS}, imgcodecs included, as the peer they compare with.
+set(POMONA_OPENCV_LIBS opencv_core opencv_imgproc opencv_calib3d opencv_features2d)
 find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)  # ROS camera_info files (pipeline/capture/camera_info_ros.cpp)
 find_package(SQLite3 REQUIRED)  # the season store (pipeline/track/store.cpp)
-find_package(PNG REQUIRED)  # a PNG's first rows only (pipeline/capture/png_rows.cpp)
+find_package(PNG REQUIRED)  # a PNG's first rows only, and PNG output (pipeline/capture/png_rows.cpp, image_file.cpp)
+find_package(JPEG REQUIRED)  # JPEG input and thumbnails (pipeline/capture/image_file.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # whole-buffer inflate of capture PNGs (png_rows.cpp)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
@@ -114,8 +119,9 @@ add_library(Pomona::pomona ALIAS pomona)
 target_compile_definitions(pomona PUBLIC $<BUILD_INTERFACE:EIGEN_MAX_ALIGN_BYTES=16>)
 target_link_libraries(pomona
   PUBLIC pomona_core
-  PUBLIC ${OpenCV_LIBS}
-  PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${YAML_CPP_LIBRARIES} SQLite::SQLite3 PNG::PNG PkgConfig::LIBDEFLATE)
+  PUBLIC ${POMONA_OPENCV_LIBS}
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads ${YAML_CPP_LIBRARIES} SQLite::SQLite3 PNG::PNG JPEG::JPEG
+    PkgConfig::LIBDEFLATE)
 target_include_directories(pomona PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_options(pomona PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
@@ -167,7 +173,7 @@ target_link_libraries(pomona_core_info PRIVATE pomona_core nlohmann_json::nlohma
 file(GLOB POMONA_CLI_SOURCES CONFIGURE_DEPENDS tools/pomona/*.cpp)
 add_executable(pomona_cli ${POMONA_CLI_SOURCES})
 set_target_properties(pomona_cli PROPERTIES OUTPUT_NAME pomona)
-target_link_libraries(pomona_cli PRIVATE pomona nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_link_libraries(pomona_cli PRIVATE pomona nlohmann_json::nlohmann_json ${POMONA_OPENCV_LIBS})
 target_include_directories(pomona_cli PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # --- the Python module `pomona` (tools/python): import pomona, numpy arrays in and out ---

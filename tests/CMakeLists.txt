@@ -49,7 +49,7 @@ target_link_libraries(pomona_core_tests PRIVATE pomona_test_harness GTest::gtest
 add_executable(pomona_tests ${POMONA_TEST_SOURCES})
 # ximgproc: OpenCV's WLS disparity filter is the peer of the refinement (stereo_refine_test).
 target_link_libraries(pomona_tests PRIVATE pomona pomona_test_harness GTest::gtest_main nlohmann_json::nlohmann_json
-  ${OpenCV_LIBS} opencv_ximgproc ZLIB::ZLIB)  # zlib: PNGs of chosen row filters (capture_format_test)
+  ${OpenCV_LIBS} opencv_ximgproc ZLIB::ZLIB PNG::PNG)  # zlib, libpng: PNGs of chosen filters, interlaced ones
 target_include_directories(pomona_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(pomona_tests PRIVATE POMONA_CLI="$<TARGET_FILE:pomona_cli>")
 add_dependencies(pomona_tests pomona_cli)

@@ -20,7 +20,7 @@ export DEBIAN_FRONTEND=noninteractive
 build=(
   build-essential cmake pkg-config git ca-certificates
   libvulkan-dev mesa-vulkan-drivers glslang-tools
-  libeigen3-dev nlohmann-json3-dev libyaml-cpp-dev libopencv-dev libpng-dev libdeflate-dev libapriltag-dev libpcl-dev libsqlite3-dev
+  libeigen3-dev nlohmann-json3-dev libyaml-cpp-dev libopencv-dev libpng-dev libjpeg62-turbo-dev libdeflate-dev libapriltag-dev libpcl-dev libsqlite3-dev
   libopenblas0-pthread python3 python3-numpy pybind11-dev python3-pybind11
 )
 rest=(

@@ -7,11 +7,11 @@
 #include <optional>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/assoc/hungarian.h"
 #include "pipeline/baselines/baselines.h"
+#include "pipeline/capture/image_file.h"
 #include "pomona/capture.h"
 
 namespace pomona {
@@ -42,8 +42,7 @@ Result<CaptureFeatures> Features(const std::string& dir, const FeatAssocParams& 
   POMONA_ASSIGN(Capture c, Capture::Load(dir, /*load_images=*/false));
   if (c.IsScan()) return Fail(dir + ": a scan capture has no images; Feat-Assoc needs the left image");
   const std::string left = dir + "/left.png";
-  cv::Mat gray = cv::imread(left, cv::IMREAD_GRAYSCALE);
-  if (gray.empty()) return Fail(left + ": cannot read the left image");
+  POMONA_ASSIGN(const cv::Mat gray, ReadImage(left, ImageMode::kGray));
   CaptureFeatures f;
   if (c.masks.empty()) return f;
   cv::Mat1b region = cv::Mat1b::zeros(gray.size());

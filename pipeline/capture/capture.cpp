@@ -7,11 +7,11 @@
 #include <mutex>
 #include <optional>
 #include <thread>
-#include <opencv2/imgcodecs.hpp>
 
 #include "pipeline/capture/file_util.h"
 #include "pipeline/capture/json_util.h"
 #include "pipeline/capture/pfm.h"
+#include "pipeline/capture/image_file.h"
 #include "pipeline/capture/png_rows.h"
 
 namespace fs = std::filesystem;
@@ -250,10 +250,9 @@ Status Capture::Save(const std::string& dir, int png_compression) const {
                            {"source", ToString(source)}};
     POMONA_TRY(WriteJson(file("capture.json"), meta));
     if (camera && !camera_info_file.empty()) POMONA_TRY(camera->Save(file(camera_info_file)));
-    const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, png_compression};
     for (auto [name, img] : {std::pair{"left.png", &left}, std::pair{"right.png", &right}}) {
       if (img->empty()) continue;
-      if (!cv::imwrite(file(name), *img, png)) return Fail(file(name) + ": cannot write PNG");
+      POMONA_TRY(WritePng(file(name), *img, png_compression));
     }
     if (camera) POMONA_TRY(WriteMasks(file("masks.json"), masks));
     if (!disparity.empty()) POMONA_TRY(WritePfm(file("disparity.pfm"), disparity));

@@ -10,8 +10,8 @@
 #include <vector>
 #include <csetjmp>
 #include <cstring>
+#include <limits>
 #include <string>
-#include <opencv2/imgcodecs.hpp>
 
 namespace pomona {
 namespace {
@@ -31,11 +31,6 @@ void ReadFromMemory(png_structp png, png_bytep out, png_size_t n) {
 // libpng reports through longjmp; its messages stay off stderr (the caller's line says it).
 void Quiet(png_structp, png_const_charp) {}
 [[noreturn]] void Abort(png_structp png, png_const_charp) { png_longjmp(png, 1); }
-
-cv::Mat3b DecodeWhole(std::string_view bytes) {
-  cv::Mat img = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
-  return img.empty() ? cv::Mat3b() : cv::Mat3b(img);
-}
 
 uint32_t Be32(const char* p) {
   const auto* u = reinterpret_cast<const unsigned char*>(p);
@@ -148,10 +143,11 @@ std::optional<cv::Mat3b> DecodeRgb8(std::string_view bytes, int rows) {
   return out;
 }
 
-}  // namespace
-
-Result<cv::Mat3b> DecodePngRows(std::string_view bytes, int rows, const std::string& path) {
-  if (auto fast = DecodeRgb8(bytes, rows)) return std::move(*fast);
+// libpng's reader with the transforms OpenCV's PNG decoder asks for (so the same pixels as
+// cv::imdecode): BGR 8-bit, or 8-bit luma through png_set_rgb_to_gray(0.299, 0.587). Rows past
+// `rows` are zero and their data is never inflated; an interlaced file (its first pass spans
+// every row) decodes whole.
+Result<cv::Mat> DecodeWithLibpng(std::string_view bytes, int rows, const std::string& path, bool gray) {
   const std::string bad = path + ": cannot decode image (corrupt or not a PNG)";
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, Abort, Quiet);
   if (!png) return Fail(bad);
@@ -161,8 +157,8 @@ Result<cv::Mat3b> DecodePngRows(std::string_view bytes, int rows, const std::str
     return Fail(bad);
   }
   Source src{bytes, 0};
-  cv::Mat3b out;
-  bool interlaced = false;
+  cv::Mat out;
+  std::vector<png_bytep> row_ptrs;
   if (setjmp(png_jmpbuf(png))) {
     png_destroy_read_struct(&png, &info, nullptr);
     return Fail(bad);
@@ -178,30 +174,42 @@ Result<cv::Mat3b> DecodePngRows(std::string_view bytes, int rows, const std::str
     png_destroy_read_struct(&png, &info, nullptr);
     return Fail(path + ": image of " + std::to_string(w) + "x" + std::to_string(h) + " pixels is too large");
   }
-  interlaced = png_get_interlace_type(png, info) != PNG_INTERLACE_NONE;
-  if (!interlaced) {
-    // To BGR 8-bit, as OpenCV's PNG decoder does for IMREAD_COLOR.
-    const int type = png_get_color_type(png, info);
-    if (png_get_bit_depth(png, info) == 16) png_set_strip_16(png);
-    if (type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
-    if (type == PNG_COLOR_TYPE_GRAY && png_get_bit_depth(png, info) < 8) png_set_expand_gray_1_2_4_to_8(png);
-    if (type == PNG_COLOR_TYPE_GRAY || type == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
-    if (png_get_valid(png, info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(png);
-    png_set_strip_alpha(png);
-    png_set_bgr(png);
-    png_read_update_info(png, info);
-    if (png_get_rowbytes(png, info) != size_t(w) * 3) png_error(png, "unexpected row layout");
-    out = cv::Mat3b(int(h), int(w));
+  const int type = png_get_color_type(png, info), channels = gray ? 1 : 3;
+  if (png_get_bit_depth(png, info) == 16) png_set_strip_16(png);
+  png_set_strip_alpha(png);
+  if (type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+  if ((type & PNG_COLOR_MASK_COLOR) == 0 && png_get_bit_depth(png, info) < 8) png_set_expand_gray_1_2_4_to_8(png);
+  if ((type & PNG_COLOR_MASK_COLOR) && !gray) png_set_bgr(png);
+  else if (!gray) png_set_gray_to_rgb(png);
+  else png_set_rgb_to_gray(png, 1, 0.299, 0.587);
+  const int passes = png_set_interlace_handling(png);
+  png_read_update_info(png, info);
+  if (png_get_rowbytes(png, info) != size_t(w) * channels) png_error(png, "unexpected row layout");
+  out = cv::Mat(int(h), int(w), gray ? CV_8UC1 : CV_8UC3);
+  if (passes > 1) {
+    row_ptrs.resize(h);
+    for (png_uint_32 y = 0; y < h; ++y) row_ptrs[y] = out.ptr<uint8_t>(int(y));
+    png_read_image(png, row_ptrs.data());
+  } else {
     const int n = std::clamp(rows, 0, int(h));
     for (int y = 0; y < n; ++y) png_read_row(png, out.ptr<uint8_t>(y), nullptr);
-    if (n < int(h)) std::memset(out.ptr<uint8_t>(n), 0, size_t(int(h) - n) * w * 3);
+    if (n < int(h)) std::memset(out.ptr<uint8_t>(n), 0, size_t(int(h) - n) * w * channels);
   }
   png_destroy_read_struct(&png, &info, nullptr);
-  if (interlaced) {
-    out = DecodeWhole(bytes);
-    if (out.empty()) return Fail(bad);
-  }
   return out;
+}
+
+}  // namespace
+
+Result<cv::Mat3b> DecodePngRows(std::string_view bytes, int rows, const std::string& path) {
+  if (auto fast = DecodeRgb8(bytes, rows)) return std::move(*fast);
+  POMONA_ASSIGN(cv::Mat m, DecodeWithLibpng(bytes, rows, path, false));
+  return cv::Mat3b(m);
+}
+
+Result<cv::Mat1b> DecodePngGray(std::string_view bytes, const std::string& path) {
+  POMONA_ASSIGN(cv::Mat m, DecodeWithLibpng(bytes, std::numeric_limits<int>::max(), path, true));
+  return cv::Mat1b(m);
 }
 
 }  // namespace pomona

@@ -15,5 +15,8 @@ namespace pomona {
 
 // `bytes`: the whole file (signature and IEND already checked); `path` names it in errors.
 Result<cv::Mat3b> DecodePngRows(std::string_view bytes, int rows, const std::string& path);
+// The whole PNG as 8-bit luma, as cv::imdecode(IMREAD_GRAYSCALE) gives it (libpng's
+// rgb-to-gray with OpenCV's weights).
+Result<cv::Mat1b> DecodePngGray(std::string_view bytes, const std::string& path);
 
 }  // namespace pomona

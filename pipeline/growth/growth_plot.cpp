@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "pipeline/capture/file_util.h"
+#include "pipeline/capture/image_file.h"
 
 namespace pomona {
 
@@ -69,9 +69,7 @@ cv::Mat3b DrawGrowthPlot(const GrowthReport& r) {
 }
 
 Status WriteGrowthPlot(const std::string& path, const GrowthReport& report) {
-  std::vector<uchar> png;
-  if (!cv::imencode(".png", DrawGrowthPlot(report), png)) return Fail(path + ": cannot encode PNG");
-  return WriteFileAtomic(path, std::string(png.begin(), png.end()));
+  return WritePng(path, DrawGrowthPlot(report));
 }
 
 }  // namespace pomona

@@ -4,12 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "pomona/capture.h"
 #include "pipeline/capture/file_util.h"
+#include "pipeline/capture/image_file.h"
 #include "pipeline/report/html.h"
 
 namespace pomona {
@@ -32,8 +32,7 @@ Status WriteCaptureThumbnail(const std::string& capture_dir, const std::map<int,
                              const std::string& path, int width) {
   POMONA_ASSIGN(Capture c, Capture::Load(capture_dir, /*load_images=*/false));
   const std::string left_path = capture_dir + "/left.png";
-  cv::Mat3b img = cv::imread(left_path, cv::IMREAD_COLOR);
-  if (img.empty()) return Fail(left_path + ": cannot read the left image");
+  POMONA_ASSIGN(const cv::Mat3b img, ReadImage(left_path));
   if (c.masks.empty()) return Fail(capture_dir + ": the capture has no masks to draw");
   cv::Rect box = c.masks.front().bbox;
   for (const Mask& m : c.masks) box |= m.bbox;
@@ -60,9 +59,9 @@ Status WriteCaptureThumbnail(const std::string& capture_dir, const std::map<int,
     cv::putText(out, it->second, o, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 4, cv::LINE_AA);
     cv::putText(out, it->second, o, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
   }
-  std::vector<uchar> jpg;
-  if (!cv::imencode(".jpg", out, jpg, {cv::IMWRITE_JPEG_QUALITY, 85})) return Fail(path + ": cannot encode JPEG");
-  return WriteFileAtomic(path, std::string(jpg.begin(), jpg.end()));
+  auto jpg = EncodeJpeg(out, 85);
+  if (!jpg.ok()) return Fail(path + ": " + jpg.error());
+  return WriteFileAtomic(path, *jpg);
 }
 
 std::string CloudThumbnailSvg(const ClusterCloud& cloud, const std::map<int, std::string>& labels, int width) {

@@ -2,13 +2,13 @@
 // Says which fruitlet of capture A (earlier) is which of capture B.
 #include <cstdio>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "pipeline/assoc/association_json.h"
 #include "pipeline/methods/methods.h"
 #include "pipeline/assoc/capture_cluster.h"
 #include "pipeline/assoc/viz.h"
 #include "pipeline/capture/file_util.h"
+#include "pipeline/capture/image_file.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 
@@ -66,9 +66,7 @@ int Associate(const std::vector<std::string>& argv) {
   else st = WriteFileAtomic(args.get("--out"), j.dump(2) + "\n");
   if (!st.ok()) return std::fprintf(stderr, "pomona associate: %s\n", st.error().c_str()), kExitError;
   if (viz) {
-    std::vector<uchar> png;
-    cv::imencode(".png", DrawAssociation(caps[0], caps[1], r), png);
-    st = WriteFileAtomic(args.get("--viz"), std::string(png.begin(), png.end()));
+    st = WritePng(args.get("--viz"), DrawAssociation(caps[0], caps[1], r));
     if (!st.ok()) return std::fprintf(stderr, "pomona associate: %s\n", st.error().c_str()), kExitError;
   }
   std::fprintf(to_stdout ? stderr : stdout, "%zu matches, %zu unmatched in A, %zu unmatched in B -> %s\n", r.matches.size(),

@@ -2,10 +2,10 @@
 //   [--min-disparity N --num-disparities N]: the semi-global front end on a rectified pair,
 //   refined on the device (bilateral, left-right check, discontinuity filter).
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <string>
 
 #include "pomona/camera_info.h"
+#include "pipeline/capture/image_file.h"
 #include "pipeline/capture/pfm.h"
 #include "pipeline/stereo/refine.h"
 #include "pipeline/stereo/sgbm.h"
@@ -47,10 +47,11 @@ int Disparity(const std::vector<std::string>& argv) {
   const auto matcher = cli::MatcherOption(args);
   if (!matcher.ok()) return std::fprintf(stderr, "pomona disparity: %s\n%s", matcher.error().c_str(), kUsage), cli::kExitUsage;
   sopt.matcher = *matcher;
-  cv::Mat left = cv::imread(pos[0], cv::IMREAD_COLOR), right = cv::imread(pos[1], cv::IMREAD_COLOR);
-  if (left.empty() || right.empty()) {
-    std::fprintf(stderr, "pomona disparity: %s: cannot read image\n", (left.empty() ? pos[0] : pos[1]).c_str());
-    return cli::kExitError;
+  cv::Mat left, right;
+  for (auto [path, img] : {std::pair{&pos[0], &left}, std::pair{&pos[1], &right}}) {
+    auto r = ReadImage(*path);
+    if (!r.ok()) return std::fprintf(stderr, "pomona disparity: %s\n", r.error().c_str()), cli::kExitError;
+    *img = std::move(*r);
   }
   DisparityBand band = DefaultBand(left.cols);
   if (!cam_file.empty()) {

@@ -5,12 +5,12 @@
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/methods/evaluate.h"
 #include "pipeline/methods/methods.h"
 #include "pipeline/capture/file_util.h"
+#include "pipeline/capture/image_file.h"
 #include "tools/pomona/args.h"
 #include "tools/pomona/command.h"
 #include "tools/pomona/extract_missing.h"
@@ -47,9 +47,7 @@ Status Plot(const std::string& path, const std::map<int, ScoreSummary>& by_gap, 
       prev = p;
     }
   }
-  std::vector<uchar> png;
-  if (!cv::imencode(".png", img, png)) return Fail(path + ": cannot encode PNG");
-  return WriteFileAtomic(path, std::string(png.begin(), png.end()));
+  return WritePng(path, img);
 }
 
 int Eval(const std::vector<std::string>& argv) {
