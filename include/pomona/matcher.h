@@ -66,6 +66,8 @@ class Matcher {
 
   const MatcherConfig& config() const { return cfg_; }
   Result<std::vector<PairMatches>> Run(const std::vector<ClusterPair>& pairs, const MatcherRunOptions& o = {});
+  // The same for pairs by reference (matcher_config.h): the same results.
+  Result<std::vector<PairMatches>> Run(const std::vector<ClusterPairRef>& pairs, const MatcherRunOptions& o = {});
   // Shape descriptors [n, shape_dim] of clouds (the encoder alone, one stream).
   Result<std::vector<float>> ShapeDescriptors(const std::vector<Cloud>& clouds, const MatcherRunOptions& o = {});
   std::vector<KernelTiming> timings() const { return timings_; }
@@ -82,7 +84,7 @@ class Matcher {
  private:
   struct FruitletMatcher;  // the modules and their activations (matcher.cpp)
   Matcher() = default;
-  Result<std::vector<PairMatches>> RunView(const std::vector<ClusterPair>& pairs, const MatcherRunOptions& o);
+  Result<std::vector<PairMatches>> RunView(const std::vector<ClusterPairRef>& pairs, const MatcherRunOptions& o);
   MatcherConfig cfg_;
   std::unique_ptr<FruitletMatcher> model_;
   std::vector<KernelTiming> timings_;

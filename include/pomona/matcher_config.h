@@ -39,6 +39,12 @@ struct ClusterPair {
   std::vector<Cloud> a, b;  // at most max_tokens fruitlets each
 };
 
+// A pair whose clouds stay the caller's: in a batch each capture's clouds are in many pairs,
+// and by reference they are neither copied nor hashed into the descriptor cache once a pair.
+struct ClusterPairRef {
+  std::vector<const Cloud*> a, b;  // at most max_tokens fruitlets each; alive for the Run
+};
+
 struct PairMatches {
   std::vector<int32_t> m0, m1;  // partner index or -1, per fruitlet of A / of B
   std::vector<float> scores0;   // exp(P) of A's matches (0 when unmatched)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <unordered_map>
 
 #include "pipeline/matcher/pca_geometry.h"
 
@@ -13,18 +14,18 @@ namespace {
 uint64_t Up64(uint64_t n) { return (n + 63) / 64 * 64; }
 
 // RMS distance of an image's points from its origin (model.py image_scale); 1 for no points.
-double ImageScale(const std::vector<Cloud>& side) {
+double ImageScale(const std::vector<const Cloud*>& side) {
   double ss = 0;
   size_t n = 0;
-  for (const auto& c : side)
-    for (const auto& q : c) ss += double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2], ++n;
+  for (const Cloud* c : side)
+    for (const auto& q : *c) ss += double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2], ++n;
   const double s = n ? std::sqrt(ss / double(n)) : 0.0;
   return s > 0 ? s : 1.0;
 }
 
 }  // namespace
 
-Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t chunk_pairs) {
+Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t chunk_pairs) {
   std::vector<std::vector<uint32_t>> by_n(T + 1);
   for (uint32_t p = 0; p < pairs.size(); ++p) {
     const size_t n = std::max<size_t>({1, pairs[p].a.size(), pairs[p].b.size()});
@@ -61,12 +62,13 @@ Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t ch
   return L;
 }
 
-Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout& L, const MatcherConfig& cfg,
+Result<Inputs> GatherInputs(const std::vector<ClusterPairRef>& pairs, const Layout& L, const MatcherConfig& cfg,
                             FruitletCache& cache) {
   const uint32_t T = cfg.max_tokens, nc = cfg.corner_values();
   Inputs in;
   in.counts.assign(L.counts, 0);
   in.corners.assign(L.rows * nc, 0.f);
+  std::unordered_map<const Cloud*, FruitletCache::Entry*> seen;  // each cloud hashed once
   for (const Chunk& ch : L.chunks)
     for (uint32_t q = 0; q < ch.pairs.size(); ++q)
       for (int g = 0; g < 2; ++g) {
@@ -76,15 +78,17 @@ Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout&
         in.counts[ch.count0 + q * 2 + g] = uint32_t(side.size());
         const double inv_scale = cfg.pos_norm_rms ? 1.0 / ImageScale(side) : 1.0;
         for (uint32_t t = 0; t < side.size(); ++t) {
-          if (side[t].empty()) return Fail("pair " + std::to_string(p) + ": fruitlet without points");
+          if (side[t]->empty()) return Fail("pair " + std::to_string(p) + ": fruitlet without points");
           const uint64_t row = ch.row0 + (q * 2 + g) * ch.tokens + t;
-          FruitletCache::Entry& e = cache.Get(side[t]);
-          in.clouds.push_back(&side[t]);
+          auto [it, fresh] = seen.try_emplace(side[t], nullptr);
+          if (fresh) it->second = &cache.Get(*side[t]);
+          FruitletCache::Entry& e = *it->second;
+          in.clouds.push_back(side[t]);
           in.rows.push_back(uint32_t(row));
           in.entries.push_back(&e);
           if (cfg.use_pos) {
             if (e.corners.empty())
-              for (double v : PositionCorners(side[t], cfg.pos_box)) e.corners.push_back(float(v));
+              for (double v : PositionCorners(*side[t], cfg.pos_box)) e.corners.push_back(float(v));
             for (uint32_t k = 0; k < nc; ++k) in.corners[row * nc + k] = float(e.corners[k] * inv_scale);
           }
         }
@@ -92,7 +96,7 @@ Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout&
   return in;
 }
 
-std::vector<PairMatches> ReadMatches(const std::vector<ClusterPair>& pairs, const Layout& L,
+std::vector<PairMatches> ReadMatches(const std::vector<ClusterPairRef>& pairs, const Layout& L,
                                      const std::vector<int32_t>& m, const std::vector<float>& sc,
                                      const std::vector<float>& la, bool with_log_assign, uint64_t T) {
   const uint64_t T1 = T + 1;

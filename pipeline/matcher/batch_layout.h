@@ -41,11 +41,11 @@ struct Layout {
 
 // Pairs grouped by N (1..T), groups split into chunks of at most `chunk_pairs`, chunks in waves
 // of at most chunk_pairs * 2 * T activation rows.
-Layout PlanChunks(const std::vector<ClusterPair>& pairs, uint32_t T, uint32_t chunk_pairs);
+Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t chunk_pairs);
 
 // The host side of a batch in the chunks' layout: token counts, each fruitlet's cloud, token
 // row and cache entry, and the box corners [rows, corner_values] (zero padding; each cloud's
-// computed once, in the cache).
+// computed once, in the cache). A cloud in several pairs is looked up in the cache once.
 struct Inputs {
   std::vector<uint32_t> counts;
   std::vector<const Cloud*> clouds;
@@ -55,12 +55,12 @@ struct Inputs {
 };
 
 // The inputs of `pairs` in L's layout; refuses a side over T fruitlets or a fruitlet without points.
-Result<Inputs> GatherInputs(const std::vector<ClusterPair>& pairs, const Layout& L, const MatcherConfig& cfg,
+Result<Inputs> GatherInputs(const std::vector<ClusterPairRef>& pairs, const Layout& L, const MatcherConfig& cfg,
                             FruitletCache& cache);
 
 // The pairs' matches, scores and (with_log_assign) log assignments from the chunks' outputs
 // (the log assignment widened to the model's (T+1)^2 layout, invalid entries 0).
-std::vector<PairMatches> ReadMatches(const std::vector<ClusterPair>& pairs, const Layout& L,
+std::vector<PairMatches> ReadMatches(const std::vector<ClusterPairRef>& pairs, const Layout& L,
                                      const std::vector<int32_t>& m, const std::vector<float>& sc,
                                      const std::vector<float>& la, bool with_log_assign, uint64_t T);
 

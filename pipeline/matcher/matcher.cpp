@@ -41,6 +41,15 @@ std::vector<ClusterPair> TurnedAboutZ(const std::vector<ClusterPair>& pairs, dou
   return out;
 }
 
+std::vector<ClusterPairRef> RefsOf(const std::vector<ClusterPair>& pairs) {
+  std::vector<ClusterPairRef> refs(pairs.size());
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    for (const Cloud& c : pairs[i].a) refs[i].a.push_back(&c);
+    for (const Cloud& c : pairs[i].b) refs[i].b.push_back(&c);
+  }
+  return refs;
+}
+
 }  // namespace
 
 // tools/train/model.py FruitletMatcher: the modules, and the activations of one chunk of pairs.
@@ -232,12 +241,12 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   timings_.clear();
   const auto& views = cfg_.view_rotations_deg;
   model_->stats.pairs += pairs.size();  // a pair is one pair, whatever its views
-  if (views.size() < 2 && (views.empty() || views[0] == 0.0)) return RunView(pairs, o);
+  if (views.size() < 2 && (views.empty() || views[0] == 0.0)) return RunView(RefsOf(pairs), o);
   MatcherRunOptions vo = o;
   vo.log_assign = true;
   std::vector<PairMatches> mean;
   for (size_t v = 0; v < views.size(); ++v) {
-    POMONA_ASSIGN(auto r, RunView(TurnedAboutZ(pairs, views[v]), vo));
+    POMONA_ASSIGN(auto r, RunView(RefsOf(TurnedAboutZ(pairs, views[v])), vo));
     if (v == 0) {
       mean = std::move(r);
       continue;
@@ -257,8 +266,24 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   return mean;
 }
 
+Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPairRef>& pairs, const MatcherRunOptions& o) {
+  const auto& views = cfg_.view_rotations_deg;
+  if (views.size() < 2 && (views.empty() || views[0] == 0.0)) {
+    timings_.clear();
+    model_->stats.pairs += pairs.size();
+    return RunView(pairs, o);
+  }
+  // Turned views need clouds of their own: the pairs by value.
+  std::vector<ClusterPair> copies(pairs.size());
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    for (const Cloud* c : pairs[i].a) copies[i].a.push_back(*c);
+    for (const Cloud* c : pairs[i].b) copies[i].b.push_back(*c);
+  }
+  return Run(copies, o);
+}
+
 // One view: the forward pass for chunks of pairs in one stream and one readback.
-Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>& pairs, const MatcherRunOptions& o) {
+Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPairRef>& pairs, const MatcherRunOptions& o) {
   FruitletMatcher& fm = *model_;
   const uint64_t P = pairs.size(), T = cfg_.max_tokens;
   if (!P) return std::vector<PairMatches>{};
@@ -269,7 +294,7 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPair>
   if (P > slice) {
     std::vector<PairMatches> out;
     for (uint64_t p0 = 0; p0 < P; p0 += slice) {
-      const std::vector<ClusterPair> part(pairs.begin() + p0, pairs.begin() + std::min(P, p0 + slice));
+      const std::vector<ClusterPairRef> part(pairs.begin() + p0, pairs.begin() + std::min(P, p0 + slice));
       POMONA_ASSIGN(auto r, RunView(part, o));
       for (auto& x : r) out.push_back(std::move(x));
     }

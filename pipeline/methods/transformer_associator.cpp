@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <unordered_map>
 #include <unistd.h>
 
 #include "pomona/matcher.h"
@@ -42,21 +43,37 @@ class TransformerAssociator : public Associator {
   Result<std::vector<Association>> Run(const std::vector<CloudPair>& pairs) override {
     const auto t0 = std::chrono::steady_clock::now();
     const uint32_t T = m_->config().max_tokens;
-    std::vector<ClusterPair> in(pairs.size());
-    std::vector<std::vector<const Fruitlet*>> ta(pairs.size()), tb(pairs.size());
+    // Each capture's tokens once, however many pairs it is in; the pairs refer to them.
+    struct CaptureTokens {
+      std::vector<const Fruitlet*> fruitlets;
+      std::vector<Cloud> clouds;
+    };
+    std::unordered_map<const ClusterCloud*, CaptureTokens> tokens;
+    auto tokens_of = [&](const ClusterCloud* c) -> const CaptureTokens& {
+      auto [it, fresh] = tokens.try_emplace(c);
+      if (fresh) {
+        it->second.fruitlets = Tokens(*c, T);
+        for (const Fruitlet* f : it->second.fruitlets) it->second.clouds.push_back(ToCloud(*f));
+      }
+      return it->second;
+    };
+    std::vector<ClusterPairRef> in(pairs.size());
+    std::vector<const std::vector<const Fruitlet*>*> ta(pairs.size()), tb(pairs.size());
     for (size_t i = 0; i < pairs.size(); ++i) {
-      ta[i] = Tokens(*pairs[i].first, T);
-      tb[i] = Tokens(*pairs[i].second, T);
-      for (auto* f : ta[i]) in[i].a.push_back(ToCloud(*f));
-      for (auto* f : tb[i]) in[i].b.push_back(ToCloud(*f));
+      const CaptureTokens& a = tokens_of(pairs[i].first);
+      const CaptureTokens& b = tokens_of(pairs[i].second);
+      ta[i] = &a.fruitlets;
+      tb[i] = &b.fruitlets;
+      for (const Cloud& c : a.clouds) in[i].a.push_back(&c);
+      for (const Cloud& c : b.clouds) in[i].b.push_back(&c);
     }
     prepare_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     POMONA_ASSIGN(auto res, m_->Run(in));
     std::vector<Association> out(pairs.size());
     for (size_t i = 0; i < pairs.size(); ++i) {
-      for (size_t k = 0; k < ta[i].size(); ++k) {
+      for (size_t k = 0; k < ta[i]->size(); ++k) {
         const int j = res[i].m0[k];
-        if (j >= 0) out[i].matches.push_back({ta[i][k]->id, tb[i][static_cast<size_t>(j)]->id, res[i].scores0[k]});
+        if (j >= 0) out[i].matches.push_back({(*ta[i])[k]->id, (*tb[i])[static_cast<size_t>(j)]->id, res[i].scores0[k]});
       }
       std::vector<int> ia, ib;
       for (const auto& f : pairs[i].first->fruitlets) ia.push_back(f.id);

@@ -245,3 +245,48 @@ TEST_F(DeviceTest, MatcherCachesDescriptorsOnTheDevice) {
 }
 
 }  // namespace pomona::test
+
+namespace pomona::test {
+
+// Pairs by reference (ClusterPairRef) give what the same pairs by value give, bit for bit,
+// where one cloud object is in many pairs (as a batch's captures are), and encode each distinct
+// fruitlet once.
+TEST_F(DeviceTest, MatcherRunsPairsByReference) {
+  auto model = FindModelFile("pomona_assoc.safetensors");
+  if (!model.ok()) POMONA_SKIP_LACKING("the shipped fruitlet model (" + model.error() + ")");
+  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
+  if (!std::filesystem::exists(golden)) POMONA_SKIP_LACKING("the fruitlet model's golden file");
+  const Golden g = ReadGolden(golden);
+  // Every golden pair's A against every pair's B: each side's clouds in G pairs.
+  std::vector<ClusterPair> by_value;
+  std::vector<ClusterPairRef> by_ref;
+  for (const auto& a : g.pairs)
+    for (const auto& b : g.pairs) {
+      by_value.push_back({a.a, b.b});
+      ClusterPairRef r;
+      for (const Cloud& c : a.a) r.a.push_back(&c);
+      for (const Cloud& c : b.b) r.b.push_back(&c);
+      by_ref.push_back(std::move(r));
+    }
+  ForEachBackend([&] {
+    MatcherRunOptions o;
+    o.log_assign = true;
+    auto m1 = Matcher::Load(ctx, *model), m2 = Matcher::Load(ctx, *model);
+    ASSERT_TRUE(m1.ok() && m2.ok());
+    auto v = (*m1)->Run(by_value, o);
+    auto r = (*m2)->Run(by_ref, o);
+    ASSERT_TRUE(v.ok()) << v.error();
+    ASSERT_TRUE(r.ok()) << r.error();
+    ASSERT_EQ(v->size(), r->size());
+    for (size_t p = 0; p < v->size(); ++p) {
+      EXPECT_EQ((*v)[p].m0, (*r)[p].m0) << "pair " << p;
+      EXPECT_EQ((*v)[p].m1, (*r)[p].m1) << "pair " << p;
+      EXPECT_EQ((*v)[p].scores0, (*r)[p].scores0) << "pair " << p;
+      EXPECT_EQ((*v)[p].log_assign, (*r)[p].log_assign) << "pair " << p;
+    }
+    EXPECT_EQ((*m1)->stats().fruitlets_encoded, (*m2)->stats().fruitlets_encoded);
+    EXPECT_EQ((*m2)->stats().pairs, by_ref.size());
+  }, /*other_schedules=*/false);
+}
+
+}  // namespace pomona::test
