@@ -21,9 +21,11 @@ void Args(benchmark::internal::Benchmark* b) {
 }
 
 // One body for both backends; the schedule picks the Vulkan shader variant (the native backend
-// has one implementation, Eigen blocks on its thread pool, and ignores it). The coop schedule
-// (tensor cores, fp16 products) is skipped where the device has no cooperative matrices.
-void BM_gemm(benchmark::State& state, ContextFn make_ctx, GemmSchedule sched) {
+// ignores it). The coop schedule (tensor cores, fp16 products) is skipped where the device has
+// no cooperative matrices. `tiles`: the native backend's layers as the matcher packs them
+// (Gemm::PackTiles: the fp32 register tiles on AVX-512); native_sgemm leaves them unpacked, so
+// that each block is one Sgemm (OpenBLAS), the peer of the tiles in the same run.
+void BM_gemm(benchmark::State& state, ContextFn make_ctx, GemmSchedule sched, bool tiles = true) {
   auto ctx = make_ctx();
   if (sched == GemmSchedule::kCoop && !ctx->caps().coop_matrix) {
     state.SkipWithError("no VK_NV_cooperative_matrix on this device");
@@ -38,6 +40,7 @@ void BM_gemm(benchmark::State& state, ContextFn make_ctx, GemmSchedule sched) {
   GemmOptions o;
   o.schedule = sched;
   auto op = Gemm::Create(ctx, N, K, o).value();
+  if (tiles) op.PackTiles(W);
   auto w = Buffer::FromHost<float>(ctx, op.PackWeights(W)).value();
   auto s = Stream::Create(ctx, {.timestamps = !ctx->native()}).value();
   BufferView bv(*b);
@@ -57,6 +60,7 @@ BENCHMARK_CAPTURE(BM_gemm, vulkan_tiled, &BenchContext, GemmSchedule::kTiled)->A
 BENCHMARK_CAPTURE(BM_gemm, vulkan_outer, &BenchContext, GemmSchedule::kOuter)->Apply(Args);
 BENCHMARK_CAPTURE(BM_gemm, vulkan_coop, &BenchContext, GemmSchedule::kCoop)->Apply(Args);
 BENCHMARK_CAPTURE(BM_gemm, native, &NativeBenchContext, GemmSchedule::kByDevice)->Apply(Args);
+BENCHMARK_CAPTURE(BM_gemm, native_sgemm, &NativeBenchContext, GemmSchedule::kByDevice, false)->Apply(Args);
 
 void BM_gemm_eigen(benchmark::State& state) {
   const uint64_t M = static_cast<uint64_t>(state.range(0)) * kTokensPerPair;

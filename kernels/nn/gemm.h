@@ -32,6 +32,7 @@ struct GemmOptions {
 };
 
 struct Bf16Weights;  // kernels/cpu/bf16_gemm.h
+struct Fp32Weights;  // kernels/cpu/fp32_gemm.h
 
 class Gemm {
  public:
@@ -39,10 +40,13 @@ class Gemm {
   // W [N, K] (PyTorch's [out, in]) as this schedule reads it: itself, or W^T [K, N] for the
   // outer schedule. Upload this once and pass it to Record.
   std::vector<float> PackWeights(const std::vector<float>& W) const;
-  // With opts.bf16 on a native bf16 context: W [N, K] packed once for the bf16 tiles, which
-  // Record then reads instead of w (w need not hold W then: any buffer). Elsewhere nothing.
-  void PackBf16(const std::vector<float>& W);
+  // On the native backend: W [N, K] packed once for the register tiles, which Record then reads
+  // instead of w (w need not hold W then: any buffer): bf16 ones with opts.bf16 on a bf16
+  // context, else fp32 ones on AVX-512 (kernels/cpu/fp32_gemm.h; POMONA_GEMM=blas or eigen keeps
+  // Sgemm's). Elsewhere nothing.
+  void PackTiles(const std::vector<float>& W);
   bool bf16() const { return w_bf16_ != nullptr; }
+  bool packed() const { return w_bf16_ != nullptr || w_fp32_ != nullptr; }
   // w: PackWeights(W) on the device; bias may be null when opts.bias is false.
   Status Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
   uint32_t N() const { return n_; }
@@ -63,6 +67,7 @@ class Gemm {
   uint32_t n_ = 0, k_ = 0, wg_ = 0, rm_ = 0, rn_ = 0, bm_ = 0, bn_ = 0;
   bool tiled_ = false, outer_ = false, coop_ = false, bias_ = true, want_bf16_ = false;
   std::shared_ptr<const Bf16Weights> w_bf16_;
+  std::shared_ptr<const Fp32Weights> w_fp32_;
 };
 
 }  // namespace pomona

@@ -1,21 +1,26 @@
-// Gemm on the native CPU backend: row blocks across the thread pool, each one Sgemm (OpenBLAS,
-// else Eigen) or, for a layer packed with PackBf16, the bf16 tiles; bias and activation fused
-// per block.
+// Gemm on the native CPU backend: row blocks across the thread pool, each through the register
+// tiles W was packed for (PackTiles: bf16, or fp32 on AVX-512) or else one Sgemm (OpenBLAS,
+// else Eigen); bias and activation fused per block.
 #include "kernels/nn/gemm.h"
 
 #include <cstring>
 
 #include "kernels/cpu/activation_simd.h"
 #include "kernels/cpu/bf16_gemm.h"
+#include "kernels/cpu/fp32_gemm.h"
 #include "kernels/cpu/sgemm.h"
 #include "runtime/thread_pool.h"
 
 namespace pomona {
 
-void Gemm::PackBf16(const std::vector<float>& W) {
-  if (!want_bf16_ || W.size() != uint64_t{n_} * k_) return;
+void Gemm::PackTiles(const std::vector<float>& W) {
+  if (!ctx_->native() || W.size() != uint64_t{n_} * k_) return;
+  if (!want_bf16_ && !Fp32TilesWanted()) return;
   const std::vector<float> t = Transposed(W);  // [K, N], as the tiles' B
-  w_bf16_ = std::make_shared<const Bf16Weights>(Bf16Weights::Pack(t.data(), k_, n_));
+  if (want_bf16_)
+    w_bf16_ = std::make_shared<const Bf16Weights>(Bf16Weights::Pack(t.data(), k_, n_));
+  else
+    w_fp32_ = std::make_shared<const Fp32Weights>(Fp32Weights::Pack(t.data(), k_, n_));
 }
 
 void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {
@@ -26,6 +31,7 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
   const uint32_t N = n_, K = k_;
   const Activation act = act_;
   const std::shared_ptr<const Bf16Weights> w16 = w_bf16_;
+  const std::shared_ptr<const Fp32Weights> w32 = w_fp32_;
   const Bf16Isa isa = BestBf16Isa();
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
@@ -37,15 +43,18 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
       // block's output fewer than adding it after.
       if (B)
         for (int64_t r = 0; r < rows; ++r) std::memcpy(Yb + r * N, B, N * sizeof(float));
-      if (w16) {
+      if (w16 || w32) {
         if (!B) std::memset(Yb, 0, size_t(rows) * N * sizeof(float));
-        std::vector<const float*> src(static_cast<size_t>(rows));
-        std::vector<uint32_t> dst(static_cast<size_t>(rows));
+        thread_local std::vector<const float*> src;
+        thread_local std::vector<uint32_t> dst;
+        src.resize(size_t(rows));
+        dst.resize(size_t(rows));
         for (int64_t r = 0; r < rows; ++r) {
           src[size_t(r)] = X + (r0 + uint64_t(r)) * K;
           dst[size_t(r)] = uint32_t(r);
         }
-        GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(rows), *w16, Yb, N);
+        if (w16) GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(rows), *w16, Yb, N);
+        else GemmFp32ScatterAdd(src.data(), dst.data(), uint32_t(rows), *w32, Yb, N);
       } else {
         Sgemm(true, rows, N, K, X + r0 * K, K, W, K, B ? 1.f : 0.f, Yb, N);
       }

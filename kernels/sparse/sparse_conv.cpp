@@ -111,9 +111,9 @@ Status SparseConv::SetWeights(const std::vector<float>& W, const std::vector<flo
   if (W.size() != uint64_t{kv_} * cin_ * cout_ || b.size() != cout_)
     return Fail("sparse_conv: weights of " + std::to_string(W.size()) + "/" + std::to_string(b.size()) +
                 " floats for [" + std::to_string(kv_) + ", " + std::to_string(cin_) + ", " + std::to_string(cout_) + "]");
-  if (ctx_->native() && ctx_->bf16()) PackBf16(W);
-  // Packed for the bf16 tiles, the native pass reads only those: one float stands in for W.
-  if (w_bf16_) {
+  if (ctx_->native()) PackTiles(W);
+  // Packed for the register tiles, the native pass reads only those: one float stands in for W.
+  if (w_bf16_ || w_fp32_) {
     POMONA_ASSIGN(w_, DeviceVector(ctx_, std::vector<float>{0.f}));
   } else {
     POMONA_ASSIGN(w_, DeviceVector(ctx_, W));

@@ -18,6 +18,7 @@
 namespace pomona {
 
 struct Bf16Weights;  // kernels/cpu/bf16_gemm.h
+struct Fp32Weights;  // kernels/cpu/fp32_gemm.h
 
 // kByDevice: CPU drivers fused below 64 input channels and offsets from there (as BM_encoder/vulkan
 // measures per layer on lavapipe); GPU-type devices (Context::gpu_schedule) gather.
@@ -63,9 +64,11 @@ class SparseConv {
   void RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot, uint64_t max_out, Buffer& out) const;
   Status RecordOffsets(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
                        uint64_t max_out, Buffer& out) const;
-  void PackBf16(const std::vector<float>& W);  // kernels/sparse/sparse_conv_native.cpp
-  // Native backend with Context::bf16(): each W_k packed once for the bf16 tiles.
+  void PackTiles(const std::vector<float>& W);  // kernels/sparse/sparse_conv_native.cpp
+  // Native backend: each W_k packed once for the register tiles, bf16 ones with Context::bf16()
+  // from 32 input channels, else fp32 ones on AVX-512 (kernels/cpu/fp32_gemm.h).
   std::shared_ptr<std::vector<Bf16Weights>> w_bf16_;
+  std::shared_ptr<std::vector<Fp32Weights>> w_fp32_;
   bool relu_ = false;
   std::string label_;  // sparse_conv_<cin>x<cout>k<kv>: per-layer timings
   std::shared_ptr<Context> ctx_;

@@ -1,10 +1,12 @@
 // SparseConv on the native CPU backend: per block of output rows and per kernel offset, the
-// present neighbours' input rows are gathered into a dense matrix, multiplied by W_k (OpenBLAS
-// fp32, or bf16 where Context::bf16(): AMX tiles, else AVX512-BF16) and added to their output rows (gather -> GEMM ->
-// scatter-add, as MinkowskiEngine and spconv).
+// present neighbours' input rows times W_k added to their output rows (gather -> GEMM ->
+// scatter-add, as MinkowskiEngine and spconv). The register tiles (bf16 where Context::bf16():
+// AMX, else AVX512-BF16; fp32 on AVX-512) read the neighbours' rows in place and add into the
+// outputs; without them the rows are gathered into a dense matrix for OpenBLAS (or Eigen).
 #include <Eigen/Core>
 
 #include "kernels/cpu/bf16_gemm.h"
+#include "kernels/cpu/fp32_gemm.h"
 #include "kernels/cpu/sgemm.h"
 
 #include "kernels/sparse/sparse_conv.h"
@@ -14,11 +16,18 @@ namespace pomona {
 
 // The packing is 32 deep in the input channels (one AMX tile): below 32 most of each block would
 // be zero padding, and fp32 is as fast there (BM_sparse_conv/native layers 0-1 against native_fp32).
-void SparseConv::PackBf16(const std::vector<float>& W) {
-  if (cin_ < 32) return;
-  auto packed = std::make_shared<std::vector<Bf16Weights>>();
-  for (uint32_t k = 0; k < kv_; ++k) packed->push_back(Bf16Weights::Pack(W.data() + uint64_t{k} * cin_ * cout_, cin_, cout_));
-  w_bf16_ = std::move(packed);
+void SparseConv::PackTiles(const std::vector<float>& W) {
+  w_bf16_.reset();
+  w_fp32_.reset();
+  if (ctx_->bf16() && cin_ >= 32) {
+    auto packed = std::make_shared<std::vector<Bf16Weights>>();
+    for (uint32_t k = 0; k < kv_; ++k) packed->push_back(Bf16Weights::Pack(W.data() + uint64_t{k} * cin_ * cout_, cin_, cout_));
+    w_bf16_ = std::move(packed);
+  } else if (Fp32TilesWanted()) {
+    auto packed = std::make_shared<std::vector<Fp32Weights>>();
+    for (uint32_t k = 0; k < kv_; ++k) packed->push_back(Fp32Weights::Pack(W.data() + uint64_t{k} * cin_ * cout_, cin_, cout_));
+    w_fp32_ = std::move(packed);
+  }
 }
 
 void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, const Buffer& counts, uint32_t out_slot,
@@ -32,6 +41,7 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
   const uint32_t cin = cin_, cout = cout_, kv = kv_;
   const bool relu = relu_;
   const std::shared_ptr<const std::vector<Bf16Weights>> w16 = w_bf16_;
+  const std::shared_ptr<const std::vector<Fp32Weights>> w32 = w_fp32_;
   const Bf16Isa isa = BestBf16Isa();
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
@@ -42,7 +52,8 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
       const auto rows = static_cast<Eigen::Index>(o1 - o0);
       Eigen::Map<Mat> Y(O + o0 * cout, rows, cout);
       for (Eigen::Index r = 0; r < rows; ++r) Y.row(r) = bias;
-      Mat G(w16 ? 0 : rows, cin), P(w16 ? 0 : rows, cout);
+      const bool tiles = w16 || w32;
+      Mat G(tiles ? 0 : rows, cin), P(tiles ? 0 : rows, cout);
       std::vector<uint32_t> dst(static_cast<size_t>(rows));
       std::vector<const float*> src(static_cast<size_t>(rows));
       for (uint32_t k = 0; k < kv; ++k) {
@@ -56,6 +67,10 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
         if (m == 0) continue;
         if (w16) {
           GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(m), (*w16)[k], O + o0 * cout, cout);
+          continue;
+        }
+        if (w32) {
+          GemmFp32ScatterAdd(src.data(), dst.data(), uint32_t(m), (*w32)[k], O + o0 * cout, cout);
           continue;
         }
         for (Eigen::Index r = 0; r < m; ++r) G.row(r) = Eigen::Map<const Eigen::RowVectorXf>(src[r], cin);

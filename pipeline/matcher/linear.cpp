@@ -6,10 +6,10 @@ Result<Linear> Linear::Make(std::shared_ptr<Context> ctx, const std::vector<floa
                             uint32_t in, uint32_t out, Activation act, bool bf16) {
   Linear l;
   POMONA_ASSIGN(l.gemm_, Gemm::Create(ctx, out, in, {.act = act, .bf16 = bf16}));
-  l.gemm_.PackBf16(W);
+  l.gemm_.PackTiles(W);
   // In the layout the GEMM's schedule reads ([out, in], or [in, out] for the outer schedule);
-  // a layer packed for the bf16 tiles reads only those, and keeps one float in its place.
-  if (l.gemm_.bf16()) {
+  // a layer packed for the native register tiles reads only those, and keeps one float in its place.
+  if (l.gemm_.packed()) {
     POMONA_ASSIGN(l.weight_, Tensor::FromHost(ctx, std::vector<float>{0.f}, {1}));
   } else {
     POMONA_ASSIGN(l.weight_, Tensor::FromHost(ctx, l.gemm_.PackWeights(W), {out, in}));

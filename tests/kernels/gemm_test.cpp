@@ -44,7 +44,7 @@ double RunGemm(const std::shared_ptr<Context>& ctx, const GemmCase& c, uint64_t 
   auto op = Gemm::Create(ctx, c.N, c.K, o);
   EXPECT_TRUE(op.ok()) << (op.ok() ? "" : op.error());
   if (!op.ok()) return INFINITY;
-  op->PackBf16(w);
+  op->PackTiles(w);
   EXPECT_EQ(op->bf16(), bf16 && ctx->native() && ctx->bf16() && c.K >= 32);
   auto dx = Upload(ctx, x), dw = Upload(ctx, op->PackWeights(w)), db = Upload(ctx, b), dy = PoisonedBuffer(ctx, c.M * c.N);
   auto s = Stream::Create(ctx).value();
