@@ -66,7 +66,7 @@ void BM_encoder_macs(benchmark::State& state) {
   if (!m.ok()) return state.SkipWithError(m.error().c_str());
   const MatcherConfig cfg = (*m)->config();
   const auto& C = cfg.encoder_channels;
-  const uint64_t chunk_points = MatcherRunOptions{}.chunk_points;
+  const uint64_t chunk_points = uint64_t{1} << 18;  // a Vulkan device's chunk (MatcherRunOptions::chunk_points)
   const SparseConvSchedule schedules[] = {SparseConvSchedule::kFused, SparseConvSchedule::kOffsets, SparseConvSchedule::kGather};
   std::map<std::tuple<uint32_t, uint32_t, uint32_t, int>, SparseConv> ops;
   std::map<int, SparseConvMacs> total;

@@ -33,7 +33,10 @@ class Weights;  // runtime/weights.h inside the project
 struct MatcherRunOptions {
   bool log_assign = false;   // also read back the log-assignment matrices
   bool timestamps = false;   // per-kernel device times in timings()
-  uint64_t chunk_points = 1 << 18;  // encoder chunk (fruitlets whose points fit)
+  // Encoder chunk (fruitlets whose points fit); 0 by device: 2^15 on the native backend, whose
+  // layers' activations then stay in the caches (BM_encoder/native 0.93x the time of 2^18's),
+  // 2^18 on a Vulkan device, which wants the work in few wide dispatches.
+  uint64_t chunk_points = 0;
   uint32_t chunk_pairs = 512;       // transformer chunk
 };
 

@@ -108,7 +108,7 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
           continue;
         }
         uint32_t bits = 6;
-        while ((1u << bits) < 8 * nr) ++bits;
+        while ((1u << bits) < 16 * nr) ++bits;  // at most a sixteenth full: short probe chains
         const uint32_t slot_mask = (1u << bits) - 1;
         slots.assign(size_t{1} << bits, kFree);
         auto slot_of = [&](uint32_t key) { return (key * 0x9E3779B1u) >> (32 - bits); };
@@ -124,12 +124,26 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
           else
             distinct = false;
         }
+        // About half the neighbours of a fruitlet's shell voxel are absent, in no pattern a branch
+        // predictor learns: the first two slots of the key's probe sequence are read and the
+        // result picked without a branch (a key never matches a free slot's top bits); only a
+        // chain longer than two, rare at an eighth full, takes the loop.
         auto find = [&](uint32_t key) {
-          for (uint32_t h = slot_of(key);; h = (h + 1) & slot_mask) {
-            const uint64_t v = slots[h];
-            if (v == kFree) return kEmpty;
-            if (uint32_t(v >> 32) == key) return uint32_t(v);
+          uint32_t h = slot_of(key);
+          const uint64_t v0 = slots[h], v1 = slots[(h + 1) & slot_mask];
+          const bool hit0 = uint32_t(v0 >> 32) == key, hit1 = uint32_t(v1 >> 32) == key;
+          uint32_t j = hit0 ? uint32_t(v0) : hit1 ? uint32_t(v1) : kEmpty;
+          if (!hit0 && !hit1 && v0 != kFree && v1 != kFree) [[unlikely]] {
+            for (h = (h + 2) & slot_mask;; h = (h + 1) & slot_mask) {
+              const uint64_t v = slots[h];
+              if (v == kFree) break;
+              if (uint32_t(v >> 32) == key) {
+                j = uint32_t(v);
+                break;
+              }
+            }
           }
+          return j;
         };
         // A submanifold map of distinct coordinates is symmetric: o's neighbour at offset d is j
         // exactly when j's at -d is o, so the lower half of the offsets fills both rows (both
@@ -143,6 +157,7 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
             std::fill(dst, dst + KV, kEmpty);
             dst[KV / 2] = outs[q];
           }
+        uint32_t scratch = 0;
         for (uint32_t q = 0; q < no; ++q) {
           const Coord& o = oc[outs[q]];
           uint32_t* dst = N + uint64_t{outs[q]} * KV;
@@ -156,11 +171,11 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
             const int64_t x = base[0] + off[k][0], y = base[1] + off[k][1], z = base[2] + off[k][2];
             const bool inside = x >= 0 && x < kAxisCells && y >= 0 && y < kAxisCells && z >= 0 && z < kAxisCells;
             const uint32_t j = inside ? find(key_of(x, y, z)) : kEmpty;
-            if (!symmetric) {
-              dst[k] = j;
-            } else if (j != kEmpty) {
-              dst[k] = j;
-              N[uint64_t{j} * KV + (KV - 1 - k)] = outs[q];
+            dst[k] = j;  // kEmpty where absent: what the symmetric fill put there
+            if (symmetric) {
+              // The mirrored entry, written to a scratch word where j is absent (no branch).
+              uint32_t* mirror = j != kEmpty ? N + uint64_t{j} * KV + (KV - 1 - k) : &scratch;
+              *mirror = outs[q];
             }
           }
         }

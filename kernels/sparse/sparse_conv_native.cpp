@@ -58,11 +58,14 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
       std::vector<const float*> src(static_cast<size_t>(rows));
       for (uint32_t k = 0; k < kv; ++k) {
         Eigen::Index m = 0;
+        // Branch-free: about half a fruitlet shell's neighbours are absent, in no pattern a
+        // predictor learns; an absent one's entry is written and then overwritten.
         for (uint64_t o = o0; o < o1; ++o) {
           const uint32_t j = Nb[o * kv + k];
-          if (j == kEmpty) continue;
-          src[m] = X + uint64_t{j} * cin;
-          dst[m++] = static_cast<uint32_t>(o - o0);
+          const bool present = j != kEmpty;
+          src[m] = X + uint64_t{present ? j : 0u} * cin;
+          dst[m] = static_cast<uint32_t>(o - o0);
+          m += present;
         }
         if (m == 0) continue;
         if (w16) {

@@ -150,10 +150,15 @@ Status ShapeEncoder::RecordChunk(Stream& s, const EncoderChunk& ch, const Tensor
   return {};
 }
 
+uint64_t ShapeEncoder::ChunkPoints(uint64_t asked) const {
+  if (asked) return asked;
+  return ctx_->native() ? uint64_t{1} << 15 : uint64_t{1} << 18;
+}
+
 Status ShapeEncoder::Record(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows,
                             Buffer& desc, uint64_t chunk_points, std::vector<Tensor>& keep) {
   s.Fill(*status_, 0);
-  const auto chunks = Plan(clouds, rows, chunk_points);
+  const auto chunks = Plan(clouds, rows, ChunkPoints(chunk_points));
   std::vector<uint64_t> caps(levels(), 1);
   for (const auto& ch : chunks)
     for (size_t l = 0; l < caps.size(); ++l) caps[l] = std::max(caps[l], ch.caps[l]);

@@ -44,6 +44,8 @@ class ShapeEncoder {
   // uploads go to `keep`, which must outlive the stream; run CheckStatus after it ran.
   Status Record(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows, Buffer& desc,
                 uint64_t chunk_points, std::vector<Tensor>& keep);
+  // MatcherRunOptions::chunk_points on this context: `asked`, or the device's where it is 0.
+  uint64_t ChunkPoints(uint64_t asked) const;
   // The hash tables' overflow flag of the last recorded run (zeroed by Record).
   // The hash tables' status, read back by the stream Record recorded into (after it ran).
   Status CheckStatus() const;
