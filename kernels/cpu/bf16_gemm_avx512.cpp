@@ -107,24 +107,30 @@ const TileFn* const kTiles[4] = {kTiles1.data(), kTiles2.data(), kTiles3.data(),
 
 }  // namespace
 
-// Column groups of up to 4 blocks (64 columns) outside, row tiles inside: a group's B panel
-// (kp / 2 pair-rows x 4 x 64 bytes, 32 KiB at k 256) stays in cache while A's rows stream.
+// Blocks of 192 rows outside (a block's packed A, 96 KiB at k 256, stays in L2 across the
+// column groups), column groups of up to 4 blocks (64 columns) inside them, row tiles
+// innermost: a group's B panel (kp / 2 pair-rows x 4 x 64 bytes, 32 KiB at k 256) stays in
+// cache while the block's rows pass it.
 void ScatterAddAvx512(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
                       uint32_t ldc) {
+  constexpr uint32_t kRowBlock = 192;
   thread_local std::vector<uint16_t> a;
-  if (a.size() < size_t{m} * B.kp) a.resize(size_t{m} * B.kp);
-  PackRows(rows, m, B.k, B.kp, m, a.data());
+  if (a.size() < size_t{kRowBlock} * B.kp) a.resize(size_t{kRowBlock} * B.kp);
   const uint32_t nblocks = B.np / 16;
   Panel p{.kp = B.kp, .kblock_stride = size_t{nblocks} * 512, .c = C, .ldc = ldc, .n = B.n};
-  for (uint32_t jb = 0; jb < nblocks; jb += 4) {
-    const uint32_t nb = std::min(4u, nblocks - jb);
-    const uint32_t mr = uint32_t(kRows[nb]);
-    p.b = B.data.data() + size_t{jb} * 512;
-    p.col0 = jb * 16;
-    for (uint32_t i = 0; i < m; i += mr) {
-      p.a = a.data() + size_t{i} * B.kp;
-      p.dst = dst + i;
-      kTiles[nb - 1][std::min(mr, m - i) - 1](p);
+  for (uint32_t i0 = 0; i0 < m; i0 += kRowBlock) {
+    const uint32_t mb = std::min(kRowBlock, m - i0);
+    PackRows(rows + i0, mb, B.k, B.kp, mb, a.data());
+    for (uint32_t jb = 0; jb < nblocks; jb += 4) {
+      const uint32_t nb = std::min(4u, nblocks - jb);
+      const uint32_t mr = uint32_t(kRows[nb]);
+      p.b = B.data.data() + size_t{jb} * 512;
+      p.col0 = jb * 16;
+      for (uint32_t i = 0; i < mb; i += mr) {
+        p.a = a.data() + size_t{i} * B.kp;
+        p.dst = dst + i0 + i;
+        kTiles[nb - 1][std::min(mr, mb - i) - 1](p);
+      }
     }
   }
 }

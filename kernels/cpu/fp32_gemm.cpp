@@ -112,21 +112,27 @@ const TileFn* const kTiles[4] = {kTiles1.data(), kTiles2.data(), kTiles3.data(),
 
 }  // namespace
 
-// Column groups outside, row tiles inside: a group's panel (k x 64 floats, 64 KiB at k 256)
-// stays in L2 while A's rows stream past it.
+// Blocks of 96 rows outside (a block's A, 96 KiB at k 256, stays in L2 across the column
+// groups; a caller's whole range of rows would stream from memory once a group), column groups
+// inside them, row tiles innermost: a group's panel (k x 64 floats, 64 KiB at k 256) stays in
+// L2 while the block's rows pass it.
 void GemmFp32ScatterAdd(const float* const* rows, const uint32_t* dst, uint32_t m, const Fp32Weights& B, float* C,
                         uint32_t ldc) {
   if (m == 0 || B.n == 0) return;
+  constexpr uint32_t kRowBlock = 96;
   Panel p{.k = B.k, .c = C, .ldc = ldc, .n = B.n};
-  for (uint32_t col0 = 0; col0 < B.n; col0 += kGroup) {
-    p.width = Width(B.n, col0);
-    p.b = B.data.data() + size_t{col0 / kGroup} * B.k * kGroup;
-    p.col0 = col0;
-    const uint32_t nb = p.width / 16, mr = uint32_t(kRows[nb]);
-    for (uint32_t i = 0; i < m; i += mr) {
-      p.rows = rows + i;
-      p.dst = dst + i;
-      kTiles[nb - 1][std::min(mr, m - i) - 1](p);
+  for (uint32_t i0 = 0; i0 < m; i0 += kRowBlock) {
+    const uint32_t i1 = std::min(m, i0 + kRowBlock);
+    for (uint32_t col0 = 0; col0 < B.n; col0 += kGroup) {
+      p.width = Width(B.n, col0);
+      p.b = B.data.data() + size_t{col0 / kGroup} * B.k * kGroup;
+      p.col0 = col0;
+      const uint32_t nb = p.width / 16, mr = uint32_t(kRows[nb]);
+      for (uint32_t i = i0; i < i1; i += mr) {
+        p.rows = rows + i;
+        p.dst = dst + i;
+        kTiles[nb - 1][std::min(mr, i1 - i) - 1](p);
+      }
     }
   }
 }

@@ -35,30 +35,38 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
   const Bf16Isa isa = BestBf16Isa();
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
-    // ~64 rows a task keeps each block's output in L2 next to the whole weight matrix.
-    pool.ParallelFor(M, 64, [&](uint64_t r0, uint64_t r1) {
-      const int64_t rows = int64_t(r1 - r0);
-      float* Yb = Y + r0 * N;
-      // The bias written first and the products added onto it (beta 1): one pass over the
-      // block's output fewer than adding it after.
-      if (B)
-        for (int64_t r = 0; r < rows; ++r) std::memcpy(Yb + r * N, B, N * sizeof(float));
-      if (w16 || w32) {
-        if (!B) std::memset(Yb, 0, size_t(rows) * N * sizeof(float));
-        thread_local std::vector<const float*> src;
-        thread_local std::vector<uint32_t> dst;
-        src.resize(size_t(rows));
-        dst.resize(size_t(rows));
-        for (int64_t r = 0; r < rows; ++r) {
-          src[size_t(r)] = X + (r0 + uint64_t(r)) * K;
-          dst[size_t(r)] = uint32_t(r);
+    // The pool hands out ranges of at least 64 rows (a few per thread); the tiles take them 64
+    // rows at a time, so that a block's output stays in L1/L2 from the bias through the
+    // products to the activation (a whole range's bias pass, megabytes at a season's batch,
+    // had evicted it before the products came back to it: 2.6x the time at 65536 rows).
+    // OpenBLAS blocks a range itself.
+    const uint64_t step = (w16 || w32) ? 64 : ~uint64_t{0};
+    pool.ParallelFor(M, 64, [&](uint64_t t0, uint64_t t1) {
+      for (uint64_t r0 = t0; r0 < t1; r0 += std::min(step, t1 - r0)) {
+        const uint64_t r1 = std::min(t1, r0 + std::min(step, t1 - r0));
+        const int64_t rows = int64_t(r1 - r0);
+        float* Yb = Y + r0 * N;
+        // The bias written first and the products added onto it (beta 1): one pass over the
+        // block's output fewer than adding it after.
+        if (B)
+          for (int64_t r = 0; r < rows; ++r) std::memcpy(Yb + r * N, B, N * sizeof(float));
+        if (w16 || w32) {
+          if (!B) std::memset(Yb, 0, size_t(rows) * N * sizeof(float));
+          thread_local std::vector<const float*> src;
+          thread_local std::vector<uint32_t> dst;
+          src.resize(size_t(rows));
+          dst.resize(size_t(rows));
+          for (int64_t r = 0; r < rows; ++r) {
+            src[size_t(r)] = X + (r0 + uint64_t(r)) * K;
+            dst[size_t(r)] = uint32_t(r);
+          }
+          if (w16) GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(rows), *w16, Yb, N);
+          else GemmFp32ScatterAdd(src.data(), dst.data(), uint32_t(rows), *w32, Yb, N);
+        } else {
+          Sgemm(true, rows, N, K, X + r0 * K, K, W, K, B ? 1.f : 0.f, Yb, N);
         }
-        if (w16) GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(rows), *w16, Yb, N);
-        else GemmFp32ScatterAdd(src.data(), dst.data(), uint32_t(rows), *w32, Yb, N);
-      } else {
-        Sgemm(true, rows, N, K, X + r0 * K, K, W, K, B ? 1.f : 0.f, Yb, N);
+        ActivateRow(act, Yb, rows * N);
       }
-      ActivateRow(act, Yb, rows * N);
     });
   }, "gemm");
 }
