@@ -48,14 +48,20 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
     using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     const uint64_t n = std::min<uint64_t>(C[out_slot], max_out);
     const Eigen::Map<const Eigen::RowVectorXf> bias(B, cout);
-    pool.ParallelFor(n, 128, [&](uint64_t o0, uint64_t o1) {
+    // The pool hands out ranges of at least 128 rows (a few per thread); each goes 128 output
+    // rows at a time through every offset, so that the block's sums stay in L1/L2 across the
+    // offsets (a whole range's, megabytes at a wide layer, came back from memory each offset).
+    constexpr uint64_t kBlock = 128;
+    auto block = [&](uint64_t o0, uint64_t o1) {
       const auto rows = static_cast<Eigen::Index>(o1 - o0);
       Eigen::Map<Mat> Y(O + o0 * cout, rows, cout);
       for (Eigen::Index r = 0; r < rows; ++r) Y.row(r) = bias;
       const bool tiles = w16 || w32;
       Mat G(tiles ? 0 : rows, cin), P(tiles ? 0 : rows, cout);
-      std::vector<uint32_t> dst(static_cast<size_t>(rows));
-      std::vector<const float*> src(static_cast<size_t>(rows));
+      thread_local std::vector<uint32_t> dst;
+      thread_local std::vector<const float*> src;
+      dst.resize(static_cast<size_t>(rows));
+      src.resize(static_cast<size_t>(rows));
       for (uint32_t k = 0; k < kv; ++k) {
         Eigen::Index m = 0;
         // Branch-free: about half a fruitlet shell's neighbours are absent, in no pattern a
@@ -81,6 +87,9 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
         for (Eigen::Index r = 0; r < m; ++r) Y.row(dst[r]) += P.row(r);
       }
       if (relu) Y = Y.cwiseMax(0.f);
+    };
+    pool.ParallelFor(n, kBlock, [&](uint64_t t0, uint64_t t1) {
+      for (uint64_t o0 = t0; o0 < t1; o0 += kBlock) block(o0, std::min(t1, o0 + kBlock));
     });
   }, label_.c_str());
 }
