@@ -3,13 +3,12 @@
 // and one VDPBF16PS per block (16 columns x 2 products), B's pair-row read straight from the
 // tiles' packing. The sums are added to their output rows from the registers (masked past n).
 #include <algorithm>
-#include <array>
 #include <cstdlib>
 #include <cstring>
-#include <utility>
 #include <vector>
 
 #include "kernels/cpu/bf16_gemm_paths.h"
+#include "kernels/cpu/register_tiles.h"
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -54,56 +53,36 @@ struct Panel {
 };
 
 template <int MR, int NB>
-POMONA_AVX512_TARGET void Tile(const Panel& p) {
-  __m512 acc[MR][NB];
+struct Tile {
+  POMONA_AVX512_TARGET static void Run(const Panel& p) {
+    __m512 acc[MR][NB];
 #pragma GCC unroll 16
-  for (int r = 0; r < MR; ++r)
+    for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 4
-    for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_setzero_ps();
-  for (uint32_t kb = 0; kb < p.kp / 32; ++kb) {
-    const uint16_t* b = p.b + kb * p.kblock_stride;
-    const uint16_t* a = p.a + kb * 32;
+      for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_setzero_ps();
+    for (uint32_t kb = 0; kb < p.kp / 32; ++kb) {
+      const uint16_t* b = p.b + kb * p.kblock_stride;
+      const uint16_t* a = p.a + kb * 32;
 #pragma GCC unroll 2
-    for (int q = 0; q < 16; ++q) {
-      __m512bh bv[NB];
+      for (int q = 0; q < 16; ++q) {
+        __m512bh bv[NB];
 #pragma GCC unroll 4
-      for (int j = 0; j < NB; ++j) bv[j] = (__m512bh)_mm512_loadu_si512(b + j * 512 + q * 32);
+        for (int j = 0; j < NB; ++j) bv[j] = (__m512bh)_mm512_loadu_si512(b + j * 512 + q * 32);
 #pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r) {
-        int pair;
-        std::memcpy(&pair, a + size_t(r) * p.kp + 2 * q, 4);
-        const __m512bh av = (__m512bh)_mm512_set1_epi32(pair);
+        for (int r = 0; r < MR; ++r) {
+          int pair;
+          std::memcpy(&pair, a + size_t(r) * p.kp + 2 * q, 4);
+          const __m512bh av = (__m512bh)_mm512_set1_epi32(pair);
 #pragma GCC unroll 4
-        for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_dpbf16_ps(acc[r][j], av, bv[j]);
+          for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_dpbf16_ps(acc[r][j], av, bv[j]);
+        }
       }
     }
+    cpu::AddTileToRows<MR, NB>(acc, p.c, p.dst, p.ldc, p.col0, p.n);
   }
-#pragma GCC unroll 16
-  for (int r = 0; r < MR; ++r) {
-    float* y = p.c + size_t{p.dst[r]} * p.ldc + p.col0;
-#pragma GCC unroll 4
-    for (int j = 0; j < NB; ++j) {
-      const uint32_t col = p.col0 + 16 * j;
-      const __mmask16 mask = col + 16 <= p.n ? __mmask16(0xffff) : __mmask16((1u << (p.n - col)) - 1);
-      _mm512_mask_storeu_ps(y + 16 * j, mask, _mm512_add_ps(_mm512_maskz_loadu_ps(mask, y + 16 * j), acc[r][j]));
-    }
-  }
-}
+};
 
-using TileFn = void (*)(const Panel&);
-// Rows per tile for NB blocks: as many as the 32 registers hold beside NB of B and one of A.
-constexpr int kRows[5] = {0, 16, 12, 8, 6};
-
-template <int NB, int... R>
-constexpr std::array<TileFn, sizeof...(R)> Tiles(std::integer_sequence<int, R...>) {
-  return {&Tile<R + 1, NB>...};
-}
-// kTiles[NB - 1][rows - 1]: every row count up to kRows[NB], so a remainder takes one call.
-const std::array<TileFn, 16> kTiles1 = Tiles<1>(std::make_integer_sequence<int, kRows[1]>{});
-const std::array<TileFn, 12> kTiles2 = Tiles<2>(std::make_integer_sequence<int, kRows[2]>{});
-const std::array<TileFn, 8> kTiles3 = Tiles<3>(std::make_integer_sequence<int, kRows[3]>{});
-const std::array<TileFn, 6> kTiles4 = Tiles<4>(std::make_integer_sequence<int, kRows[4]>{});
-const TileFn* const kTiles[4] = {kTiles1.data(), kTiles2.data(), kTiles3.data(), kTiles4.data()};
+using Tiles = cpu::TileTable<Panel, Tile>;
 
 }  // namespace
 
@@ -123,13 +102,13 @@ void ScatterAddAvx512(const float* const* rows, const uint32_t* dst, uint32_t m,
     PackRows(rows + i0, mb, B.k, B.kp, mb, a.data());
     for (uint32_t jb = 0; jb < nblocks; jb += 4) {
       const uint32_t nb = std::min(4u, nblocks - jb);
-      const uint32_t mr = uint32_t(kRows[nb]);
+      const uint32_t mr = uint32_t(cpu::kTileRows[nb]);
       p.b = B.data.data() + size_t{jb} * 512;
       p.col0 = jb * 16;
       for (uint32_t i = 0; i < mb; i += mr) {
         p.a = a.data() + size_t{i} * B.kp;
         p.dst = dst + i0 + i;
-        kTiles[nb - 1][std::min(mr, mb - i) - 1](p);
+        Tiles::Get(nb, std::min(mr, mb - i))(p);
       }
     }
   }

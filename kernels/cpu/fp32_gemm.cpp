@@ -4,15 +4,13 @@
 #include "kernels/cpu/fp32_gemm.h"
 
 #include <algorithm>
-#include <array>
 #include <cstdlib>
 #include <cstring>
-#include <utility>
 
+#include "kernels/cpu/register_tiles.h"
 #include "runtime/cpu_features.h"
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
+#ifdef POMONA_REGISTER_TILES
 #define POMONA_AVX512F 1
 #define POMONA_AVX512F_TARGET __attribute__((target("avx512f")))
 #endif
@@ -63,52 +61,33 @@ struct Panel {
 };
 
 template <int MR, int NB>
-POMONA_AVX512F_TARGET void Tile(const Panel& p) {
-  __m512 acc[MR][NB];
+struct Tile {
+  POMONA_AVX512F_TARGET static void Run(const Panel& p) {
+    __m512 acc[MR][NB];
 #pragma GCC unroll 16
-  for (int r = 0; r < MR; ++r)
+    for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 4
-    for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_setzero_ps();
-  const float* a[MR];
+      for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_setzero_ps();
+    const float* a[MR];
 #pragma GCC unroll 16
-  for (int r = 0; r < MR; ++r) a[r] = p.rows[r];
-  const float* b = p.b;
-  for (uint32_t kk = 0; kk < p.k; ++kk, b += p.width) {
-    __m512 bv[NB];
+    for (int r = 0; r < MR; ++r) a[r] = p.rows[r];
+    const float* b = p.b;
+    for (uint32_t kk = 0; kk < p.k; ++kk, b += p.width) {
+      __m512 bv[NB];
 #pragma GCC unroll 4
-    for (int j = 0; j < NB; ++j) bv[j] = _mm512_loadu_ps(b + 16 * j);
+      for (int j = 0; j < NB; ++j) bv[j] = _mm512_loadu_ps(b + 16 * j);
 #pragma GCC unroll 16
-    for (int r = 0; r < MR; ++r) {
-      const __m512 av = _mm512_set1_ps(a[r][kk]);
+      for (int r = 0; r < MR; ++r) {
+        const __m512 av = _mm512_set1_ps(a[r][kk]);
 #pragma GCC unroll 4
-      for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_fmadd_ps(av, bv[j], acc[r][j]);
+        for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_fmadd_ps(av, bv[j], acc[r][j]);
+      }
     }
+    cpu::AddTileToRows<MR, NB>(acc, p.c, p.dst, p.ldc, p.col0, p.n);
   }
-#pragma GCC unroll 16
-  for (int r = 0; r < MR; ++r) {
-    float* y = p.c + size_t{p.dst[r]} * p.ldc + p.col0;
-#pragma GCC unroll 4
-    for (int j = 0; j < NB; ++j) {
-      const uint32_t col = p.col0 + 16 * j;
-      const __mmask16 mask = col + 16 <= p.n ? __mmask16(0xffff) : __mmask16((1u << (p.n - col)) - 1);
-      _mm512_mask_storeu_ps(y + 16 * j, mask, _mm512_add_ps(_mm512_maskz_loadu_ps(mask, y + 16 * j), acc[r][j]));
-    }
-  }
-}
+};
 
-using TileFn = void (*)(const Panel&);
-// Rows per tile for NB blocks: as many as the 32 registers hold beside NB of B and one of A.
-constexpr int kRows[5] = {0, 16, 12, 8, 6};
-
-template <int NB, int... R>
-constexpr std::array<TileFn, sizeof...(R)> Tiles(std::integer_sequence<int, R...>) {
-  return {&Tile<R + 1, NB>...};
-}
-const std::array<TileFn, 16> kTiles1 = Tiles<1>(std::make_integer_sequence<int, kRows[1]>{});
-const std::array<TileFn, 12> kTiles2 = Tiles<2>(std::make_integer_sequence<int, kRows[2]>{});
-const std::array<TileFn, 8> kTiles3 = Tiles<3>(std::make_integer_sequence<int, kRows[3]>{});
-const std::array<TileFn, 6> kTiles4 = Tiles<4>(std::make_integer_sequence<int, kRows[4]>{});
-const TileFn* const kTiles[4] = {kTiles1.data(), kTiles2.data(), kTiles3.data(), kTiles4.data()};
+using Tiles = cpu::TileTable<Panel, Tile>;
 
 }  // namespace
 
@@ -127,11 +106,11 @@ void GemmFp32ScatterAdd(const float* const* rows, const uint32_t* dst, uint32_t 
       p.width = Width(B.n, col0);
       p.b = B.data.data() + size_t{col0 / kGroup} * B.k * kGroup;
       p.col0 = col0;
-      const uint32_t nb = p.width / 16, mr = uint32_t(kRows[nb]);
+      const uint32_t nb = p.width / 16, mr = uint32_t(cpu::kTileRows[nb]);
       for (uint32_t i = i0; i < i1; i += mr) {
         p.rows = rows + i;
         p.dst = dst + i;
-        kTiles[nb - 1][std::min(mr, i1 - i) - 1](p);
+        Tiles::Get(nb, std::min(mr, i1 - i))(p);
       }
     }
   }
