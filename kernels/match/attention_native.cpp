@@ -7,6 +7,23 @@
 #include "runtime/thread_pool.h"
 
 namespace pomona {
+namespace {
+
+// out = sum_j s[j] * inv * v_j over T value rows (v + j * stride): for a head's usual width the
+// sums stay in registers (the output rows may alias nothing the compiler can see, but it cannot
+// tell), the rows added in the same order as the general loop adds them.
+template <int DH>
+void WeightedValues(const float* s, float inv, const float* v, uint64_t stride, uint32_t T, float* out) {
+  float acc[DH] = {};
+  for (uint32_t j = 0; j < T; ++j) {
+    const float wj = s[j] * inv;
+    const float* vj = v + j * stride;
+    for (int c = 0; c < DH; ++c) acc[c] += wj * vj[c];
+  }
+  for (int c = 0; c < DH; ++c) out[c] = acc[c];
+}
+
+}  // namespace
 
 void Attention::RecordNative(Stream& s, BufferView qkv, BufferView counts, BufferView out, uint32_t pairs,
                              uint32_t tokens) const {
@@ -26,23 +43,46 @@ void Attention::RecordNative(Stream& s, BufferView qkv, BufferView counts, Buffe
         const float* kbase = Q + uint64_t(p * 2 + kg) * T * 3 * D;
         for (uint32_t t = 0; t < T; ++t) {
           const float* q = Q + (uint64_t(p * 2 + g) * T + t) * 3 * D + h * dh;
-          float mx = -INFINITY;
-          for (uint32_t j = 0; j < T; ++j) {
-            const float* k = kbase + uint64_t{j} * 3 * D + D + h * dh;
+          // Four keys' dot products at a time: four independent chains of adds where one
+          // chain waited on each add, each summed in the same order over c as alone.
+          const float* k0 = kbase + D + h * dh;
+          const uint64_t ks = uint64_t{3} * D;
+          uint32_t j = 0;
+          for (; j + 4 <= T; j += 4) {
+            const float *ka = k0 + j * ks, *kb = ka + ks, *kc = kb + ks, *kd = kc + ks;
+            float a0 = 0.f, a1 = 0.f, a2 = 0.f, a3 = 0.f;
+            for (uint32_t c = 0; c < dh; ++c) {
+              a0 += q[c] * ka[c];
+              a1 += q[c] * kb[c];
+              a2 += q[c] * kc[c];
+              a3 += q[c] * kd[c];
+            }
+            sc[j] = a0, sc[j + 1] = a1, sc[j + 2] = a2, sc[j + 3] = a3;
+          }
+          for (; j < T; ++j) {
+            const float* k = k0 + j * ks;
             float acc = 0.f;
             for (uint32_t c = 0; c < dh; ++c) acc += q[c] * k[c];
-            sc[j] = j < nk ? acc * scale : -1.0e9f;  // the model's masked_fill
+            sc[j] = acc;
+          }
+          float mx = -INFINITY;
+          for (j = 0; j < T; ++j) {
+            sc[j] = j < nk ? sc[j] * scale : -1.0e9f;  // the model's masked_fill
             mx = std::max(mx, sc[j]);
           }
           float sum = 0.f;
           for (uint32_t j = 0; j < T; ++j) sum += (sc[j] = std::exp(sc[j] - mx));
           const float inv = 1.f / sum;
           float* o = O + (uint64_t(p * 2 + g) * T + t) * D + h * dh;
-          for (uint32_t c = 0; c < dh; ++c) o[c] = 0.f;
-          for (uint32_t j = 0; j < T; ++j) {
-            const float wj = sc[j] * inv;
-            const float* v = kbase + uint64_t{j} * 3 * D + 2 * D + h * dh;
-            for (uint32_t c = 0; c < dh; ++c) o[c] += wj * v[c];
+          const float* v0 = kbase + 2 * D + h * dh;
+          if (dh == 32) {
+            WeightedValues<32>(sc.data(), inv, v0, ks, T, o);
+          } else {
+            for (uint32_t c = 0; c < dh; ++c) o[c] = 0.f;
+            for (j = 0; j < T; ++j) {
+              const float wj = sc[j] * inv;
+              for (uint32_t c = 0; c < dh; ++c) o[c] += wj * v0[j * ks + c];
+            }
           }
         }
       }

@@ -1,6 +1,8 @@
-// LayerNorm on the native CPU backend: rows across the thread pool, two passes per row.
+// LayerNorm on the native CPU backend: rows across the thread pool, two passes per row, each
+// reduction in vector partial sums (kernels/cpu/reduce_simd.h).
 #include <cmath>
 
+#include "kernels/cpu/reduce_simd.h"
 #include "kernels/nn/layernorm.h"
 #include "runtime/thread_pool.h"
 
@@ -18,11 +20,8 @@ void LayerNorm::RecordNative(Stream& s, BufferView x, BufferView gamma, BufferVi
     pool.ParallelFor(rows, 64, [&](uint64_t r0, uint64_t r1) {
       for (uint64_t r = r0; r < r1; ++r) {
         const float* xr = X + r * D;
-        float mean = 0.f, var = 0.f;
-        for (uint32_t i = 0; i < D; ++i) mean += xr[i];
-        mean *= rd;
-        for (uint32_t i = 0; i < D; ++i) var += (xr[i] - mean) * (xr[i] - mean);
-        const float inv = 1.f / std::sqrt(var * rd + eps);
+        const float mean = cpu::Sum(xr, D) * rd;
+        const float inv = 1.f / std::sqrt(cpu::SumSquaresAbout(xr, mean, D) * rd + eps);
         float* yr = Y + r * D;
         for (uint32_t i = 0; i < D; ++i) yr[i] = (xr[i] - mean) * inv * G[i] + Bt[i];
       }
