@@ -4,8 +4,10 @@
 #include <cmath>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "pipeline/matcher/pca_geometry.h"
+#include "runtime/thread_pool.h"
 
 namespace pomona {
 
@@ -63,12 +65,14 @@ Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t
 }
 
 Result<Inputs> GatherInputs(const std::vector<ClusterPairRef>& pairs, const Layout& L, const MatcherConfig& cfg,
-                            FruitletCache& cache) {
+                            FruitletCache& cache, ThreadPool* pool) {
   const uint32_t T = cfg.max_tokens, nc = cfg.corner_values();
   Inputs in;
   in.counts.assign(L.counts, 0);
   in.corners.assign(L.rows * nc, 0.f);
   std::unordered_map<const Cloud*, FruitletCache::Entry*> seen;  // each cloud hashed once
+  std::vector<std::pair<const Cloud*, FruitletCache::Entry*>> todo;  // corners to compute
+  std::unordered_set<const FruitletCache::Entry*> queued;
   for (const Chunk& ch : L.chunks)
     for (uint32_t q = 0; q < ch.pairs.size(); ++q)
       for (int g = 0; g < 2; ++g) {
@@ -86,13 +90,22 @@ Result<Inputs> GatherInputs(const std::vector<ClusterPairRef>& pairs, const Layo
           in.clouds.push_back(side[t]);
           in.rows.push_back(uint32_t(row));
           in.entries.push_back(&e);
-          if (cfg.use_pos) {
-            if (e.corners.empty())
-              for (double v : PositionCorners(*side[t], cfg.pos_box)) e.corners.push_back(float(v));
-            for (uint32_t k = 0; k < nc; ++k) in.corners[row * nc + k] = float(e.corners[k] * inv_scale);
-          }
+          // Equal clouds at two addresses share an entry: queued once.
+          if (cfg.use_pos && e.corners.empty() && queued.insert(&e).second) todo.push_back({side[t], &e});
+          in.scales.push_back(inv_scale);
         }
       }
+  if (!cfg.use_pos) return in;
+  // The clouds new to the cache get their box corners (a PCA frame each) on the pool's threads.
+  auto corners = [&](uint64_t i0, uint64_t i1) {
+    for (uint64_t i = i0; i < i1; ++i)
+      for (double v : PositionCorners(*todo[i].first, cfg.pos_box)) todo[i].second->corners.push_back(float(v));
+  };
+  if (pool) pool->ParallelFor(todo.size(), 8, corners);
+  else corners(0, todo.size());
+  for (size_t i = 0; i < in.rows.size(); ++i)
+    for (uint32_t k = 0; k < nc; ++k)
+      in.corners[uint64_t{in.rows[i]} * nc + k] = float(in.entries[i]->corners[k] * in.scales[i]);
   return in;
 }
 

@@ -10,6 +10,10 @@
 #include "runtime/result.h"
 
 namespace pomona {
+class ThreadPool;
+}
+
+namespace pomona {
 
 // The pairs of a batch in chunks, each laid out with N rows per image, N the largest side's
 // fruitlet count among the chunk's pairs: clusters have ~5 fruitlets and the model's T is 12,
@@ -51,12 +55,14 @@ struct Inputs {
   std::vector<const Cloud*> clouds;
   std::vector<uint32_t> rows;
   std::vector<FruitletCache::Entry*> entries;
+  std::vector<double> scales;  // each token's corner scale (1 / the image's RMS radius, or 1)
   std::vector<float> corners;
 };
 
 // The inputs of `pairs` in L's layout; refuses a side over T fruitlets or a fruitlet without points.
+// `pool`: where the new clouds' corners are computed (null: on the calling thread).
 Result<Inputs> GatherInputs(const std::vector<ClusterPairRef>& pairs, const Layout& L, const MatcherConfig& cfg,
-                            FruitletCache& cache);
+                            FruitletCache& cache, ThreadPool* pool = nullptr);
 
 // The pairs' matches, scores and (with_log_assign) log assignments from the chunks' outputs
 // (the log assignment widened to the model's (T+1)^2 layout, invalid entries 0).

@@ -304,7 +304,7 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPairR
   fm.cache.MakeRoom(P * 2 * T);
   const uint32_t cp = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(o.chunk_pairs, P)));
   const Layout L = PlanChunks(pairs, uint32_t(T), cp);
-  POMONA_ASSIGN(auto in, GatherInputs(pairs, L, cfg_, fm.cache));
+  POMONA_ASSIGN(auto in, GatherInputs(pairs, L, cfg_, fm.cache, fm.ctx->native() ? &fm.ctx->pool() : nullptr));
   fm.stats.host_ms += MsSince(t_host);
   const auto t_record = Clock::now();
   // Rows handed out below hold descriptors only once the stream ran: forget them otherwise.

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "pipeline/matcher/pca_geometry.h"
+#include "runtime/thread_pool.h"
 
 namespace pomona {
 
@@ -60,19 +61,20 @@ std::vector<EncoderChunk> ShapeEncoder::Plan(const std::vector<const Cloud*>& cl
     cur.f0 = end;
     std::fill(boxes.begin(), boxes.end(), 0);
   };
-  for (size_t f = 0; f < clouds.size(); ++f) {
+  // Each cloud's normalised points, split for the device and boxed per level, on every core
+  // (the PCA frames are most of a batch's host time before the encoder); then the chunks in order.
+  struct Prepared {
+    std::vector<float> hi, lo;
+    std::vector<uint64_t> boxes;
+  };
+  std::vector<Prepared> prep(clouds.size());
+  auto prepare = [&](size_t f) {
     const Cloud& c = *clouds[f];
-    if (!cur.hi.empty() && cur.hi.size() / 4 + c.size() > chunk_points) flush(f);
-    const uint32_t local = uint32_t(f - cur.f0);
-    cur.rows.push_back(rows[f]);
-    if (c.empty()) continue;
+    if (c.empty()) return;
     const auto u = ShapeNormalize(c);
     std::vector<std::array<double, 3>> xyz(u.begin(), u.end());
-    std::vector<int32_t> b(u.size(), int32_t(local));
-    std::vector<float> h, l;
-    Voxelize::SplitPoints(xyz, b, h, l);
-    cur.hi.insert(cur.hi.end(), h.begin(), h.end());
-    cur.lo.insert(cur.lo.end(), l.begin(), l.end());
+    std::vector<int32_t> b(u.size(), 0);  // the chunk-local index is set when the chunk is known
+    Voxelize::SplitPoints(xyz, b, prep[f].hi, prep[f].lo);
     // Exact per-level bounds: voxels at stride s lie in the fruitlet's box of stride-s cells.
     int64_t mn[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, mx[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
     for (const auto& p : u)
@@ -81,7 +83,8 @@ std::vector<EncoderChunk> ShapeEncoder::Plan(const std::vector<const Cloud*>& cl
         mn[a] = std::min(mn[a], v);
         mx[a] = std::max(mx[a], v);
       }
-    boxes[0] += u.size();
+    prep[f].boxes.assign(L, 0);
+    prep[f].boxes[0] = u.size();
     for (uint32_t lv = 1; lv < L; ++lv) {
       const int64_t s = int64_t{1} << lv;
       uint64_t cells = 1;
@@ -89,8 +92,29 @@ std::vector<EncoderChunk> ShapeEncoder::Plan(const std::vector<const Cloud*>& cl
         auto fl = [&](int64_t v) { return v >= 0 ? v / s : -((-v + s - 1) / s); };
         cells *= uint64_t(fl(mx[a]) - fl(mn[a]) + 1);
       }
-      boxes[lv] += std::min<uint64_t>(cells, u.size());
+      prep[f].boxes[lv] = std::min<uint64_t>(cells, u.size());
     }
+  };
+  if (ctx_->native())  // the backend's own threads, as many as it was given
+    ctx_->pool().ParallelFor(clouds.size(), 8, [&](uint64_t f0, uint64_t f1) {
+      for (uint64_t f = f0; f < f1; ++f) prepare(f);
+    });
+  else if (clouds.size() >= 16)
+    ForEachOnCores(clouds.size(), prepare);
+  else
+    for (size_t f = 0; f < clouds.size(); ++f) prepare(f);
+  for (size_t f = 0; f < clouds.size(); ++f) {
+    const Cloud& c = *clouds[f];
+    if (!cur.hi.empty() && cur.hi.size() / 4 + c.size() > chunk_points) flush(f);
+    const uint32_t local = uint32_t(f - cur.f0);
+    cur.rows.push_back(rows[f]);
+    if (c.empty()) continue;
+    Prepared& pf = prep[f];
+    // SplitPoints' fourth value of each point is its batch element: this chunk's index.
+    for (size_t i = 3; i < pf.hi.size(); i += 4) pf.hi[i] = float(local);
+    cur.hi.insert(cur.hi.end(), pf.hi.begin(), pf.hi.end());
+    cur.lo.insert(cur.lo.end(), pf.lo.begin(), pf.lo.end());
+    for (uint32_t lv = 0; lv < L; ++lv) boxes[lv] += pf.boxes[lv];
   }
   flush(clouds.size());
   for (auto& ch : chunks) {
