@@ -11,8 +11,9 @@ namespace pomona::test {
 // K=3 at the same level (stride 2) and K=2 from stride 2 to its stride-4 downsampling. With
 // `repeat`, some coordinates appear twice: the native backend's symmetric submanifold map needs
 // distinct ones and must fall back to the full search. `range` 30 keeps each batch element
-// within the native backend's per-element tables (1024 cells an axis); 3000 spans 3000 stride-2
-// cells, which take the batch's table.
+// within the native backend's dense per-element index (a box of at most 2^21 cells); 400 spans
+// 200 stride-2 cells an axis, 8 M cells, which take its per-element hash tables (up to 1024
+// cells an axis); 3000 spans 3000 stride-2 cells, which take the batch's table.
 void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat, int32_t range = 30) {
   const uint64_t seed = FreshSeed();
   auto in = RandomCoords(8000, 5, range, 2, seed);
@@ -44,6 +45,13 @@ TEST_F(DeviceTest, KernelMapMatchesReference) {
 
 TEST_F(DeviceTest, KernelMapMatchesReferenceWithRepeatedCoordinates) {
   ForEachBackend([&] { CheckKernelMap(ctx, true); });
+}
+
+TEST_F(DeviceTest, KernelMapMatchesReferenceOnLargeBoxes) {
+  ForEachBackend([&] {
+    CheckKernelMap(ctx, false, 400);
+    CheckKernelMap(ctx, true, 400);
+  });
 }
 
 TEST_F(DeviceTest, KernelMapMatchesReferenceOnWideElements) {
