@@ -88,6 +88,7 @@ class Matcher {
   struct FruitletMatcher;  // the modules and their activations (matcher.cpp)
   Matcher() = default;
   Result<std::vector<PairMatches>> RunView(const std::vector<ClusterPairRef>& pairs, const MatcherRunOptions& o);
+  bool OneView() const;  // config.view_rotations_deg asks for no turned view
   MatcherConfig cfg_;
   std::unique_ptr<FruitletMatcher> model_;
   std::vector<KernelTiming> timings_;

@@ -40,10 +40,10 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
     // products to the activation (a whole range's bias pass, megabytes at a season's batch,
     // had evicted it before the products came back to it: 2.6x the time at 65536 rows).
     // OpenBLAS blocks a range itself.
-    const uint64_t step = (w16 || w32) ? 64 : ~uint64_t{0};
     pool.ParallelFor(M, 64, [&](uint64_t t0, uint64_t t1) {
-      for (uint64_t r0 = t0; r0 < t1; r0 += std::min(step, t1 - r0)) {
-        const uint64_t r1 = std::min(t1, r0 + std::min(step, t1 - r0));
+      const uint64_t step = (w16 || w32) ? 64 : t1 - t0;
+      for (uint64_t r0 = t0, r1; r0 < t1; r0 = r1) {
+        r1 = std::min(t1, r0 + step);
         const int64_t rows = int64_t(r1 - r0);
         float* Yb = Y + r0 * N;
         // The bias written first and the products added onto it (beta 1): one pass over the

@@ -241,7 +241,7 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   timings_.clear();
   const auto& views = cfg_.view_rotations_deg;
   model_->stats.pairs += pairs.size();  // a pair is one pair, whatever its views
-  if (views.size() < 2 && (views.empty() || views[0] == 0.0)) return RunView(RefsOf(pairs), o);
+  if (OneView()) return RunView(RefsOf(pairs), o);
   MatcherRunOptions vo = o;
   vo.log_assign = true;
   std::vector<PairMatches> mean;
@@ -266,9 +266,13 @@ Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPair>& pa
   return mean;
 }
 
-Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPairRef>& pairs, const MatcherRunOptions& o) {
+bool Matcher::OneView() const {
   const auto& views = cfg_.view_rotations_deg;
-  if (views.size() < 2 && (views.empty() || views[0] == 0.0)) {
+  return views.size() < 2 && (views.empty() || views[0] == 0.0);
+}
+
+Result<std::vector<PairMatches>> Matcher::Run(const std::vector<ClusterPairRef>& pairs, const MatcherRunOptions& o) {
+  if (OneView()) {
     timings_.clear();
     model_->stats.pairs += pairs.size();
     return RunView(pairs, o);
