@@ -140,6 +140,9 @@ class Stream {
   Counters counters() const { return {dispatches_, barriers_, copies_, fills_, staged_bytes_}; }
   // After Wait(): device time of each labelled dispatch, in recording order.
   std::vector<KernelTiming> timings() const { return timings_; }
+  bool timed() const { return opts_.timestamps; }
+  // Native: a host task that ran streams of its own adds their timings to this stream's.
+  void AddTimings(const std::vector<KernelTiming>& t) { timings_.insert(timings_.end(), t.begin(), t.end()); }
 
   // Names the commands recorded from here on (until the next Phase, or Submit) as one phase,
   // for a time split of a stream that carries several stages (the matcher's encoder and

@@ -48,4 +48,23 @@ void GemmBf16ScatterAdd(Bf16Isa isa, const float* const* rows, const uint32_t* d
     bf16::ScatterAddAvx512(rows, dst, m, B, C, ldc);
 }
 
+uint32_t Bf16RowLength(uint32_t k) { return RoundUp(k, 32); }
+
+void ToBf16Rows(const float* A, uint64_t m, uint32_t k, uint16_t* out) {
+  const uint32_t kp = Bf16RowLength(k);
+  if (Bf16IsaAvailable(Bf16Isa::kAvx512)) return bf16::ToRowsAvx512(A, m, k, kp, out);
+  for (uint64_t i = 0; i < m; ++i)
+    for (uint32_t j = 0; j < kp; ++j) out[i * kp + j] = j < k ? ToBf16(A[i * k + j]) : 0;
+}
+
+void GemmBf16RowsScatterAdd(Bf16Isa isa, const uint16_t* const* rows, const uint32_t* dst, uint32_t m,
+                            const Bf16Weights& B, float* C, uint32_t ldc) {
+  if (m == 0) return;
+  if (isa == Bf16Isa::kNone || !Bf16IsaAvailable(isa)) std::abort();
+  if (isa == Bf16Isa::kAmx)
+    bf16::ScatterAddRowsAmx(rows, dst, m, B, C, ldc);
+  else
+    bf16::ScatterAddRowsAvx512(rows, dst, m, B, C, ldc);
+}
+
 }  // namespace pomona

@@ -29,6 +29,15 @@ struct Bf16Weights {
 void GemmBf16ScatterAdd(Bf16Isa isa, const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B,
                         float* C, uint32_t ldc);
 
+// A [m, k] row-major rounded to bf16 once, row i at out + i * Bf16RowLength(k), zero past k: the
+// rows GemmBf16RowsScatterAdd reads, for inputs several products share (a sparse convolution's
+// input row is a neighbour at up to 27 offsets). Where Bf16IsaAvailable(kAvx512), else scalar.
+uint32_t Bf16RowLength(uint32_t k);
+void ToBf16Rows(const float* A, uint64_t m, uint32_t k, uint16_t* out);
+// GemmBf16ScatterAdd over rows already in bf16 (rows[i] points at Bf16RowLength(B.k) of them).
+void GemmBf16RowsScatterAdd(Bf16Isa isa, const uint16_t* const* rows, const uint32_t* dst, uint32_t m,
+                            const Bf16Weights& B, float* C, uint32_t ldc);
+
 // The transformer's branch-output GEMMs (out, fc1, fc2) use it too, through Gemm's bf16 option
 // (kernels/nn/gemm.h): each row its own source row and destination, C prefilled with the bias.
 

@@ -2,6 +2,7 @@
 // four fp32 tiles (0-3), two of A (4, 5: 16 rows x 32 bf16) and two of B (6, 7: 16 pair-rows x 16
 // columns), so every loaded tile feeds two TDPBF16PS (16 x 16 x 32 products each).
 #include <cstdlib>
+#include <cstring>
 #include <vector>
 
 #include "kernels/cpu/bf16_gemm_paths.h"
@@ -66,19 +67,13 @@ __attribute__((target("amx-tile,amx-bf16"))) void Tiles(const uint16_t* A, uint3
   _tile_release();  // a thread holding no tile state switches as cheaply as before
 }
 
-}  // namespace
-
 // The tiles write a thread-local [mp, np] product (their stores take whole tiles), which is then
 // added to its output rows.
-void ScatterAddAmx(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
-                   uint32_t ldc) {
-  thread_local std::vector<uint16_t> a;
+void TilesToRows(const uint16_t* a, uint32_t mp, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
+                 uint32_t ldc) {
   thread_local std::vector<float> c;
-  const uint32_t mp = (m + 15) / 16 * 16;
-  if (a.size() < size_t{mp} * B.kp) a.resize(size_t{mp} * B.kp);
   if (c.size() < size_t{mp} * B.np) c.resize(size_t{mp} * B.np);
-  PackRows(rows, m, B.k, B.kp, mp, a.data());
-  Tiles(a.data(), mp, B.kp, B.data.data(), B.np, c.data());
+  Tiles(a, mp, B.kp, B.data.data(), B.np, c.data());
   for (uint32_t i = 0; i < m; ++i) {
     float* y = C + size_t{dst[i]} * ldc;
     const float* p = c.data() + size_t{i} * B.np;
@@ -86,8 +81,33 @@ void ScatterAddAmx(const float* const* rows, const uint32_t* dst, uint32_t m, co
   }
 }
 
+}  // namespace
+
+void ScatterAddAmx(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
+                   uint32_t ldc) {
+  thread_local std::vector<uint16_t> a;
+  const uint32_t mp = (m + 15) / 16 * 16;
+  if (a.size() < size_t{mp} * B.kp) a.resize(size_t{mp} * B.kp);
+  PackRows(rows, m, B.k, B.kp, mp, a.data());
+  TilesToRows(a.data(), mp, dst, m, B, C, ldc);
+}
+
+// Rows already in bf16 are copied into the tiles' panel.
+void ScatterAddRowsAmx(const uint16_t* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
+                       uint32_t ldc) {
+  thread_local std::vector<uint16_t> a;
+  const uint32_t mp = (m + 15) / 16 * 16;
+  if (a.size() < size_t{mp} * B.kp) a.resize(size_t{mp} * B.kp);
+  for (uint32_t i = 0; i < m; ++i) std::memcpy(a.data() + size_t{i} * B.kp, rows[i], size_t{B.kp} * 2);
+  std::memset(a.data() + size_t{m} * B.kp, 0, size_t{mp - m} * B.kp * 2);
+  TilesToRows(a.data(), mp, dst, m, B, C, ldc);
+}
+
 #else
 void ScatterAddAmx(const float* const*, const uint32_t*, uint32_t, const Bf16Weights&, float*, uint32_t) {
+  std::abort();
+}
+void ScatterAddRowsAmx(const uint16_t* const*, const uint32_t*, uint32_t, const Bf16Weights&, float*, uint32_t) {
   std::abort();
 }
 #endif

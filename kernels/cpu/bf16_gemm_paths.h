@@ -15,5 +15,12 @@ void ScatterAddAmx(const float* const* rows, const uint32_t* dst, uint32_t m, co
                    uint32_t ldc);
 void ScatterAddAvx512(const float* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
                       uint32_t ldc);
+// The same over rows already in bf16 (kp each).
+void ScatterAddRowsAmx(const uint16_t* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
+                       uint32_t ldc);
+void ScatterAddRowsAvx512(const uint16_t* const* rows, const uint32_t* dst, uint32_t m, const Bf16Weights& B, float* C,
+                          uint32_t ldc);
+// A [m, k] into out [m, kp] with VCVTNE2PS2BF16.
+void ToRowsAvx512(const float* A, uint64_t m, uint32_t k, uint32_t kp, uint16_t* out);
 
 }  // namespace pomona::bf16

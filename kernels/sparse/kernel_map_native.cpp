@@ -1,10 +1,10 @@
-// KernelMap on the native CPU backend. Each batch element's input voxels go into a table of its
-// own (packed local coordinates and row, at most an eighth full: a fruitlet's few hundred voxels
-// take a few KiB, which stay in L1), and each output row of the element looks its K^3 neighbours
-// up there, instead of probing the whole batch's table and coordinates (megabytes, a cache miss
-// a probe; those lookups were ~40 % of the encoder's native time). Batch elements run across
-// the thread pool. An element wider than the packed key (or off its stride's lattice) takes the
-// batch's table instead; both keep the smallest row among equal coordinates.
+// KernelMap on the native CPU backend. Each batch element's input voxels are indexed on their own
+// (a fruitlet's few hundred voxels in a few KiB, which stay in L1) instead of through the whole
+// batch's table and coordinates (megabytes, a cache miss a probe): by column (x, y) where the
+// element's box has at most 2^16 columns, each output row scanning the K runs of K columns its
+// offsets reach; else a hash table of packed local coordinates. Batch elements run across the
+// thread pool. An element wider than the packed key (or off its stride's lattice) takes the
+// batch's table instead; every path keeps the smallest row among equal coordinates.
 #include <algorithm>
 #include <array>
 #include <vector>
@@ -20,8 +20,25 @@ namespace {
 // packed into one key; a wider element takes the batch's table.
 constexpr int64_t kAxisCells = 1024;
 constexpr uint64_t kFree = ~uint64_t{0};  // no key has its top bits set
-// Boxes up to 2^21 cells (256 KiB of bitmap) take the dense index.
-constexpr uint64_t kDenseCells = uint64_t{1} << 21;
+// Boxes up to 2^16 columns (256 KiB of column starts) take the column index.
+constexpr uint64_t kColumnCells = uint64_t{1} << 16;
+
+// Coordinates in cells of the input stride s > 0 (a shift where s is a power of two, as every
+// level's is): On(v) when v is on the lattice, Cells(v) = v / s there.
+struct Lattice {
+  int32_t s;
+  int shift;
+  explicit Lattice(int32_t stride)
+      : s(stride), shift(stride > 0 && (stride & (stride - 1)) == 0 ? __builtin_ctz(uint32_t(stride)) : -1) {}
+  bool On(int64_t v) const { return shift >= 0 ? (v & (int64_t{s} - 1)) == 0 : v % s == 0; }
+  int64_t Cells(int64_t v) const { return shift >= 0 ? v >> shift : v / s; }
+};
+
+// An input row of a column: its x and z in input-stride cells from the element's corner.
+struct Entry {
+  int32_t x, z;
+  uint32_t row;
+};
 
 // The rows of each batch element b (0 <= b < count.size()), bucketed in ascending order.
 struct Buckets {
@@ -48,8 +65,6 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
   const uint32_t* table = HostPtr<const uint32_t>(in_table);
   uint32_t* N = HostPtr<uint32_t>(nbr);
   const uint32_t mask = static_cast<uint32_t>(in_table.bytes() / 4 - 1), K = K_, KV = volume();
-  // Output rows are input rows (a submanifold map, odd K).
-  const bool self = &out_coords == &in_coords && out_slot == in_slot && K % 2 == 1;
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
     const uint64_t n = std::min<uint64_t>(C[out_slot], max_out);
@@ -74,17 +89,21 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
       return;
     }
     const uint32_t batches = uint32_t(max_b + 1);
+    const Lattice lattice(in_stride);
     const Buckets in(ic, nin, batches), out(oc, n, batches);
     // Output rows of a batch id no input has find nothing.
     pool.ParallelFor(n, 1024, [&](uint64_t o0, uint64_t o1) {
       for (uint64_t o = o0; o < o1; ++o)
         if (oc[o].b < 0 || oc[o].b >= max_b + 1) std::fill(N + o * KV, N + (o + 1) * KV, kEmpty);
     });
-    // Offsets reach K / 2 cells either side (odd K), or 0 .. K - 1 (even K): the dense box's margin.
-    const int64_t shift = K % 2 == 1 ? K / 2 : 0, margin = K % 2 == 1 ? 2 * (K / 2) : K - 1;
     pool.ParallelFor(batches, 1, [&](uint64_t b0, uint64_t b1) {
-      std::vector<uint64_t> slots, occupied;
-      std::vector<uint32_t> before, by_cell;
+      std::vector<uint64_t> slots;
+      std::vector<uint32_t> col;
+      std::vector<Entry> entries;
+      std::vector<std::array<int32_t, 3>> cells;  // each input row's cell from lo
+      // An output row is built here first, the slot past its offsets taking entries out of reach.
+      std::vector<uint32_t> row_buffer(KV + 1);
+      uint32_t* row = row_buffer.data();
       for (uint64_t b = b0; b < b1; ++b) {
         const uint32_t* rows = in.rows.data() + in.start[b];
         const uint32_t nr = in.start[b + 1] - in.start[b];
@@ -103,106 +122,71 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
           for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
         }
         bool local = true;
-        for (int a = 0; a < 3; ++a) local = local && (hi[a] - lo[a]) / in_stride < kAxisCells;
+        for (int a = 0; a < 3; ++a) local = local && lattice.Cells(hi[a] - lo[a]) < kAxisCells;
+        cells.resize(nr);
         for (uint32_t r = 0; r < nr && local; ++r) {
           const Coord& c = ic[rows[r]];
-          local = (c.x - lo[0]) % in_stride == 0 && (c.y - lo[1]) % in_stride == 0 && (c.z - lo[2]) % in_stride == 0;
+          const int64_t rel[3] = {c.x - lo[0], c.y - lo[1], c.z - lo[2]};
+          local = lattice.On(rel[0]) && lattice.On(rel[1]) && lattice.On(rel[2]);
+          cells[r] = {int32_t(lattice.Cells(rel[0])), int32_t(lattice.Cells(rel[1])), int32_t(lattice.Cells(rel[2]))};
         }
         if (!local) {
           for (uint32_t q = 0; q < no; ++q) hashed(outs[q]);
           continue;
         }
-        // Each output row's neighbours through find(x, y, z) (input-stride cells from lo).
-        // A submanifold map of distinct coordinates is symmetric: o's neighbour at offset d is j
-        // exactly when j's at -d is o, so the lower half of the offsets fills both rows (both
-        // are this element's, written by this task only). Only where every input row is also an
-        // output row (n == nin): a row past max_out has no row of the map to write.
-        auto Lookups = [&](const uint32_t* outs, uint32_t no, bool distinct, auto&& find) {
-          const bool symmetric = self && distinct && n == nin;
-          const uint32_t searched = symmetric ? KV / 2 : KV;
-          if (symmetric)
-            for (uint32_t q = 0; q < no; ++q) {
-              uint32_t* dst = N + uint64_t{outs[q]} * KV;
-              std::fill(dst, dst + KV, kEmpty);
-              dst[KV / 2] = outs[q];
-            }
-          uint32_t scratch = 0;
+        // The element's input rows by column (x, y in input-stride cells from lo) where its box
+        // has few enough columns (a fruitlet's few hundred voxels over a few thousand columns,
+        // whose starts stay in L1), else a hash table. Columns of one y are adjacent in the
+        // order, so the K columns an output row reaches at one y are one run of entries, and
+        // only each entry's z decides its offset. Within a column the rows ascend; a run is
+        // read backwards, so the smallest row of equal coordinates is written last and stays.
+        const int64_t ex = lattice.Cells(hi[0] - lo[0]) + 1, ey = lattice.Cells(hi[1] - lo[1]) + 1;
+        if (uint64_t(ex) * uint64_t(ey) <= kColumnCells) {
+          const uint64_t columns = uint64_t(ex) * uint64_t(ey);
+          col.assign(columns + 1, 0);
+          for (uint32_t r = 0; r < nr; ++r) ++col[cells[r][0] + ex * cells[r][1]];
+          for (uint64_t c = 1; c < columns; ++c) col[c] += col[c - 1];  // each column's end
+          entries.resize(nr);
+          for (uint32_t r = nr; r-- > 0;)  // descending into each column's end: its start is left
+            entries[--col[cells[r][0] + ex * cells[r][1]]] = {cells[r][0], cells[r][2], rows[r]};
+          col[columns] = nr;
+          const int64_t d0 = K % 2 == 1 ? -int64_t(K / 2) : 0;  // the first offset an axis
           for (uint32_t q = 0; q < no; ++q) {
             const Coord& o = oc[outs[q]];
-            uint32_t* dst = N + uint64_t{outs[q]} * KV;
+            std::fill(row, row + KV, kEmpty);
             const int64_t rel[3] = {int64_t{o.x} - lo[0], int64_t{o.y} - lo[1], int64_t{o.z} - lo[2]};
-            if (rel[0] % in_stride != 0 || rel[1] % in_stride != 0 || rel[2] % in_stride != 0) {
-              std::fill(dst, dst + KV, kEmpty);  // off the inputs' lattice: no neighbour at any offset
-              continue;
-            }
-            const int64_t base[3] = {rel[0] / in_stride, rel[1] / in_stride, rel[2] / in_stride};
-            for (uint32_t k = 0; k < searched; ++k) {
-              const uint32_t j = find(base[0] + off[k][0], base[1] + off[k][1], base[2] + off[k][2]);
-              dst[k] = j;  // kEmpty where absent: what the symmetric fill put there
-              if (symmetric) {
-                // The mirrored entry, written to a scratch word where j is absent (no branch).
-                uint32_t* mirror = j != kEmpty ? N + uint64_t{j} * KV + (KV - 1 - k) : &scratch;
-                *mirror = outs[q];
+            const int64_t x0 = lattice.Cells(rel[0]) + d0, y0 = lattice.Cells(rel[1]) + d0, z0 = lattice.Cells(rel[2]) + d0;
+            const int64_t xa = std::max<int64_t>(x0, 0), xb = std::min<int64_t>(x0 + K, ex);  // columns [xa, xb)
+            // Off the inputs' lattice: no neighbour at any offset.
+            const bool on = lattice.On(rel[0]) && lattice.On(rel[1]) && lattice.On(rel[2]);
+            for (uint32_t ky = 0; ky < K && on && xa < xb; ++ky) {
+              const int64_t y = y0 + ky;
+              if (y < 0 || y >= ey) continue;
+              const uint32_t* run = col.data() + uint64_t(y) * uint64_t(ex);
+              for (uint32_t e = run[xb]; e-- > run[xa];) {
+                const Entry& en = entries[e];
+                const uint64_t kz = uint64_t(int64_t{en.z} - z0);
+                row[kz < K ? uint32_t(en.x - x0) + K * (ky + K * uint32_t(kz)) : KV] = en.row;
               }
             }
+            std::copy(row, row + KV, N + uint64_t{outs[q]} * KV);
           }
-        };
-        // The element's input rows by cell (x, y, z in input-stride cells from lo): a dense
-        // bitmap over its box where that is small (every fruitlet's at 0.03 voxels), else a hash
-        // table. Both keep the first (smallest) row of equal coordinates.
-        const int64_t ex = (hi[0] - lo[0]) / in_stride + 1 + margin, ey = (hi[1] - lo[1]) / in_stride + 1 + margin,
-                      ez = (hi[2] - lo[2]) / in_stride + 1 + margin;
-        bool distinct = true;
-        if (uint64_t(ex) * uint64_t(ey) * uint64_t(ez) <= kDenseCells) {
-          const uint64_t cells = uint64_t(ex) * uint64_t(ey) * uint64_t(ez), words = (cells + 63) / 64;
-          occupied.assign(words, 0);
-          auto cell_of = [&](const Coord& c) {
-            return uint64_t((c.x - lo[0]) / in_stride + shift) +
-                   uint64_t(ex) * (uint64_t((c.y - lo[1]) / in_stride + shift) +
-                                   uint64_t(ey) * uint64_t((c.z - lo[2]) / in_stride + shift));
-          };
-          for (uint32_t r = 0; r < nr; ++r) {
-            const uint64_t cell = cell_of(ic[rows[r]]), bit = uint64_t{1} << (cell & 63);
-            distinct = distinct && !(occupied[cell >> 6] & bit);
-            occupied[cell >> 6] |= bit;
-          }
-          before.resize(words);
-          uint32_t count = 0;
-          for (uint64_t w = 0; w < words; ++w) before[w] = count, count += uint32_t(__builtin_popcountll(occupied[w]));
-          auto rank = [&](uint64_t cell) {
-            return before[cell >> 6] + uint32_t(__builtin_popcountll(occupied[cell >> 6] & ((uint64_t{1} << (cell & 63)) - 1)));
-          };
-          by_cell.assign(size_t{count} + 1, kEmpty);  // one past the last: what an absent cell reads
-          for (uint32_t r = 0; r < nr; ++r) {  // ascending rows: the first of equal coordinates stays
-            uint32_t& slot = by_cell[rank(cell_of(ic[rows[r]]))];
-            if (slot == kEmpty) slot = rows[r];
-          }
-          Lookups(outs, no, distinct, [&](int64_t x, int64_t y, int64_t z) {
-            x += shift, y += shift, z += shift;
-            const bool inside = uint64_t(x) < uint64_t(ex) && uint64_t(y) < uint64_t(ey) && uint64_t(z) < uint64_t(ez);
-            const uint64_t cell = inside ? uint64_t(x) + uint64_t(ex) * (uint64_t(y) + uint64_t(ey) * uint64_t(z)) : 0;
-            const bool present = inside && ((occupied[cell >> 6] >> (cell & 63)) & 1);
-            return present ? by_cell[rank(cell)] : kEmpty;
-          });
           continue;
         }
+        // A hash table of packed local coordinates, at most a sixteenth full (short probe chains).
         uint32_t bits = 6;
-        while ((1u << bits) < 16 * nr) ++bits;  // at most a sixteenth full: short probe chains
+        while ((1u << bits) < 16 * nr) ++bits;
         const uint32_t slot_mask = (1u << bits) - 1;
         slots.assign(size_t{1} << bits, kFree);
         auto slot_of = [&](uint32_t key) { return (key * 0x9E3779B1u) >> (32 - bits); };
         auto key_of = [&](int64_t x, int64_t y, int64_t z) { return uint32_t(x | (y << 10) | (z << 20)); };
         for (uint32_t r = 0; r < nr; ++r) {  // ascending rows: the first of equal coordinates stays
-          const Coord& c = ic[rows[r]];
-          const uint32_t key = key_of((c.x - lo[0]) / in_stride, (c.y - lo[1]) / in_stride, (c.z - lo[2]) / in_stride);
+          const uint32_t key = key_of(cells[r][0], cells[r][1], cells[r][2]);
           uint32_t h = slot_of(key);
           while (slots[h] != kFree && uint32_t(slots[h] >> 32) != key) h = (h + 1) & slot_mask;
-          if (slots[h] == kFree)
-            slots[h] = uint64_t{key} << 32 | rows[r];
-          else
-            distinct = false;
+          if (slots[h] == kFree) slots[h] = uint64_t{key} << 32 | rows[r];
         }
-        Lookups(outs, no, distinct, [&](int64_t x, int64_t y, int64_t z) {
+        auto find = [&](int64_t x, int64_t y, int64_t z) {
           const bool inside = x >= 0 && x < kAxisCells && y >= 0 && y < kAxisCells && z >= 0 && z < kAxisCells;
           if (!inside) return kEmpty;
           const uint32_t key = key_of(x, y, z);
@@ -211,7 +195,18 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
             if (v == kFree) return kEmpty;
             if (uint32_t(v >> 32) == key) return uint32_t(v);
           }
-        });
+        };
+        for (uint32_t q = 0; q < no; ++q) {
+          const Coord& o = oc[outs[q]];
+          uint32_t* dst = N + uint64_t{outs[q]} * KV;
+          const int64_t rel[3] = {int64_t{o.x} - lo[0], int64_t{o.y} - lo[1], int64_t{o.z} - lo[2]};
+          if (!lattice.On(rel[0]) || !lattice.On(rel[1]) || !lattice.On(rel[2])) {
+            std::fill(dst, dst + KV, kEmpty);  // off the inputs' lattice: no neighbour at any offset
+            continue;
+          }
+          for (uint32_t k = 0; k < KV; ++k)
+            dst[k] = find(lattice.Cells(rel[0]) + off[k][0], lattice.Cells(rel[1]) + off[k][1], lattice.Cells(rel[2]) + off[k][2]);
+        }
       }
     });
   }, "kernel_map");

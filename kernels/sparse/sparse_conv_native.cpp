@@ -7,6 +7,7 @@
 
 #include "kernels/cpu/bf16_gemm.h"
 #include "kernels/cpu/fp32_gemm.h"
+#include "kernels/cpu/present_neighbours.h"
 #include "kernels/cpu/sgemm.h"
 
 #include "kernels/sparse/sparse_conv.h"
@@ -48,6 +49,17 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
     using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     const uint64_t n = std::min<uint64_t>(C[out_slot], max_out);
     const Eigen::Map<const Eigen::RowVectorXf> bias(B, cout);
+    // bf16: the input rows rounded once (an input row is a neighbour at up to kv offsets), on
+    // every thread, into this stream thread's buffer.
+    thread_local std::vector<uint16_t> x16;
+    const uint32_t kp = Bf16RowLength(cin);
+    if (w16) {
+      const uint32_t rows_in = cpu::RowsReferenced(Nb, n * kv);
+      if (x16.size() < uint64_t{rows_in} * kp) x16.resize(uint64_t{rows_in} * kp);
+      uint16_t* xb = x16.data();
+      pool.ParallelFor(rows_in, 256, [&](uint64_t r0, uint64_t r1) { ToBf16Rows(X + r0 * cin, r1 - r0, cin, xb + r0 * kp); });
+    }
+    const uint16_t* xb = x16.data();
     // The pool hands out ranges of at least 128 rows (a few per thread); each goes 128 output
     // rows at a time through every offset, so that the block's sums stay in L1/L2 across the
     // offsets (a whole range's, megabytes at a wide layer, came back from memory each offset).
@@ -58,33 +70,27 @@ void SparseConv::RecordNative(Stream& s, const Buffer& x, const Buffer& nbr, con
       for (Eigen::Index r = 0; r < rows; ++r) Y.row(r) = bias;
       const bool tiles = w16 || w32;
       Mat G(tiles ? 0 : rows, cin), P(tiles ? 0 : rows, cout);
-      thread_local std::vector<uint32_t> dst;
-      thread_local std::vector<const float*> src;
-      dst.resize(static_cast<size_t>(rows));
-      src.resize(static_cast<size_t>(rows));
+      thread_local std::vector<uint32_t> src, dst;
+      thread_local std::vector<const float*> rows32;
+      thread_local std::vector<const uint16_t*> rows16;
+      src.resize(size_t(rows) + 16);
+      dst.resize(size_t(rows) + 16);
+      rows32.resize(size_t(rows));
+      rows16.resize(size_t(rows));
       for (uint32_t k = 0; k < kv; ++k) {
-        Eigen::Index m = 0;
-        // Branch-free: about half a fruitlet shell's neighbours are absent, in no pattern a
-        // predictor learns; an absent one's entry is written and then overwritten.
-        for (uint64_t o = o0; o < o1; ++o) {
-          const uint32_t j = Nb[o * kv + k];
-          const bool present = j != kEmpty;
-          src[m] = X + uint64_t{present ? j : 0u} * cin;
-          dst[m] = static_cast<uint32_t>(o - o0);
-          m += present;
-        }
+        const uint32_t m = cpu::PresentNeighbours(Nb, kv, k, o0, o1, src.data(), dst.data());
         if (m == 0) continue;
         if (w16) {
-          GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(m), (*w16)[k], O + o0 * cout, cout);
-          continue;
+          for (uint32_t i = 0; i < m; ++i) rows16[i] = xb + uint64_t{src[i]} * kp;
+          GemmBf16RowsScatterAdd(isa, rows16.data(), dst.data(), m, (*w16)[k], O + o0 * cout, cout);
+        } else if (w32) {
+          for (uint32_t i = 0; i < m; ++i) rows32[i] = X + uint64_t{src[i]} * cin;
+          GemmFp32ScatterAdd(rows32.data(), dst.data(), m, (*w32)[k], O + o0 * cout, cout);
+        } else {
+          for (uint32_t r = 0; r < m; ++r) G.row(r) = Eigen::Map<const Eigen::RowVectorXf>(X + uint64_t{src[r]} * cin, cin);
+          Sgemm(false, m, cout, cin, G.data(), cin, W + uint64_t{k} * cin * cout, cout, 0.f, P.data(), cout);
+          for (uint32_t r = 0; r < m; ++r) Y.row(dst[r]) += P.row(r);
         }
-        if (w32) {
-          GemmFp32ScatterAdd(src.data(), dst.data(), uint32_t(m), (*w32)[k], O + o0 * cout, cout);
-          continue;
-        }
-        for (Eigen::Index r = 0; r < m; ++r) G.row(r) = Eigen::Map<const Eigen::RowVectorXf>(src[r], cin);
-        Sgemm(false, m, cout, cin, G.data(), cin, W + uint64_t{k} * cin * cout, cout, 0.f, P.data(), cout);
-        for (Eigen::Index r = 0; r < m; ++r) Y.row(dst[r]) += P.row(r);
       }
       if (relu) Y = Y.cwiseMax(0.f);
     };

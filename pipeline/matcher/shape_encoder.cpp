@@ -1,6 +1,7 @@
 #include "pipeline/matcher/shape_encoder.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <string>
 
@@ -41,10 +42,20 @@ Result<ShapeEncoder> ShapeEncoder::Load(std::shared_ptr<Context> ctx, const Weig
   POMONA_ASSIGN(e.map2_, KernelMap::Create(ctx, 2));
   POMONA_ASSIGN(e.map3_, KernelMap::Create(ctx, 3));
   POMONA_ASSIGN(e.pool_, VoxelPool::Create(ctx, C.back()));
-  POMONA_ASSIGN(e.counts_, Tensor::Create(ctx, DType::kU32, {std::max<uint64_t>(C.size(), 16)}));
-  POMONA_ASSIGN(auto st, CoordHash::CreateStatus(ctx));
-  e.status_ = std::move(st);
+  const size_t spaces = ctx->native() ? ctx->pool().size() : 1;
+  for (size_t i = 0; i < spaces; ++i) {
+    POMONA_ASSIGN(auto ws, e.NewWorkspace());
+    e.spaces_.push_back(std::move(ws));
+  }
   return e;
+}
+
+Result<ShapeEncoder::Workspace> ShapeEncoder::NewWorkspace() const {
+  Workspace ws;
+  POMONA_ASSIGN(ws.counts, Tensor::Create(ctx_, DType::kU32, {std::max<uint64_t>(channels_.size(), 16)}));
+  POMONA_ASSIGN(auto st, CoordHash::CreateStatus(ctx_));
+  ws.status = std::move(st);
+  return ws;
 }
 
 std::vector<EncoderChunk> ShapeEncoder::Plan(const std::vector<const Cloud*>& clouds,
@@ -124,47 +135,48 @@ std::vector<EncoderChunk> ShapeEncoder::Plan(const std::vector<const Cloud*>& cl
   return chunks;
 }
 
-Status ShapeEncoder::Reserve(const std::vector<uint64_t>& caps) {
+Status ShapeEncoder::Reserve(Workspace& ws, const std::vector<uint64_t>& caps) const {
   uint64_t feat = 0;
   for (size_t i = 0; i < caps.size(); ++i) feat = std::max<uint64_t>(feat, caps[i] * channels_[i]);
-  if (feat > feature_cap_) {
-    feature_cap_ = std::max<uint64_t>(feat, 4096);
-    for (auto& f : features_) {
-      POMONA_ASSIGN(f, Tensor::Create(ctx_, DType::kF32, {feature_cap_}));
+  if (feat > ws.feature_cap) {
+    ws.feature_cap = std::max<uint64_t>(feat, 4096);
+    for (auto& f : ws.features) {
+      POMONA_ASSIGN(f, Tensor::Create(ctx_, DType::kF32, {ws.feature_cap}));
     }
   }
-  if (caps[0] <= points_cap_) return {};
-  const uint64_t n = points_cap_ = std::max<uint64_t>(caps[0], 1024);
-  POMONA_ASSIGN(voxelize_, Voxelize::Create(ctx_, n, voxel_size_));
-  downsample_.clear();
+  if (caps[0] <= ws.points_cap) return {};
+  const uint64_t n = ws.points_cap = std::max<uint64_t>(caps[0], 1024);
+  POMONA_ASSIGN(ws.voxelize, Voxelize::Create(ctx_, n, voxel_size_));
+  ws.downsample.clear();
   for (size_t i = 0; i + 1 < caps.size(); ++i) {
     POMONA_ASSIGN(auto d, Downsample::Create(ctx_, n));
-    downsample_.push_back(std::move(d));
+    ws.downsample.push_back(std::move(d));
   }
   for (int i = 0; i < 2; ++i) {
-    POMONA_ASSIGN(coords_[i], Tensor::Create(ctx_, DType::kI32, {n, 4}));
-    POMONA_ASSIGN(tables_[i], Tensor::Create(ctx_, DType::kU32, {HashCapacity(n)}));
+    POMONA_ASSIGN(ws.coords[i], Tensor::Create(ctx_, DType::kI32, {n, 4}));
+    POMONA_ASSIGN(ws.tables[i], Tensor::Create(ctx_, DType::kU32, {HashCapacity(n)}));
   }
-  POMONA_ASSIGN(nbr_, Tensor::Create(ctx_, DType::kU32, {n, 27}));
-  POMONA_ASSIGN(ones_, Tensor::Create(ctx_, DType::kF32, {n}));
-  POMONA_TRY(ones_.buffer().Fill(FloatBits(1.f)));
+  POMONA_ASSIGN(ws.nbr, Tensor::Create(ctx_, DType::kU32, {n, 27}));
+  POMONA_ASSIGN(ws.ones, Tensor::Create(ctx_, DType::kF32, {n}));
+  POMONA_TRY(ws.ones.buffer().Fill(FloatBits(1.f)));
   return {};
 }
 
-Status ShapeEncoder::RecordChunk(Stream& s, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo,
-                               const Tensor& rows, Buffer& desc) {
-  Buffer &nbr = nbr_.buffer(), &fa = features_[0].buffer(), &fb = features_[1].buffer();
+Status ShapeEncoder::RecordChunk(Stream& s, Workspace& ws, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo,
+                                 const Tensor& rows, Buffer& desc) const {
+  Buffer &nbr = ws.nbr.buffer(), &fa = ws.features[0].buffer(), &fb = ws.features[1].buffer();
   // Level l: coordinates and table ping-pong between two buffers, its count in slot l, stride 2^l.
   auto level = [&](uint32_t l) {
-    return SparseLevel{&coords_[l % 2].buffer(), &tables_[l % 2].buffer(), &counts_.buffer(), l, ch.caps[l], 1 << l};
+    return SparseLevel{&ws.coords[l % 2].buffer(), &ws.tables[l % 2].buffer(), &ws.counts.buffer(), l, ch.caps[l], 1 << l};
   };
   const auto n = uint32_t(ch.hi.size() / 4), F = uint32_t(ch.f1 - ch.f0);
-  POMONA_TRY(voxelize_.Record(s, hi.buffer(), &lo.buffer(), n, level(0), *status_));
+  s.Fill(ws.counts.buffer(), 0);
+  POMONA_TRY(ws.voxelize.Record(s, hi.buffer(), &lo.buffer(), n, level(0), *ws.status));
   POMONA_TRY(map3_.Record(s, level(0), level(0), nbr));
-  POMONA_TRY(stem_.Record(s, ones_.buffer(), nbr, level(0), fa));
+  POMONA_TRY(stem_.Record(s, ws.ones.buffer(), nbr, level(0), fa));
   for (uint32_t i = 0; i + 1 < levels(); ++i) {
     const SparseLevel in = level(i), out = level(i + 1);
-    POMONA_TRY(downsample_[i].Record(s, in, out, *status_));
+    POMONA_TRY(ws.downsample[i].Record(s, in, out, *ws.status));
     POMONA_TRY(map2_.Record(s, out, in, nbr));  // K=2 stride-2 convolution: offsets at the input's stride
     POMONA_TRY(down_[i].Record(s, fa, nbr, out, fb));
     POMONA_TRY(map3_.Record(s, out, out, nbr));
@@ -176,17 +188,20 @@ Status ShapeEncoder::RecordChunk(Stream& s, const EncoderChunk& ch, const Tensor
 
 uint64_t ShapeEncoder::ChunkPoints(uint64_t asked) const {
   if (asked) return asked;
-  return ctx_->native() ? uint64_t{1} << 15 : uint64_t{1} << 18;
+  return ctx_->native() ? uint64_t{1} << 12 : uint64_t{1} << 18;
 }
 
 Status ShapeEncoder::Record(Stream& s, const std::vector<const Cloud*>& clouds, const std::vector<uint32_t>& rows,
                             Buffer& desc, uint64_t chunk_points, std::vector<Tensor>& keep) {
-  s.Fill(*status_, 0);
-  const auto chunks = Plan(clouds, rows, ChunkPoints(chunk_points));
+  parallel_failure_.clear();
+  auto chunks = Plan(clouds, rows, ChunkPoints(chunk_points));
   std::vector<uint64_t> caps(levels(), 1);
   for (const auto& ch : chunks)
     for (size_t l = 0; l < caps.size(); ++l) caps[l] = std::max(caps[l], ch.caps[l]);
-  POMONA_TRY(Reserve(caps));
+  if (ctx_->native() && spaces_.size() > 1 && chunks.size() > 1) return RecordParallel(s, std::move(chunks), caps, desc);
+  Workspace& ws = spaces_[0];
+  s.Fill(*ws.status, 0);
+  POMONA_TRY(Reserve(ws, caps));
   // Each chunk has its own inputs, uploaded in the stream, so that one submission holds every
   // chunk and its transfers.
   for (const auto& ch : chunks) {
@@ -197,15 +212,74 @@ Status ShapeEncoder::Record(Stream& s, const std::vector<const Cloud*>& clouds, 
     POMONA_TRY(hi.Upload(s, ch.hi));
     POMONA_TRY(lo.Upload(s, ch.lo));
     POMONA_TRY(r.Upload(s, ch.rows));
-    s.Fill(counts_.buffer(), 0);
-    POMONA_TRY(RecordChunk(s, ch, hi, lo, r, desc));
+    POMONA_TRY(RecordChunk(s, ws, ch, hi, lo, r, desc));
     keep.insert(keep.end(), {hi, lo, r});
   }
   status_words_.fill(0);
-  s.Download(*status_, 0, sizeof(status_words_), status_words_.data());
+  s.Download(*ws.status, 0, sizeof(status_words_), status_words_.data());
   return {};
 }
 
-Status ShapeEncoder::CheckStatus() const { return CoordHash::CheckStatusWords(status_words_.data()); }
+// The chunks are taken in turn by one worker loop a pool thread, each with its workspace and
+// stream; a chunk's ops run inline on its thread (a ParallelFor inside a pool task does). The
+// workspaces' status words are OR-ed together at the end. With timings on, each op's time is
+// summed over the threads (CPU time, not wall time).
+Status ShapeEncoder::RecordParallel(Stream& s, std::vector<EncoderChunk> chunks, const std::vector<uint64_t>& caps,
+                                    Buffer& desc) {
+  const bool timed = s.timed();
+  for (auto& ws : spaces_) {
+    POMONA_TRY(Reserve(ws, caps));
+    if (!ws.stream || ws.stream->timed() != timed) {
+      POMONA_ASSIGN(ws.stream, Stream::Create(ctx_, {.timestamps = timed, .max_timestamps = 1u << 20}));
+    }
+  }
+  status_words_.fill(0);
+  auto shared = std::make_shared<std::vector<EncoderChunk>>(std::move(chunks));
+  s.Host([this, shared, &desc, &s] {
+    const std::vector<EncoderChunk>& all = *shared;
+    std::atomic<size_t> next{0};
+    std::vector<Status> failed(spaces_.size());
+    std::vector<std::vector<KernelTiming>> timings(spaces_.size());
+    ctx_->pool().ParallelFor(spaces_.size(), 1, [&](uint64_t w0, uint64_t w1) {
+      for (uint64_t w = w0; w < w1; ++w) {
+        Workspace& ws = spaces_[w];
+        std::fill_n(HostPtr<uint32_t>(*ws.status), status_words_.size(), 0u);
+        Status st = {};
+        for (size_t c; st.ok() && (c = next++) < all.size();) st = RunChunk(ws, all[c], desc, timings[w]);
+        failed[w] = st;
+      }
+    });
+    for (size_t w = 0; w < spaces_.size(); ++w) {
+      const uint32_t* words = HostPtr<const uint32_t>(*spaces_[w].status);
+      for (size_t i = 0; i < status_words_.size(); ++i) status_words_[i] |= words[i];
+      if (!failed[w].ok() && parallel_failure_.empty()) parallel_failure_ = failed[w].error();
+      s.AddTimings(timings[w]);
+    }
+  }, "encoder");
+  return {};
+}
+
+// One chunk on `ws`: its inputs staged, its ops recorded into the workspace's stream and run.
+Status ShapeEncoder::RunChunk(Workspace& ws, const EncoderChunk& ch, Buffer& desc,
+                              std::vector<KernelTiming>& timings) const {
+  Stream& s = *ws.stream;
+  POMONA_TRY(s.Reset());
+  const uint64_t n = ch.hi.size() / 4;
+  POMONA_ASSIGN(auto hi, Tensor::Create(ctx_, DType::kF32, {n, 4}));
+  POMONA_ASSIGN(auto lo, Tensor::Create(ctx_, DType::kF32, {n, 4}));
+  POMONA_ASSIGN(auto r, Tensor::Create(ctx_, DType::kU32, {ch.rows.size()}));
+  POMONA_TRY(hi.Upload(s, ch.hi));
+  POMONA_TRY(lo.Upload(s, ch.lo));
+  POMONA_TRY(r.Upload(s, ch.rows));
+  POMONA_TRY(RecordChunk(s, ws, ch, hi, lo, r, desc));
+  POMONA_TRY(s.Run());
+  for (const auto& t : s.timings()) timings.push_back(t);
+  return {};
+}
+
+Status ShapeEncoder::CheckStatus() const {
+  if (!parallel_failure_.empty()) return Fail(parallel_failure_);
+  return CoordHash::CheckStatusWords(status_words_.data());
+}
 
 }  // namespace pomona

@@ -51,10 +51,28 @@ class ShapeEncoder {
   Status CheckStatus() const;
 
  private:
+  // What one chunk runs on: its ops and buffers, grown to the largest chunk seen. The native
+  // backend has one a pool thread (each takes whole chunks, every op inline: a chunk's
+  // activations and kernel maps stay in that core's caches); Vulkan has one.
+  struct Workspace {
+    uint64_t points_cap = 0, feature_cap = 0;
+    Voxelize voxelize;
+    std::vector<Downsample> downsample;  // block i's output coordinates
+    Tensor coords[2], tables[2];         // ping-pong between levels: level l in [l % 2]
+    Tensor features[2];                  // conv input / output
+    Tensor nbr, ones;                    // kernel map; the stem's input feature 1.0
+    Tensor counts;                       // voxels per level (one slot each)
+    std::shared_ptr<Buffer> status;      // the hash tables' overflow flags
+    std::unique_ptr<Stream> stream;      // native chunk-parallel runs: this thread's chunks
+  };
+  Result<Workspace> NewWorkspace() const;
   // Grow-only: ops and buffers for per-level capacities caps.
-  Status Reserve(const std::vector<uint64_t>& caps);
-  Status RecordChunk(Stream& s, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo, const Tensor& rows,
-                   Buffer& desc);
+  Status Reserve(Workspace& ws, const std::vector<uint64_t>& caps) const;
+  Status RecordChunk(Stream& s, Workspace& ws, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo,
+                     const Tensor& rows, Buffer& desc) const;
+  // Native, several chunks: one host task in which each pool thread runs whole chunks.
+  Status RecordParallel(Stream& s, std::vector<EncoderChunk> chunks, const std::vector<uint64_t>& caps, Buffer& desc);
+  Status RunChunk(Workspace& ws, const EncoderChunk& ch, Buffer& desc, std::vector<KernelTiming>& timings) const;
 
   std::shared_ptr<Context> ctx_;
   std::vector<uint32_t> channels_;
@@ -63,16 +81,9 @@ class ShapeEncoder {
   std::vector<SparseConv> down_, conv_;  // block i: level i -> i + 1
   KernelMap map2_, map3_;
   VoxelPool pool_;
-  Tensor counts_;  // voxels per level (one slot each)
-  std::shared_ptr<Buffer> status_;
-  std::array<uint32_t, 4> status_words_{};  // status_, downloaded at the end of Record's stream
-  // Sized by Reserve.
-  uint64_t points_cap_ = 0, feature_cap_ = 0;
-  Voxelize voxelize_;
-  std::vector<Downsample> downsample_;  // block i's output coordinates
-  Tensor coords_[2], tables_[2];        // ping-pong between levels: level l in [l % 2]
-  Tensor features_[2];                  // conv input / output
-  Tensor nbr_, ones_;                   // kernel map; the stem's input feature 1.0
+  std::vector<Workspace> spaces_;
+  std::array<uint32_t, 4> status_words_{};  // the workspaces' status, read after the last run
+  std::string parallel_failure_;            // a chunk-parallel run's first failure
 };
 
 }  // namespace pomona

@@ -1,6 +1,7 @@
 #include "kernels/sparse/kernel_map.h"
 
 #include <algorithm>
+#include <set>
 
 #include "kernels/sparse/downsample.h"
 #include "tests/harness.h"
@@ -8,17 +9,28 @@
 
 namespace pomona::test {
 
-// K=3 at the same level (stride 2) and K=2 from stride 2 to its stride-4 downsampling. With
-// `repeat`, some coordinates appear twice: the native backend's symmetric submanifold map needs
-// distinct ones and must fall back to the full search. `range` 30 keeps each batch element
-// within the native backend's dense per-element index (a box of at most 2^21 cells); 400 spans
-// 200 stride-2 cells an axis, 8 M cells, which take its per-element hash tables (up to 1024
-// cells an axis); 3000 spans 3000 stride-2 cells, which take the batch's table.
-void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat, int32_t range = 30) {
+// K=3 at the same level (stride s) and K=2 from stride s to stride 2s (the encoder's
+// downsampling where s is a power of two, else cells of 2s). With `repeat`, some coordinates
+// appear twice: the smallest row must win. `range` 30 keeps each batch element within the
+// native backend's column index (31 stride-2 cells an axis, at most 2^16 columns); 400 spans
+// 401 cells an axis, 160 K columns, which take its per-element hash tables (up to 1024 cells
+// an axis); 3000 spans 3001 cells, which take the batch's table.
+void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat, int32_t range = 30, int32_t stride = 2) {
   const uint64_t seed = FreshSeed();
-  auto in = RandomCoords(8000, 5, range, 2, seed);
+  auto in = RandomCoords(8000, 5, range, stride, seed);
   if (repeat) in.insert(in.end(), in.begin(), in.begin() + 100);
-  auto down = Downsample::Reference(in, 4);
+  std::vector<Coord> down;
+  if ((stride & (stride - 1)) == 0) {
+    down = Downsample::Reference(in, 2 * stride);
+  } else {
+    const int32_t s2 = 2 * stride;
+    auto floor_to = [&](int32_t v) { return (v >= 0 ? v / s2 : -((-v + s2 - 1) / s2)) * s2; };
+    std::set<Coord> seen;
+    for (const Coord& c : in) {
+      const Coord d{c.b, floor_to(c.x), floor_to(c.y), floor_to(c.z)};
+      if (seen.insert(d).second) down.push_back(d);
+    }
+  }
   auto hash = CoordHash::Create(ctx).value();
   auto din = UploadVec(ctx, in), dout = UploadVec(ctx, down);
   auto counts = Counts(ctx, {uint32_t(in.size()), uint32_t(down.size())});
@@ -30,13 +42,13 @@ void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat, int32_t ra
   n2->Fill(0x1234).value();
   auto s = Stream::Create(ctx).value();
   hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
-  const SparseLevel fine{din.get(), table.get(), counts.get(), 0, in.size(), 2};
+  const SparseLevel fine{din.get(), table.get(), counts.get(), 0, in.size(), stride};
   m3.Record(*s, fine, fine, *n3).value();
-  m2.Record(*s, SparseLevel{dout.get(), nullptr, counts.get(), 1, down.size(), 4}, fine, *n2).value();
+  m2.Record(*s, SparseLevel{dout.get(), nullptr, counts.get(), 1, down.size(), 2 * stride}, fine, *n2).value();
   ASSERT_TRUE(s->Run().ok());
   ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
-  EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, 2)) << "seed " << seed;
-  EXPECT_EQ(ReadVec<uint32_t>(*n2, down.size() * 8), KernelMap::Reference(down, in, 2, 2)) << "seed " << seed;
+  EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, stride)) << "seed " << seed;
+  EXPECT_EQ(ReadVec<uint32_t>(*n2, down.size() * 8), KernelMap::Reference(down, in, 2, stride)) << "seed " << seed;
 }
 
 TEST_F(DeviceTest, KernelMapMatchesReference) {
@@ -51,6 +63,14 @@ TEST_F(DeviceTest, KernelMapMatchesReferenceOnLargeBoxes) {
   ForEachBackend([&] {
     CheckKernelMap(ctx, false, 400);
     CheckKernelMap(ctx, true, 400);
+  });
+}
+
+// A stride that is no power of two: the native backend divides where it otherwise shifts.
+TEST_F(DeviceTest, KernelMapMatchesReferenceAtStrideThree) {
+  ForEachBackend([&] {
+    CheckKernelMap(ctx, false, 45, 3);
+    CheckKernelMap(ctx, true, 45, 3);
   });
 }
 

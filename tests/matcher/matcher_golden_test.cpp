@@ -290,3 +290,31 @@ TEST_F(DeviceTest, MatcherRunsPairsByReference) {
 }
 
 }  // namespace pomona::test
+
+namespace pomona::test {
+
+// Chunks of one cloud each (the native backend runs them on every pool thread at once, each
+// thread's ops inline) give the descriptors one chunk of every cloud gives: bit for bit on the
+// native backend, where each row's sums run in the same order either way.
+TEST_F(DeviceTest, EncoderChunksGiveTheSameDescriptors) {
+  auto model = FindModelFile("pomona_assoc.safetensors");
+  if (!model.ok()) POMONA_SKIP_LACKING("the shipped fruitlet model (" + model.error() + ")");
+  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
+  if (!std::filesystem::exists(golden)) POMONA_SKIP_LACKING("the fruitlet model's golden file");
+  const Golden g = ReadGolden(golden);
+  ForEachBackend([&] {
+    auto m = Matcher::Load(ctx, *model);
+    ASSERT_TRUE(m.ok()) << m.error();
+    MatcherRunOptions one, each;
+    one.chunk_points = uint64_t{1} << 30;
+    each.chunk_points = 1;
+    auto a = (*m)->ShapeDescriptors(g.clouds, one), b = (*m)->ShapeDescriptors(g.clouds, each);
+    ASSERT_TRUE(a.ok()) << a.error();
+    ASSERT_TRUE(b.ok()) << b.error();
+    EXPECT_TRUE(WithinRel(*b, *a, 1e-6));
+    if (ctx->native()) EXPECT_EQ(*b, *a);
+    EXPECT_TRUE(WithinRel(*a, g.desc, 1e-4));
+  }, /*other_schedules=*/false);
+}
+
+}  // namespace pomona::test
