@@ -34,11 +34,24 @@ struct Lattice {
   int64_t Cells(int64_t v) const { return shift >= 0 ? v >> shift : v / s; }
 };
 
-// An input row of a column: its x and z in input-stride cells from the element's corner.
+// A row of a column index: its cell from the element's corner.
 struct Entry {
-  int32_t x, z;
+  int32_t x, y, z;
   uint32_t row;
 };
+
+// Rows by column (x, y): entries[col[x + ex * y] .. col[x + ex * y + 1]), ascending rows within a
+// column. cells[r] is row rows[r]'s cell; columns = ex * ey.
+void IndexColumns(const std::vector<std::array<int32_t, 3>>& cells, const uint32_t* rows, uint32_t nr, int64_t ex,
+                  uint64_t columns, std::vector<uint32_t>& col, std::vector<Entry>& entries) {
+  col.assign(columns + 1, 0);
+  for (uint32_t r = 0; r < nr; ++r) ++col[cells[r][0] + ex * cells[r][1]];
+  for (uint64_t c = 1; c < columns; ++c) col[c] += col[c - 1];  // each column's end
+  entries.resize(nr);
+  for (uint32_t r = nr; r-- > 0;)  // descending into each column's end: its start is left
+    entries[--col[cells[r][0] + ex * cells[r][1]]] = {cells[r][0], cells[r][1], cells[r][2], rows[r]};
+  col[columns] = nr;
+}
 
 // The rows of each batch element b (0 <= b < count.size()), bucketed in ascending order.
 struct Buckets {
@@ -65,6 +78,8 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
   const uint32_t* table = HostPtr<const uint32_t>(in_table);
   uint32_t* N = HostPtr<uint32_t>(nbr);
   const uint32_t mask = static_cast<uint32_t>(in_table.bytes() / 4 - 1), K = K_, KV = volume();
+  // Output rows are input rows (a submanifold map, odd K).
+  const bool self = &out_coords == &in_coords && out_slot == in_slot && K % 2 == 1;
   ThreadPool& pool = ctx_->pool();
   s.Host([=, &pool] {
     const uint64_t n = std::min<uint64_t>(C[out_slot], max_out);
@@ -104,6 +119,54 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
       // An output row is built here first, the slot past its offsets taking entries out of reach.
       std::vector<uint32_t> row_buffer(KV + 1);
       uint32_t* row = row_buffer.data();
+      std::vector<std::array<int32_t, 3>> out_cells;
+      // K = 2 where the element's outputs lie on the lattice of twice the input stride (as a
+      // downsampling's do) and its inputs on the input stride's: each input is the neighbour of
+      // the outputs at its parent cell only (at the offset its cell's parity names), so each
+      // input row looks up that one cell among the outputs, by column, instead of every output
+      // searching its 8 cells. Inputs go in descending order (the smallest row of equal
+      // coordinates written last); every output at the parent cell takes the input. False
+      // where the lattices do not hold (or the outputs' box has too many columns).
+      const Lattice parent(2 * in_stride);
+      auto Parents = [&](const uint32_t* outs, uint32_t no, const uint32_t* rows, uint32_t nr, const int64_t* lo) {
+        if (!lattice.On(lo[0]) || !lattice.On(lo[1]) || !lattice.On(lo[2])) return false;
+        int64_t olo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, ohi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+        for (uint32_t q = 0; q < no; ++q) {
+          const Coord& o = oc[outs[q]];
+          const int64_t v[3] = {o.x, o.y, o.z};
+          for (int a = 0; a < 3; ++a) {
+            if (!parent.On(v[a])) return false;
+            olo[a] = std::min(olo[a], v[a]), ohi[a] = std::max(ohi[a], v[a]);
+          }
+        }
+        const int64_t ex = parent.Cells(ohi[0] - olo[0]) + 1, ey = parent.Cells(ohi[1] - olo[1]) + 1;
+        if (parent.Cells(ohi[2] - olo[2]) >= INT32_MAX || uint64_t(ex) * uint64_t(ey) > kColumnCells) return false;
+        out_cells.resize(no);
+        for (uint32_t q = 0; q < no; ++q) {
+          const Coord& o = oc[outs[q]];
+          out_cells[q] = {int32_t(parent.Cells(o.x - olo[0])), int32_t(parent.Cells(o.y - olo[1])), int32_t(parent.Cells(o.z - olo[2]))};
+          std::fill(N + uint64_t{outs[q]} * KV, N + uint64_t{outs[q] + 1} * KV, kEmpty);
+        }
+        IndexColumns(out_cells, outs, no, ex, uint64_t(ex) * uint64_t(ey), col, entries);
+        for (uint32_t r = nr; r-- > 0;) {
+          const Coord& c = ic[rows[r]];
+          const int64_t v[3] = {c.x, c.y, c.z};
+          int64_t cell[3];
+          uint32_t k = 0;
+          bool inside = true;
+          for (int a = 0; a < 3; ++a) {
+            const int64_t odd = lattice.Cells(v[a]) & 1;  // the offset on this axis (cells of one stride)
+            k += uint32_t(odd) << a;
+            cell[a] = parent.Cells(v[a] - odd * in_stride - olo[a]);
+            inside = inside && v[a] - odd * in_stride >= olo[a];
+          }
+          if (!inside || cell[0] >= ex || cell[1] >= ey) continue;
+          const uint64_t c0 = uint64_t(cell[0] + ex * cell[1]);
+          for (uint32_t e = col[c0]; e < col[c0 + 1]; ++e)
+            if (entries[e].z == cell[2]) N[uint64_t{entries[e].row} * KV + k] = rows[r];
+        }
+        return true;
+      };
       for (uint64_t b = b0; b < b1; ++b) {
         const uint32_t* rows = in.rows.data() + in.start[b];
         const uint32_t nr = in.start[b + 1] - in.start[b];
@@ -141,15 +204,49 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
         // only each entry's z decides its offset. Within a column the rows ascend; a run is
         // read backwards, so the smallest row of equal coordinates is written last and stays.
         const int64_t ex = lattice.Cells(hi[0] - lo[0]) + 1, ey = lattice.Cells(hi[1] - lo[1]) + 1;
+        if (K == 2 && Parents(outs, no, rows, nr, lo)) continue;
         if (uint64_t(ex) * uint64_t(ey) <= kColumnCells) {
           const uint64_t columns = uint64_t(ex) * uint64_t(ey);
-          col.assign(columns + 1, 0);
-          for (uint32_t r = 0; r < nr; ++r) ++col[cells[r][0] + ex * cells[r][1]];
-          for (uint64_t c = 1; c < columns; ++c) col[c] += col[c - 1];  // each column's end
-          entries.resize(nr);
-          for (uint32_t r = nr; r-- > 0;)  // descending into each column's end: its start is left
-            entries[--col[cells[r][0] + ex * cells[r][1]]] = {cells[r][0], cells[r][2], rows[r]};
-          col[columns] = nr;
+          IndexColumns(cells, rows, nr, ex, columns, col, entries);
+          // A submanifold map of distinct coordinates is symmetric: o's neighbour at offset d is
+          // j exactly when j's at -d is o. So each row scans only the runs at dy >= 0 (at dy = 0
+          // only the entries after its own) and fills both rows. Only where every input row is
+          // an output row (a row past max_out has no row of the map to write).
+          bool symmetric = self && n == nin;
+          for (uint64_t c = 0; c < columns && symmetric; ++c)
+            for (uint32_t e = col[c]; e < col[c + 1] && symmetric; ++e)
+              for (uint32_t f = e + 1; f < col[c + 1]; ++f) symmetric = symmetric && entries[f].z != entries[e].z;
+          if (symmetric) {
+            for (uint32_t q = 0; q < no; ++q) {
+              uint32_t* dst = N + uint64_t{outs[q]} * KV;
+              std::fill(dst, dst + KV, kEmpty);
+              dst[KV / 2] = outs[q];
+            }
+            const int64_t h = K / 2;
+            uint32_t scratch[2];
+            for (uint32_t p = 0; p < nr; ++p) {
+              const Entry me = entries[p];
+              const int64_t xa = std::max<int64_t>(me.x - h, 0), xb = std::min<int64_t>(me.x + h + 1, ex);
+              for (uint32_t ky = uint32_t(h); ky < K; ++ky) {
+                const int64_t y = me.y + int64_t(ky) - h;
+                if (y >= ey) break;
+                const uint32_t* run = col.data() + uint64_t(y) * uint64_t(ex);
+                const uint32_t first = ky == uint32_t(h) ? std::max(run[xa], p + 1) : run[xa];
+                for (uint32_t e = first; e < run[xb]; ++e) {
+                  const Entry& en = entries[e];
+                  const uint64_t kz = uint64_t(int64_t{en.z} - me.z + h);
+                  const uint32_t k = uint32_t(en.x - me.x + h) + K * (ky + K * uint32_t(kz));
+                  const bool hit = kz < K;  // the mirrored entry too; a miss writes scratch
+                  *(hit ? N + uint64_t{me.row} * KV + k : scratch) = en.row;
+                  *(hit ? N + uint64_t{en.row} * KV + (KV - 1 - k) : scratch + 1) = me.row;
+                }
+              }
+            }
+            continue;
+          }
+          // Else each output row scans the K runs of K columns its offsets reach, built in `row`
+          // first. A run is read backwards, so the smallest row of equal coordinates is written
+          // last and stays.
           const int64_t d0 = K % 2 == 1 ? -int64_t(K / 2) : 0;  // the first offset an axis
           for (uint32_t q = 0; q < no; ++q) {
             const Coord& o = oc[outs[q]];

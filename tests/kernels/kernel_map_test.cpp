@@ -9,7 +9,7 @@
 
 namespace pomona::test {
 
-// K=3 at the same level (stride s) and K=2 from stride s to stride 2s (the encoder's
+// K=3 at the same level (stride s), K=2 and K=3 from stride s to stride 2s (the encoder's
 // downsampling where s is a power of two, else cells of 2s). With `repeat`, some coordinates
 // appear twice: the smallest row must win. `range` 30 keeps each batch element within the
 // native backend's column index (31 stride-2 cells an axis, at most 2^16 columns); 400 spans
@@ -38,17 +38,21 @@ void CheckKernelMap(const std::shared_ptr<Context>& ctx, bool repeat, int32_t ra
   auto status = CoordHash::CreateStatus(ctx).value();
   auto m3 = KernelMap::Create(ctx, 3).value(), m2 = KernelMap::Create(ctx, 2).value();
   auto n3 = Buffer::Create(ctx, in.size() * 27 * 4).value(), n2 = Buffer::Create(ctx, down.size() * 8 * 4).value();
+  auto n32 = Buffer::Create(ctx, down.size() * 27 * 4).value();  // K=3 from the coarse rows onto the fine ones
   n3->Fill(0x1234).value();
   n2->Fill(0x1234).value();
+  n32->Fill(0x1234).value();
   auto s = Stream::Create(ctx).value();
   hash.RecordInsert(*s, *din, *counts, 0, *table, *status, in.size()).value();
   const SparseLevel fine{din.get(), table.get(), counts.get(), 0, in.size(), stride};
   m3.Record(*s, fine, fine, *n3).value();
   m2.Record(*s, SparseLevel{dout.get(), nullptr, counts.get(), 1, down.size(), 2 * stride}, fine, *n2).value();
+  m3.Record(*s, SparseLevel{dout.get(), nullptr, counts.get(), 1, down.size(), 2 * stride}, fine, *n32).value();
   ASSERT_TRUE(s->Run().ok());
   ASSERT_TRUE(CoordHash::CheckStatus(*status).ok());
   EXPECT_EQ(ReadVec<uint32_t>(*n3, in.size() * 27), KernelMap::Reference(in, in, 3, stride)) << "seed " << seed;
   EXPECT_EQ(ReadVec<uint32_t>(*n2, down.size() * 8), KernelMap::Reference(down, in, 2, stride)) << "seed " << seed;
+  EXPECT_EQ(ReadVec<uint32_t>(*n32, down.size() * 27), KernelMap::Reference(down, in, 3, stride)) << "seed " << seed;
 }
 
 TEST_F(DeviceTest, KernelMapMatchesReference) {
