@@ -1,5 +1,7 @@
 #include "runtime/stream.h"
 
+#include "runtime/thread_pool.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -247,6 +249,35 @@ void Stream::EndLanes() {
   in_lanes_ = false;
   auto lanes = std::move(lanes_);
   lanes_.clear();
+  if (ctx_->native() && ctx_->pool().size() > 1 && lanes.size() >= 2 * size_t{ctx_->pool().size()}) {
+    // Each lane's commands record into a task list of its own; one task runs the lists.
+    auto lists = std::make_shared<std::vector<std::vector<HostTask>>>(lanes.size());
+    std::vector<HostTask> before;
+    std::swap(before, tasks_);
+    for (size_t l = 0; l < lanes.size(); ++l) {
+      for (auto& command : lanes[l]) command();
+      std::swap((*lists)[l], tasks_);
+    }
+    std::swap(before, tasks_);
+    const bool timed = opts_.timestamps;
+    ThreadPool& pool = ctx_->pool();
+    tasks_.push_back({[this, lists, timed, &pool] {
+                        std::vector<std::vector<KernelTiming>> times(lists->size());
+                        pool.ParallelFor(lists->size(), 1, [&](uint64_t l0, uint64_t l1) {
+                          for (uint64_t l = l0; l < l1; ++l)
+                            for (auto& t : (*lists)[l]) {
+                              const auto t0 = std::chrono::steady_clock::now();
+                              t.run();
+                              if (timed && t.label)
+                                times[l].push_back({t.label, std::chrono::duration<double, std::milli>(
+                                                                 std::chrono::steady_clock::now() - t0).count()});
+                            }
+                        });
+                        for (const auto& v : times) timings_.insert(timings_.end(), v.begin(), v.end());
+                      },
+                      nullptr});
+    return;
+  }
   size_t longest = 0;
   for (const auto& l : lanes) longest = std::max(longest, l.size());
   lane_writes_.clear();

@@ -113,6 +113,11 @@ class Stream {
   // fills may be recorded in lanes; uploads, downloads and phases may not. On Vulkan, a lane that
   // reads or writes a range another lane wrote is reported at Submit (the lanes were not
   // independent, and interleaving them would change what they compute).
+  // On the native backend, with at least twice as many lanes as the pool has threads, the
+  // lanes run at once instead: each pool thread takes whole lanes and runs their tasks in order
+  // (each op inline on that thread), so that a lane's rows stay in its core's caches and no op
+  // waits for the others' threads; with timestamps, each task's time is kept (summed over the
+  // threads, not wall time).
   void BeginLanes();
   void NextLane();  // the commands recorded from here on go to a new lane
   void EndLanes();  // issues the lanes' commands

@@ -33,11 +33,14 @@ class Weights;  // runtime/weights.h inside the project
 struct MatcherRunOptions {
   bool log_assign = false;   // also read back the log-assignment matrices
   bool timestamps = false;   // per-kernel device times in timings()
-  // Encoder chunk (fruitlets whose points fit); 0 by device: 2^15 on the native backend, whose
-  // layers' activations then stay in the caches (BM_encoder/native 0.93x the time of 2^18's),
-  // 2^18 on a Vulkan device, which wants the work in few wide dispatches.
+  // Encoder chunk (fruitlets whose points fit); 0 by device: 2^12 on the native backend, whose
+  // pool threads each take whole chunks (a chunk's activations and kernel maps stay in that
+  // core's caches), 2^18 on a Vulkan device, which wants the work in few wide dispatches.
   uint64_t chunk_points = 0;
-  uint32_t chunk_pairs = 512;       // transformer chunk
+  // Transformer chunk (pairs of one token count); 0 by device: 32 on the native backend, whose
+  // pool threads then each take whole chunks of a wave of up to 512 pairs (Stream lanes), 512
+  // on a Vulkan device (a wave's chunks interleaved, one barrier a step).
+  uint32_t chunk_pairs = 0;
 };
 
 // Where Run's time went, summed over the calls so far (wall clock): the host's gathering of

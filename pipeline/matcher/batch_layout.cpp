@@ -27,7 +27,7 @@ double ImageScale(const std::vector<const Cloud*>& side) {
 
 }  // namespace
 
-Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t chunk_pairs) {
+Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t chunk_pairs, uint32_t wave_pairs) {
   std::vector<std::vector<uint32_t>> by_n(T + 1);
   for (uint32_t p = 0; p < pairs.size(); ++p) {
     const size_t n = std::max<size_t>({1, pairs[p].a.size(), pairs[p].b.size()});
@@ -48,7 +48,7 @@ Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t
       L.scores += Up64(np * n);
       L.chunks.push_back(std::move(c));
     }
-  const uint64_t cap = Up64(uint64_t{chunk_pairs} * 2 * T);
+  const uint64_t cap = Up64(uint64_t{std::max(chunk_pairs, wave_pairs)} * 2 * T);
   for (size_t i = 0; i < L.chunks.size();) {
     Wave w{i, i};
     uint64_t rows = 0;

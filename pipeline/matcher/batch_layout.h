@@ -44,8 +44,8 @@ struct Layout {
 };
 
 // Pairs grouped by N (1..T), groups split into chunks of at most `chunk_pairs`, chunks in waves
-// of at most chunk_pairs * 2 * T activation rows.
-Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t chunk_pairs);
+// of at most wave_pairs * 2 * T activation rows (wave_pairs >= chunk_pairs; 0: chunk_pairs).
+Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t chunk_pairs, uint32_t wave_pairs = 0);
 
 // The host side of a batch in the chunks' layout: token counts, each fruitlet's cloud, token
 // row and cache entry, and the box corners [rows, corner_values] (zero padding; each cloud's

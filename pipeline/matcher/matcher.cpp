@@ -21,6 +21,9 @@ namespace pomona {
 
 namespace {
 
+// MatcherRunOptions::chunk_pairs 0: the native backend's chunk, and every device's wave.
+constexpr uint32_t kNativeChunkPairs = 32, kWavePairs = 512;
+
 // The pairs with every cloud turned about the vertical by deg (model.py turned_about_z: in
 // double, rounded to float; 0 deg gives the clouds unchanged, and so their cache entries).
 std::vector<ClusterPair> TurnedAboutZ(const std::vector<ClusterPair>& pairs, double deg) {
@@ -306,8 +309,9 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPairR
   }
   const auto t_host = Clock::now();
   fm.cache.MakeRoom(P * 2 * T);
-  const uint32_t cp = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(o.chunk_pairs, P)));
-  const Layout L = PlanChunks(pairs, uint32_t(T), cp);
+  const uint32_t asked = o.chunk_pairs ? o.chunk_pairs : fm.ctx->native() ? kNativeChunkPairs : kWavePairs;
+  const uint32_t cp = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(asked, P)));
+  const Layout L = PlanChunks(pairs, uint32_t(T), cp, std::max(cp, kWavePairs));
   POMONA_ASSIGN(auto in, GatherInputs(pairs, L, cfg_, fm.cache, fm.ctx->native() ? &fm.ctx->pool() : nullptr));
   fm.stats.host_ms += MsSince(t_host);
   const auto t_record = Clock::now();

@@ -318,3 +318,35 @@ TEST_F(DeviceTest, EncoderChunksGiveTheSameDescriptors) {
 }
 
 }  // namespace pomona::test
+
+namespace pomona::test {
+
+// Chunks of one pair each (the native backend runs a wave's chunks at once, one pool thread a
+// chunk, its ops inline) give the log assignments one chunk of every pair gives: bit for bit on
+// the native backend.
+TEST_F(DeviceTest, TransformerChunksGiveTheSameAssignments) {
+  auto model = FindModelFile("pomona_assoc.safetensors");
+  if (!model.ok()) POMONA_SKIP_LACKING("the shipped fruitlet model (" + model.error() + ")");
+  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
+  if (!std::filesystem::exists(golden)) POMONA_SKIP_LACKING("the fruitlet model's golden file");
+  const Golden g = ReadGolden(golden);
+  ForEachBackend([&] {
+    auto m = Matcher::Load(ctx, *model);
+    ASSERT_TRUE(m.ok()) << m.error();
+    MatcherRunOptions one, each;
+    one.log_assign = each.log_assign = true;
+    one.chunk_pairs = 512;
+    each.chunk_pairs = 1;
+    auto a = (*m)->Run(g.pairs, one), b = (*m)->Run(g.pairs, each);
+    ASSERT_TRUE(a.ok()) << a.error();
+    ASSERT_TRUE(b.ok()) << b.error();
+    ASSERT_EQ(a->size(), b->size());
+    for (size_t p = 0; p < a->size(); ++p) {
+      EXPECT_TRUE(WithinRel((*b)[p].log_assign, (*a)[p].log_assign, 1e-5)) << "pair " << p;
+      if (ctx->native()) EXPECT_EQ((*b)[p].log_assign, (*a)[p].log_assign) << "pair " << p;
+      EXPECT_EQ((*b)[p].m0, (*a)[p].m0) << "pair " << p;
+    }
+  }, /*other_schedules=*/false);
+}
+
+}  // namespace pomona::test

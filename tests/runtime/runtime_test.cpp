@@ -349,6 +349,34 @@ TEST_F(DeviceTest, StreamLanesShareEachStepsBarrier) {
   });
 }
 
+// Many lanes (the native backend runs them at once, each pool thread taking whole lanes, once
+// there are at least twice as many lanes as threads): every lane's steps still in its order.
+TEST_F(DeviceTest, StreamLanesKeepTheirOrderWhenRunAtOnce) {
+  ForEachBackend([&] {
+    const uint64_t lanes = 64, q = 256, n = lanes * q;
+    auto op = Add::Create(ctx).value();
+    const auto a = Random(n, FreshSeed()), b = Random(n, FreshSeed() + 1);
+    auto A = Upload(ctx, a), B = Upload(ctx, b);
+    auto X = PoisonedBuffer(ctx, n), Y = PoisonedBuffer(ctx, n);
+    auto s = Stream::Create(ctx, {.timestamps = true}).value();
+    auto part = [&](Buffer& buf, uint64_t l) { return BufferView(buf).Sub(l * q * 4, q * 4); };
+    s->BeginLanes();
+    for (uint64_t l = 0; l < lanes; ++l) {
+      s->NextLane();
+      ASSERT_TRUE(op.Record(*s, part(*A, l), part(*B, l), part(*X, l), q).ok());  // X = a + b
+      ASSERT_TRUE(op.Record(*s, part(*X, l), part(*A, l), part(*Y, l), q).ok());  // Y = X + a
+      ASSERT_TRUE(op.Record(*s, part(*Y, l), part(*Y, l), part(*X, l), q).ok());  // X = 2Y
+    }
+    s->EndLanes();
+    ASSERT_TRUE(s->Run().ok());
+    std::vector<float> x(n), y(n);
+    for (uint64_t i = 0; i < n; ++i) y[i] = (a[i] + b[i]) + a[i], x[i] = y[i] + y[i];
+    EXPECT_TRUE(WithinRel(Download(*X, n), x, 1e-7));
+    EXPECT_TRUE(WithinRel(Download(*Y, n), y, 1e-7));
+    if (ctx->caps().timestamps) EXPECT_EQ(s->timings().size(), 3 * lanes) << "a time for every step of every lane";
+  });
+}
+
 // Transfers recorded in the stream: inputs uploaded, a dispatch on them, the output read back,
 // all in one submit; the staging area grows past its first block and is reused after Reset.
 TEST_F(DeviceTest, StreamUploadsAndDownloadsInOneSubmit) {
