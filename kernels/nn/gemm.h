@@ -49,6 +49,9 @@ class Gemm {
   bool packed() const { return w_bf16_ != nullptr || w_fp32_ != nullptr; }
   // w: PackWeights(W) on the device; bias may be null when opts.bias is false.
   Status Record(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
+  // y += x W^T + bias (a residual connection; no activation): the native backend only, which adds
+  // the products into y's rows where they are (elsewhere the caller records Record and an Add).
+  Status RecordAdd(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
   uint32_t N() const { return n_; }
   uint32_t K() const { return k_; }
   bool tiled() const { return tiled_; }
@@ -59,7 +62,8 @@ class Gemm {
                         uint32_t K, Activation act);
 
  private:
-  void RecordNative(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const;
+  void RecordNative(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M,
+                    bool add = false) const;
   std::vector<float> Transposed(const std::vector<float>& W) const;  // [N, K] -> [K, N]
   Activation act_ = Activation::kNone;
   std::shared_ptr<Context> ctx_;

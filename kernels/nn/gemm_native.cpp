@@ -23,7 +23,15 @@ void Gemm::PackTiles(const std::vector<float>& W) {
     w_fp32_ = std::make_shared<const Fp32Weights>(Fp32Weights::Pack(t.data(), k_, n_));
 }
 
-void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {
+Status Gemm::RecordAdd(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M) const {
+  if (!s.native()) return Fail("gemm: adding into the output is the native backend's (record an Add elsewhere)");
+  if (act_ != Activation::kNone) return Fail("gemm: adding into the output takes no activation");
+  if (M) RecordNative(s, x, w, bias, y, M, true);
+  return {};
+}
+
+void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView* bias, BufferView y, uint64_t M,
+                        bool add) const {
   const float* X = HostPtr<const float>(x);
   const float* W = HostPtr<const float>(w);
   const float* B = bias ? HostPtr<const float>(*bias) : nullptr;
@@ -46,12 +54,15 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
         r1 = std::min(t1, r0 + step);
         const int64_t rows = int64_t(r1 - r0);
         float* Yb = Y + r0 * N;
-        // The bias written first and the products added onto it (beta 1): one pass over the
-        // block's output fewer than adding it after.
-        if (B)
+        // The bias written first (added, with `add`) and the products added onto it (beta 1):
+        // one pass over the block's output fewer than adding it after.
+        if (B && add)
+          for (int64_t r = 0; r < rows; ++r)
+            for (uint32_t c = 0; c < N; ++c) Yb[r * N + c] += B[c];
+        else if (B)
           for (int64_t r = 0; r < rows; ++r) std::memcpy(Yb + r * N, B, N * sizeof(float));
         if (w16 || w32) {
-          if (!B) std::memset(Yb, 0, size_t(rows) * N * sizeof(float));
+          if (!B && !add) std::memset(Yb, 0, size_t(rows) * N * sizeof(float));
           thread_local std::vector<const float*> src;
           thread_local std::vector<uint32_t> dst;
           src.resize(size_t(rows));
@@ -63,7 +74,7 @@ void Gemm::RecordNative(Stream& s, BufferView x, BufferView w, const BufferView*
           if (w16) GemmBf16ScatterAdd(isa, src.data(), dst.data(), uint32_t(rows), *w16, Yb, N);
           else GemmFp32ScatterAdd(src.data(), dst.data(), uint32_t(rows), *w32, Yb, N);
         } else {
-          Sgemm(true, rows, N, K, X + r0 * K, K, W, K, B ? 1.f : 0.f, Yb, N);
+          Sgemm(true, rows, N, K, X + r0 * K, K, W, K, B || add ? 1.f : 0.f, Yb, N);
         }
         ActivateRow(act, Yb, rows * N);
       }

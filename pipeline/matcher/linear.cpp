@@ -47,4 +47,12 @@ Status Linear::Record(Stream& s, BufferView x, BufferView y, uint64_t M) const {
   return {};
 }
 
+Status Linear::RecordResidual(Stream& s, BufferView x, BufferView y, BufferView scratch, const Add& add,
+                              uint64_t M) const {
+  const BufferView b = bias_;
+  if (s.native()) return gemm_.RecordAdd(s, x, weight_, &b, y, M);
+  POMONA_TRY(gemm_.Record(s, x, weight_, &b, scratch, M));
+  return add.Record(s, y, scratch, y, M * out());
+}
+
 }  // namespace pomona

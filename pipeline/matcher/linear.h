@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "kernels/nn/add.h"
 #include "kernels/nn/gemm.h"
 #include "runtime/tensor.h"
 #include "runtime/weights.h"
@@ -22,6 +23,9 @@ class Linear {
   static Result<Linear> LoadStacked(std::shared_ptr<Context> ctx, const Weights& w,
                                     const std::vector<std::pair<std::string, uint32_t>>& parts, uint32_t in);
   Status Record(Stream& s, BufferView x, BufferView y, uint64_t M) const;
+  // y += this layer of x (a residual branch's output): in place on the native backend, else the
+  // layer into `scratch` and `add`.
+  Status RecordResidual(Stream& s, BufferView x, BufferView y, BufferView scratch, const Add& add, uint64_t M) const;
   uint32_t out() const { return gemm_.N(); }
 
  private:

@@ -60,12 +60,10 @@ Status AttentionBlock::Record(Stream& s, Tensor& x, BlockActivations& a, BufferV
   POMONA_TRY(k_->norm.Record(s, x, norm1_weight_, norm1_bias_, a.normed, M));
   POMONA_TRY(qkv_.Record(s, a.normed, a.qkv, M));
   POMONA_TRY(attention.Record(s, a.qkv, counts, a.attended, pairs, tokens));
-  POMONA_TRY(out_.Record(s, a.attended, a.update, M));
-  POMONA_TRY(k_->add.Record(s, x, a.update, x, M * d_));
+  POMONA_TRY(out_.RecordResidual(s, a.attended, x, a.update, k_->add, M));
   POMONA_TRY(k_->norm.Record(s, x, norm2_weight_, norm2_bias_, a.normed, M));
   POMONA_TRY(fc1_.Record(s, a.normed, a.hidden, M));
-  POMONA_TRY(fc2_.Record(s, a.hidden, a.update, M));
-  POMONA_TRY(k_->add.Record(s, x, a.update, x, M * d_));
+  POMONA_TRY(fc2_.RecordResidual(s, a.hidden, x, a.update, k_->add, M));
   return {};
 }
 

@@ -90,6 +90,39 @@ std::vector<GemmCase> Cases() {
 
 INSTANTIATE_TEST_SUITE_P(Shapes, GemmTest, ::testing::ValuesIn(Cases()));
 
+// RecordAdd (y += x W^T + b, the residual connection) on the native backend, fp32 and bf16
+// (the register tiles, or Sgemm on CPUs without AVX-512), with and without bias, onto fresh
+// random y; other backends refuse it with one line.
+TEST_F(DeviceTest, GemmAddsIntoItsOutput) {
+  ForEachBackend([&] {
+    for (const bool bf16 : {false, true})
+      for (const bool bias : {true, false})
+        for (auto [M, N, K] : std::vector<std::tuple<uint64_t, uint32_t, uint32_t>>{{1, 16, 32}, {97, 256, 256}, {130, 40, 64}}) {
+          const uint64_t seed = FreshSeed();
+          auto x = Random(M * K, seed), w = Random(uint64_t{N} * K, seed + 1), b = Random(N, seed + 2), y0 = Random(M * N, seed + 3);
+          auto op = Gemm::Create(ctx, N, K, {.bias = bias, .bf16 = bf16}).value();
+          op.PackTiles(w);
+          const auto rx = op.bf16() ? RoundToBf16(x) : x, rw = op.bf16() ? RoundToBf16(w) : w;
+          std::vector<float> ref(M * N);
+          Gemm::Reference(rx.data(), rw.data(), bias ? b.data() : nullptr, ref.data(), M, N, K, Activation::kNone);
+          for (uint64_t i = 0; i < ref.size(); ++i) ref[i] += y0[i];
+          auto dx = Upload(ctx, x), dw = Upload(ctx, op.PackWeights(w)), db = Upload(ctx, b), dy = Upload(ctx, y0);
+          auto s = Stream::Create(ctx).value();
+          BufferView bv(*db);
+          const Status st = op.RecordAdd(*s, *dx, *dw, bias ? &bv : nullptr, *dy, M);
+          if (!ctx->native()) {
+            ASSERT_FALSE(st.ok());
+            EXPECT_NE(st.error().find("native"), std::string::npos) << st.error();
+            return;
+          }
+          ASSERT_TRUE(st.ok()) << st.error();
+          ASSERT_TRUE(s->Run().ok());
+          EXPECT_TRUE(ErrorWithin(RelError(Download(*dy, M * N), ref), op.bf16() ? 1e-6 : 1e-5))
+              << M << "x" << N << "x" << K << (bf16 ? " bf16" : "") << (bias ? " bias" : "") << ", seed " << seed;
+        }
+  });
+}
+
 TEST_F(DeviceTest, GemmSplitsRowsAcrossBindings) {
   // A 16 KiB binding cap splits 300 rows of K=100 (400 B each) into several dispatches.
   auto small = SmallRangeContext(16 * 1024);
