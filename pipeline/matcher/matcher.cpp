@@ -3,6 +3,7 @@
 #include "pomona/matcher.h"
 
 #include <algorithm>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -208,10 +209,23 @@ Result<std::unique_ptr<Matcher>> Matcher::FromWeights(std::shared_ptr<Context> c
   FruitletMatcher& fm = *m->model_;
   fm.ctx = ctx;
   fm.cfg = cfg;
+  // On the native backend the shape encoder loads on a thread of its own beside the rest (its
+  // weights' conversion and packing are about half the load); Vulkan uploads stay on this one.
+  std::optional<Result<ShapeEncoder>> encoder;
+  std::thread encoder_loader;
   if (cfg.use_shape) {
-    POMONA_ASSIGN(fm.shape_encoder, ShapeEncoder::Load(ctx, w, cfg));
+    if (ctx->native())
+      encoder_loader = std::thread([&] { encoder.emplace(ShapeEncoder::Load(ctx, w, cfg)); });
+    else
+      encoder.emplace(ShapeEncoder::Load(ctx, w, cfg));
     POMONA_ASSIGN(fm.shape_proj, Linear::Load(ctx, w, "shape_proj", cfg.shape_dim, cfg.d_model));
   }
+  struct Join {
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  } join{encoder_loader};
   if (cfg.use_pos) {
     POMONA_ASSIGN(fm.positional_encoder, PositionalEncoder::Load(ctx, w, cfg));
   }
@@ -222,6 +236,10 @@ Result<std::unique_ptr<Matcher>> Matcher::FromWeights(std::shared_ptr<Context> c
   }
   const std::string head = "match_assignment." + std::to_string(cfg.n_layers - 1);
   POMONA_ASSIGN(fm.match_assignment, MatchAssignment::Load(ctx, w, head, cfg));
+  if (encoder_loader.joinable()) encoder_loader.join();
+  if (encoder) {
+    POMONA_ASSIGN(fm.shape_encoder, std::move(*encoder));
+  }
   // The descriptor cache binds whole as one storage buffer (the encoder's pooling writes it).
   m->SetCacheCapacity(FruitletCache::kDefaultCapacity);
   POMONA_TRY(uploads.Finish());
