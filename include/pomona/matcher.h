@@ -51,6 +51,8 @@ struct MatcherRunOptions {
 // timestamps).
 struct MatcherStats {
   double host_ms = 0, encoder_ms = 0, transformer_ms = 0;
+  // fruitlets_reused: the pairs' fruitlet tokens whose descriptor was not encoded for them (the
+  // cache's, or their image's within the call).
   uint64_t fruitlets_encoded = 0, fruitlets_reused = 0, pairs = 0;
   // The device work of Run's streams (and ShapeDescriptors'): their submissions,
   // dispatches (host tasks on the native backend), barriers (runtime/stream.h's rule), commands

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -62,6 +63,57 @@ Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t
     i = w.end;
   }
   return L;
+}
+
+Sides PairSides(const std::vector<ClusterPairRef>& pairs) {
+  std::map<std::vector<const Cloud*>, uint32_t> index;  // a side's clouds -> its number
+  std::vector<const std::vector<const Cloud*>*> sides;
+  std::vector<uint32_t> side_of(pairs.size() * 2);
+  for (size_t p = 0; p < pairs.size(); ++p)
+    for (int g = 0; g < 2; ++g) {
+      const auto& side = g ? pairs[p].b : pairs[p].a;
+      auto [it, fresh] = index.try_emplace(side, uint32_t(sides.size()));
+      if (fresh) sides.push_back(&side);
+      side_of[p * 2 + g] = it->second;
+    }
+  // Smallest first, so that a pair of sides pads little (ties in first-seen order).
+  std::vector<uint32_t> order(sides.size());
+  for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) { return sides[x]->size() < sides[y]->size(); });
+  Sides S;
+  std::vector<uint32_t> slot_of(sides.size());
+  for (size_t i = 0; i < order.size(); i += 2) {
+    ClusterPairRef fake;
+    fake.a = *sides[order[i]];
+    slot_of[order[i]] = uint32_t(i);
+    if (i + 1 < order.size()) {
+      fake.b = *sides[order[i + 1]];
+      slot_of[order[i + 1]] = uint32_t(i + 1);
+    }
+    S.pairs.push_back(std::move(fake));
+  }
+  S.slot.resize(side_of.size());
+  for (size_t k = 0; k < side_of.size(); ++k) S.slot[k] = slot_of[side_of[k]];
+  return S;
+}
+
+void Sides::Place(const Layout& layout) {
+  std::vector<uint64_t> slot_row(pairs.size() * 2, 0);
+  for (const Chunk& ch : layout.chunks)
+    for (uint32_t q = 0; q < ch.pairs.size(); ++q)
+      for (uint32_t g = 0; g < 2; ++g) slot_row[uint64_t{ch.pairs[q]} * 2 + g] = ch.row0 + (uint64_t{q} * 2 + g) * ch.tokens;
+  row.resize(slot.size());
+  for (size_t k = 0; k < slot.size(); ++k) row[k] = slot_row[slot[k]];
+}
+
+std::vector<uint32_t> PairCounts(const std::vector<ClusterPairRef>& pairs, const Layout& L) {
+  std::vector<uint32_t> counts(L.counts, 0);
+  for (const Chunk& ch : L.chunks)
+    for (uint32_t q = 0; q < ch.pairs.size(); ++q) {
+      counts[ch.count0 + q * 2] = uint32_t(pairs[ch.pairs[q]].a.size());
+      counts[ch.count0 + q * 2 + 1] = uint32_t(pairs[ch.pairs[q]].b.size());
+    }
+  return counts;
 }
 
 Result<Inputs> GatherInputs(const std::vector<ClusterPairRef>& pairs, const Layout& L, const MatcherConfig& cfg,

@@ -47,6 +47,23 @@ struct Layout {
 // of at most wave_pairs * 2 * T activation rows (wave_pairs >= chunk_pairs; 0: chunk_pairs).
 Layout PlanChunks(const std::vector<ClusterPairRef>& pairs, uint32_t T, uint32_t chunk_pairs, uint32_t wave_pairs = 0);
 
+// The images (sides) of a batch, each once: a side is the same image wherever its clouds are the
+// same objects in the same order (a batch's captures are). model.py's tokens and the first
+// layer's self block read one image's fruitlets only, so Matcher::Run computes them once a
+// side, in a layout of their own: the sides, smallest first, paired off two to a pair of
+// `pairs` (PlanChunks lays those out), then each side's rows copied into every pair it is in.
+struct Sides {
+  std::vector<ClusterPairRef> pairs;   // the sides two at a time (the last one's b may be empty)
+  std::vector<uint32_t> slot;          // per batch pair p and image g: 2 * (its side's pair) + side
+  std::vector<uint64_t> row;           // per batch pair p and image g: its side's first row (Place)
+  // The rows of `layout` (PlanChunks over `pairs`) each batch image's side starts at.
+  void Place(const Layout& layout);
+};
+Sides PairSides(const std::vector<ClusterPairRef>& pairs);
+
+// Token counts [2 per pair] in the chunks' layout (Chunk::count0).
+std::vector<uint32_t> PairCounts(const std::vector<ClusterPairRef>& pairs, const Layout& L);
+
 // The host side of a batch in the chunks' layout: token counts, each fruitlet's cloud, token
 // row and cache entry, and the box corners [rows, corner_values] (zero padding; each cloud's
 // computed once, in the cache). A cloud in several pairs is looked up in the cache once.

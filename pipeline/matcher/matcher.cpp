@@ -329,8 +329,14 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPairR
   fm.cache.MakeRoom(P * 2 * T);
   const uint32_t asked = o.chunk_pairs ? o.chunk_pairs : fm.ctx->native() ? kNativeChunkPairs : kWavePairs;
   const uint32_t cp = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(asked, P)));
-  const Layout L = PlanChunks(pairs, uint32_t(T), cp, std::max(cp, kWavePairs));
-  POMONA_ASSIGN(auto in, GatherInputs(pairs, L, cfg_, fm.cache, fm.ctx->native() ? &fm.ctx->pool() : nullptr));
+  const uint32_t wave = std::max(cp, kWavePairs);
+  const Layout L = PlanChunks(pairs, uint32_t(T), cp, wave);
+  // Each image once (batch_layout.h Sides): its tokens and the first layer's self block.
+  Sides sides = PairSides(pairs);
+  const Layout LS = PlanChunks(sides.pairs, uint32_t(T), cp, wave);
+  sides.Place(LS);
+  POMONA_ASSIGN(auto in, GatherInputs(sides.pairs, LS, cfg_, fm.cache, fm.ctx->native() ? &fm.ctx->pool() : nullptr));
+  const std::vector<uint32_t> pair_counts = PairCounts(pairs, L);
   fm.stats.host_ms += MsSince(t_host);
   const auto t_record = Clock::now();
   // Rows handed out below hold descriptors only once the stream ran: forget them otherwise.
@@ -342,29 +348,57 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPairR
     }
   } forget{fm.cache};
   // One stream: the shape encoder for the fruitlets the cache lacks, the descriptors placed in
-  // the token layout on the device, the inputs' uploads, every chunk's layers and the outputs'
-  // readback: one submit and one wait.
+  // the sides' layout on the device, the inputs' uploads, the sides' first stage, every pair
+  // chunk's layers and the outputs' readback: one submit and one wait.
   // The buffers it uses come first, so that they outlive it (its destructor waits for its work).
   std::vector<Tensor> keep;  // the encoder's uploads
-  POMONA_ASSIGN(auto desc, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.shape_dim}));
-  POMONA_ASSIGN(auto corners, Tensor::Create(fm.ctx, DType::kF32, {L.rows, cfg_.corner_values()}));
-  POMONA_ASSIGN(auto counts, Tensor::Create(fm.ctx, DType::kU32, {in.counts.size()}));
+  const uint64_t d = cfg_.d_model, row_bytes = d * sizeof(float);
+  POMONA_ASSIGN(auto desc, Tensor::Create(fm.ctx, DType::kF32, {LS.rows, cfg_.shape_dim}));
+  POMONA_ASSIGN(auto corners, Tensor::Create(fm.ctx, DType::kF32, {LS.rows, cfg_.corner_values()}));
+  POMONA_ASSIGN(auto side_counts, Tensor::Create(fm.ctx, DType::kU32, {in.counts.size()}));
+  POMONA_ASSIGN(auto side_tokens, Tensor::Create(fm.ctx, DType::kF32, {LS.rows, d}));
+  POMONA_ASSIGN(auto zeros, Tensor::Create(fm.ctx, DType::kF32, {T, d}));  // a pair's padded rows
+  POMONA_ASSIGN(auto counts, Tensor::Create(fm.ctx, DType::kU32, {pair_counts.size()}));
   POMONA_ASSIGN(auto log_assign, Tensor::Create(fm.ctx, DType::kF32, {L.assign}));
   POMONA_ASSIGN(auto matches, Tensor::Create(fm.ctx, DType::kI32, {L.matches}));
   POMONA_ASSIGN(auto scores, Tensor::Create(fm.ctx, DType::kF32, {L.scores}));
-  POMONA_TRY(fm.Reserve(L.act_rows));
+  POMONA_TRY(fm.Reserve(std::max(L.act_rows, LS.act_rows)));
   POMONA_ASSIGN(auto s, Stream::Create(fm.ctx, {.timestamps = o.timestamps, .max_timestamps = 16384}));
   const uint64_t encoded = fm.stats.fruitlets_encoded;
   if (fm.shape_encoder) {
     s->Phase("encoder");
     POMONA_TRY(fm.EncodeMissing(*s, in, o, keep));
     fm.PlaceDescriptors(*s, in, desc);
+    // The pairs' further tokens of the same images: served by their side's.
+    uint64_t tokens = 0;
+    for (uint32_t n : pair_counts) tokens += n;
+    fm.stats.fruitlets_reused += tokens - in.clouds.size();
   }
   s->Phase("transformer");
   POMONA_TRY(corners.Upload(*s, in.corners));
-  POMONA_TRY(counts.Upload(*s, in.counts));
+  POMONA_TRY(side_counts.Upload(*s, in.counts));
+  POMONA_TRY(counts.Upload(*s, pair_counts));
+  s->Fill(zeros.buffer(), 0);
   // Each wave's chunks as lanes in their own rows of the activations: their steps interleave,
-  // one barrier a step for the wave (runtime/stream.h).
+  // one barrier a step for the wave (runtime/stream.h). First the sides: tokens (model.py
+  // FruitletMatcher.tokens) and the first layer's self block, into side_tokens.
+  for (const Wave& w : LS.waves) {
+    s->BeginLanes();
+    for (size_t c = w.first; c < w.end; ++c) {
+      const Chunk& ch = LS.chunks[c];
+      s->NextLane();
+      const uint32_t np = uint32_t(ch.pairs.size()), N = ch.tokens;
+      const uint64_t M = ch.rows();
+      Tensor x = side_tokens.Rows(ch.row0, M);
+      BlockActivations a = fm.act.Rows(ch.act_row0, M);
+      POMONA_TRY(fm.Tokens(*s, desc.Rows(ch.row0, M), corners.Rows(ch.row0, M), x, a, M));
+      if (!fm.layers.empty())
+        POMONA_TRY(fm.layers[0].self_block().Record(*s, x, a, side_counts.Rows(ch.count0, np * 2), np, N, M));
+    }
+    s->EndLanes();
+  }
+  // Then the pairs: each image's rows copied from its side (zeros past its fruitlets: masked, as
+  // the model masks padding), the first layer's cross block, the further layers, the head.
   for (const Wave& w : L.waves) {
     s->BeginLanes();
     for (size_t c = w.first; c < w.end; ++c) {
@@ -375,8 +409,22 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPairR
       const Tensor cnt = counts.Rows(ch.count0, np * 2);
       Tensor x = fm.tokens.Rows(ch.act_row0, M), projected = fm.projected.Rows(ch.act_row0, M);
       BlockActivations a = fm.act.Rows(ch.act_row0, M);
-      POMONA_TRY(fm.Tokens(*s, desc.Rows(ch.row0, M), corners.Rows(ch.row0, M), x, a, M));
-      for (const auto& layer : fm.layers) POMONA_TRY(layer.Record(*s, x, a, cnt, np, N, M));
+      std::vector<Stream::CopyRegion> from_sides, padding;
+      for (uint32_t q = 0; q < np; ++q)
+        for (uint32_t g = 0; g < 2; ++g) {
+          const uint64_t k = uint64_t{ch.pairs[q]} * 2 + g, n = pair_counts[ch.count0 + q * 2 + g];
+          const uint64_t at = x.offset() + (uint64_t{q} * 2 + g) * N * row_bytes;
+          from_sides.push_back({side_tokens.offset() + sides.row[k] * row_bytes, at, n * row_bytes});
+          padding.push_back({zeros.offset(), at + n * row_bytes, (N - n) * row_bytes});
+        }
+      s->Copy(side_tokens.buffer(), x.buffer(), from_sides);
+      s->Copy(zeros.buffer(), x.buffer(), padding);
+      for (size_t l = 0; l < fm.layers.size(); ++l) {
+        if (l == 0)
+          POMONA_TRY(fm.layers[0].cross_block().Record(*s, x, a, cnt, np, N, M));
+        else
+          POMONA_TRY(fm.layers[l].Record(*s, x, a, cnt, np, N, M));
+      }
       POMONA_TRY(fm.match_assignment->Record(*s, x, projected, cnt, log_assign.Rows(ch.assign0, np * N1 * N1),
                                              matches.Rows(ch.match0, np * 2 * N), scores.Rows(ch.score0, np * N),
                                              np, N, M));

@@ -64,6 +64,9 @@ class TransformerLayer {
                                        const MatcherConfig& cfg, std::shared_ptr<const BlockKernels> k);
   Status Record(Stream& s, Tensor& x, BlockActivations& a, BufferView counts, uint32_t pairs, uint32_t tokens,
                 uint64_t M) const;
+  // Each block alone: the self block reads only each image's own tokens.
+  const AttentionBlock& self_block() const { return self_block_; }
+  const AttentionBlock& cross_block() const { return cross_block_; }
 
  private:
   AttentionBlock self_block_, cross_block_;
