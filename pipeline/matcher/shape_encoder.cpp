@@ -162,8 +162,16 @@ Status ShapeEncoder::Reserve(Workspace& ws, const std::vector<uint64_t>& caps) c
   return {};
 }
 
-Status ShapeEncoder::RecordChunk(Stream& s, Workspace& ws, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo,
-                                 const Tensor& rows, Buffer& desc) const {
+Status ShapeEncoder::RecordChunk(Stream& s, Workspace& ws, const EncoderChunk& ch, Buffer& desc,
+                                 std::vector<Tensor>& keep) const {
+  const uint64_t points = ch.hi.size() / 4;
+  POMONA_ASSIGN(auto hi, Tensor::Create(ctx_, DType::kF32, {points, 4}));
+  POMONA_ASSIGN(auto lo, Tensor::Create(ctx_, DType::kF32, {points, 4}));
+  POMONA_ASSIGN(auto rows, Tensor::Create(ctx_, DType::kU32, {ch.rows.size()}));
+  POMONA_TRY(hi.Upload(s, ch.hi));
+  POMONA_TRY(lo.Upload(s, ch.lo));
+  POMONA_TRY(rows.Upload(s, ch.rows));
+  keep.insert(keep.end(), {hi, lo, rows});
   Buffer &nbr = ws.nbr.buffer(), &fa = ws.features[0].buffer(), &fb = ws.features[1].buffer();
   // Level l: coordinates and table ping-pong between two buffers, its count in slot l, stride 2^l.
   auto level = [&](uint32_t l) {
@@ -204,17 +212,7 @@ Status ShapeEncoder::Record(Stream& s, const std::vector<const Cloud*>& clouds, 
   POMONA_TRY(Reserve(ws, caps));
   // Each chunk has its own inputs, uploaded in the stream, so that one submission holds every
   // chunk and its transfers.
-  for (const auto& ch : chunks) {
-    const uint64_t n = ch.hi.size() / 4;
-    POMONA_ASSIGN(auto hi, Tensor::Create(ctx_, DType::kF32, {n, 4}));
-    POMONA_ASSIGN(auto lo, Tensor::Create(ctx_, DType::kF32, {n, 4}));
-    POMONA_ASSIGN(auto r, Tensor::Create(ctx_, DType::kU32, {ch.rows.size()}));
-    POMONA_TRY(hi.Upload(s, ch.hi));
-    POMONA_TRY(lo.Upload(s, ch.lo));
-    POMONA_TRY(r.Upload(s, ch.rows));
-    POMONA_TRY(RecordChunk(s, ws, ch, hi, lo, r, desc));
-    keep.insert(keep.end(), {hi, lo, r});
-  }
+  for (const auto& ch : chunks) POMONA_TRY(RecordChunk(s, ws, ch, desc, keep));
   status_words_.fill(0);
   s.Download(*ws.status, 0, sizeof(status_words_), status_words_.data());
   return {};
@@ -264,14 +262,8 @@ Status ShapeEncoder::RunChunk(Workspace& ws, const EncoderChunk& ch, Buffer& des
                               std::vector<KernelTiming>& timings) const {
   Stream& s = *ws.stream;
   POMONA_TRY(s.Reset());
-  const uint64_t n = ch.hi.size() / 4;
-  POMONA_ASSIGN(auto hi, Tensor::Create(ctx_, DType::kF32, {n, 4}));
-  POMONA_ASSIGN(auto lo, Tensor::Create(ctx_, DType::kF32, {n, 4}));
-  POMONA_ASSIGN(auto r, Tensor::Create(ctx_, DType::kU32, {ch.rows.size()}));
-  POMONA_TRY(hi.Upload(s, ch.hi));
-  POMONA_TRY(lo.Upload(s, ch.lo));
-  POMONA_TRY(r.Upload(s, ch.rows));
-  POMONA_TRY(RecordChunk(s, ws, ch, hi, lo, r, desc));
+  std::vector<Tensor> keep;
+  POMONA_TRY(RecordChunk(s, ws, ch, desc, keep));
   POMONA_TRY(s.Run());
   for (const auto& t : s.timings()) timings.push_back(t);
   return {};

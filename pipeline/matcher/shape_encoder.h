@@ -68,8 +68,8 @@ class ShapeEncoder {
   Result<Workspace> NewWorkspace() const;
   // Grow-only: ops and buffers for per-level capacities caps.
   Status Reserve(Workspace& ws, const std::vector<uint64_t>& caps) const;
-  Status RecordChunk(Stream& s, Workspace& ws, const EncoderChunk& ch, const Tensor& hi, const Tensor& lo,
-                     const Tensor& rows, Buffer& desc) const;
+  // A chunk's inputs uploaded in the stream (into `keep`, which must outlive its run) and its ops.
+  Status RecordChunk(Stream& s, Workspace& ws, const EncoderChunk& ch, Buffer& desc, std::vector<Tensor>& keep) const;
   // Native, several chunks: one host task in which each pool thread runs whole chunks.
   Status RecordParallel(Stream& s, std::vector<EncoderChunk> chunks, const std::vector<uint64_t>& caps, Buffer& desc);
   Status RunChunk(Workspace& ws, const EncoderChunk& ch, Buffer& desc, std::vector<KernelTiming>& timings) const;

@@ -99,6 +99,15 @@ inline bool NearTie(const float* la, size_t T1, size_t na, size_t nb, size_t k, 
   return best - second < kTieMargin || std::fabs(std::exp(best) - threshold) < kTieMargin * threshold;
 }
 
+// The shipped fruitlet model's path and its golden pairs, or what is missing.
+inline Result<std::pair<std::string, Golden>> ShippedFruitletModel() {
+  auto model = FindModelFile("pomona_assoc.safetensors");
+  if (!model.ok()) return Fail("the shipped fruitlet model (" + model.error() + ")");
+  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
+  if (!std::filesystem::exists(golden)) return Fail("the fruitlet model's golden file");
+  return std::make_pair(*model, ReadGolden(golden));
+}
+
 // `tol`: 1e-4 for fp32; the bf16 tiles are held to the 1e-3 the speed issue sets, matches identical.
 // The golden pairs also run `copies` times in one batch (at least twice), so that a batch of
 // many pairs (many rows per encoder and transformer dispatch) is checked too. `max_pairs` (0: all)

@@ -204,11 +204,10 @@ std::vector<ClusterPair> RotatedPoints(const std::vector<ClusterPair>& pairs, si
 // copied over in the stream) while earlier fruitlets stay reusable, and a run with more
 // fruitlets than the cache holds goes in slices. Every result stays the golden one.
 TEST_F(DeviceTest, MatcherCachesDescriptorsOnTheDevice) {
-  auto model = FindModelFile("pomona_assoc.safetensors");
-  if (!model.ok()) POMONA_SKIP_LACKING("the shipped fruitlet model (" + model.error() + ")");
-  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
-  if (!std::filesystem::exists(golden)) POMONA_SKIP_LACKING("the fruitlet model's golden file");
-  const Golden g = ReadGolden(golden);
+  const auto shipped = ShippedFruitletModel();
+  if (!shipped.ok()) POMONA_SKIP_LACKING(shipped.error());
+  const std::string* model = &shipped->first;
+  const Golden& g = shipped->second;
   ForEachBackend([&] {
     auto m = Matcher::Load(ctx, *model);
     ASSERT_TRUE(m.ok()) << m.error();
@@ -252,11 +251,10 @@ namespace pomona::test {
 // where one cloud object is in many pairs (as a batch's captures are), and encode each distinct
 // fruitlet once.
 TEST_F(DeviceTest, MatcherRunsPairsByReference) {
-  auto model = FindModelFile("pomona_assoc.safetensors");
-  if (!model.ok()) POMONA_SKIP_LACKING("the shipped fruitlet model (" + model.error() + ")");
-  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
-  if (!std::filesystem::exists(golden)) POMONA_SKIP_LACKING("the fruitlet model's golden file");
-  const Golden g = ReadGolden(golden);
+  const auto shipped = ShippedFruitletModel();
+  if (!shipped.ok()) POMONA_SKIP_LACKING(shipped.error());
+  const std::string* model = &shipped->first;
+  const Golden& g = shipped->second;
   // Every golden pair's A against every pair's B: each side's clouds in G pairs.
   std::vector<ClusterPair> by_value;
   std::vector<ClusterPairRef> by_ref;
@@ -297,11 +295,10 @@ namespace pomona::test {
 // thread's ops inline) give the descriptors one chunk of every cloud gives: bit for bit on the
 // native backend, where each row's sums run in the same order either way.
 TEST_F(DeviceTest, EncoderChunksGiveTheSameDescriptors) {
-  auto model = FindModelFile("pomona_assoc.safetensors");
-  if (!model.ok()) POMONA_SKIP_LACKING("the shipped fruitlet model (" + model.error() + ")");
-  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
-  if (!std::filesystem::exists(golden)) POMONA_SKIP_LACKING("the fruitlet model's golden file");
-  const Golden g = ReadGolden(golden);
+  const auto shipped = ShippedFruitletModel();
+  if (!shipped.ok()) POMONA_SKIP_LACKING(shipped.error());
+  const std::string* model = &shipped->first;
+  const Golden& g = shipped->second;
   ForEachBackend([&] {
     auto m = Matcher::Load(ctx, *model);
     ASSERT_TRUE(m.ok()) << m.error();
@@ -325,11 +322,10 @@ namespace pomona::test {
 // chunk, its ops inline) give the log assignments one chunk of every pair gives: bit for bit on
 // the native backend.
 TEST_F(DeviceTest, TransformerChunksGiveTheSameAssignments) {
-  auto model = FindModelFile("pomona_assoc.safetensors");
-  if (!model.ok()) POMONA_SKIP_LACKING("the shipped fruitlet model (" + model.error() + ")");
-  const std::string golden = std::filesystem::path(*model).replace_extension(".golden.safetensors").string();
-  if (!std::filesystem::exists(golden)) POMONA_SKIP_LACKING("the fruitlet model's golden file");
-  const Golden g = ReadGolden(golden);
+  const auto shipped = ShippedFruitletModel();
+  if (!shipped.ok()) POMONA_SKIP_LACKING(shipped.error());
+  const std::string* model = &shipped->first;
+  const Golden& g = shipped->second;
   ForEachBackend([&] {
     auto m = Matcher::Load(ctx, *model);
     ASSERT_TRUE(m.ok()) << m.error();
