@@ -1,8 +1,9 @@
 // SparseConv on the native CPU backend: per block of output rows and per kernel offset, the
 // present neighbours' input rows times W_k added to their output rows (gather -> GEMM ->
 // scatter-add, as MinkowskiEngine and spconv). The register tiles (bf16 where Context::bf16():
-// AMX, else AVX512-BF16; fp32 on AVX-512) read the neighbours' rows in place and add into the
-// outputs; without them the rows are gathered into a dense matrix for OpenBLAS (or Eigen).
+// AMX, else AVX512-BF16; fp32 on AVX-512) read the neighbours' rows in place (bf16: the layer's
+// input rows rounded once) and add into the outputs; without them the rows are gathered into a
+// dense matrix for OpenBLAS (or Eigen).
 #include <Eigen/Core>
 
 #include "kernels/cpu/bf16_gemm.h"
