@@ -244,6 +244,13 @@ void Stream::NextLane() {
   lanes_.emplace_back();
 }
 
+void Stream::RunTask(HostTask& t, bool timed, std::vector<KernelTiming>& timings) {
+  const auto t0 = std::chrono::steady_clock::now();
+  t.run();
+  if (timed && t.label)
+    timings.push_back({t.label, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()});
+}
+
 void Stream::EndLanes() {
   if (!in_lanes_) return Note("Stream::EndLanes outside lanes");
   in_lanes_ = false;
@@ -265,13 +272,7 @@ void Stream::EndLanes() {
                         std::vector<std::vector<KernelTiming>> times(lists->size());
                         pool.ParallelFor(lists->size(), 1, [&](uint64_t l0, uint64_t l1) {
                           for (uint64_t l = l0; l < l1; ++l)
-                            for (auto& t : (*lists)[l]) {
-                              const auto t0 = std::chrono::steady_clock::now();
-                              t.run();
-                              if (timed && t.label)
-                                times[l].push_back({t.label, std::chrono::duration<double, std::milli>(
-                                                                 std::chrono::steady_clock::now() - t0).count()});
-                            }
+                            for (auto& t : (*lists)[l]) RunTask(t, timed, times[l]);
                         });
                         for (const auto& v : times) timings_.insert(timings_.end(), v.begin(), v.end());
                       },
@@ -564,12 +565,7 @@ Status Stream::Submit() {
   phase_ms_.clear();
   if (ctx_->native()) {  // tasks run here, in order: Wait has nothing left to wait for
     recording_ = false;
-    for (auto& t : tasks_) {
-      const auto t0 = std::chrono::steady_clock::now();
-      t.run();
-      if (opts_.timestamps && t.label)
-        timings_.push_back({t.label, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()});
-    }
+    for (auto& t : tasks_) RunTask(t, opts_.timestamps, timings_);
     tasks_.clear();
     EndPhases();
     return {};

@@ -227,6 +227,8 @@ class Stream {
     const char* label;
   };
   std::vector<HostTask> tasks_;  // native CPU backend
+  // Runs a host task, its time added to `timings` where timed and labelled.
+  static void RunTask(HostTask& t, bool timed, std::vector<KernelTiming>& timings);
   std::vector<std::shared_ptr<const void>> kept_;
   bool in_lanes_ = false;
   std::vector<std::vector<std::function<void()>>> lanes_;

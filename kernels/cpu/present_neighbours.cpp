@@ -70,8 +70,7 @@ uint32_t PresentNeighbours(const uint32_t* nbr, uint32_t kv, uint32_t k, uint64_
   const uint32_t* nb = nbr + o0 * kv + k;
   const auto rows = uint32_t(o1 - o0);
 #ifdef POMONA_AVX512_LISTS
-  static const bool avx512 = Avx512BwAvailable();
-  if (avx512) return PresentAvx512(nb, kv, rows, src, dst);
+  if (Avx512BwAvailable()) return PresentAvx512(nb, kv, rows, src, dst);  // (probed once)
 #endif
   return PresentScalar(nb, kv, rows, src, dst);
 }
@@ -83,8 +82,7 @@ uint32_t PresentNeighboursPortable(const uint32_t* nbr, uint32_t kv, uint32_t k,
 
 uint32_t RowsReferenced(const uint32_t* nbr, uint64_t count) {
 #ifdef POMONA_AVX512_LISTS
-  static const bool avx512 = Avx512BwAvailable();
-  if (avx512) return RowsAvx512(nbr, count);
+  if (Avx512BwAvailable()) return RowsAvx512(nbr, count);
 #endif
   uint32_t rows = 0;
   for (uint64_t i = 0; i < count; ++i) rows = std::max(rows, nbr[i] + 1);  // kEmpty + 1 wraps to 0

@@ -201,8 +201,7 @@ void KernelMap::RecordNative(Stream& s, const Buffer& out_coords, const Buffer& 
         // has few enough columns (a fruitlet's few hundred voxels over a few thousand columns,
         // whose starts stay in L1), else a hash table. Columns of one y are adjacent in the
         // order, so the K columns an output row reaches at one y are one run of entries, and
-        // only each entry's z decides its offset. Within a column the rows ascend; a run is
-        // read backwards, so the smallest row of equal coordinates is written last and stays.
+        // only each entry's z decides its offset.
         const int64_t ex = lattice.Cells(hi[0] - lo[0]) + 1, ey = lattice.Cells(hi[1] - lo[1]) + 1;
         if (K == 2 && Parents(outs, no, rows, nr, lo)) continue;
         if (uint64_t(ex) * uint64_t(ey) <= kColumnCells) {

@@ -3,10 +3,10 @@
 #include "pomona/matcher.h"
 
 #include <algorithm>
-#include <thread>
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <thread>
 
 #include "pipeline/matcher/batch_layout.h"
 #include "pipeline/matcher/fruitlet_cache.h"
@@ -380,57 +380,52 @@ Result<std::vector<PairMatches>> Matcher::RunView(const std::vector<ClusterPairR
   POMONA_TRY(counts.Upload(*s, pair_counts));
   s->Fill(zeros.buffer(), 0);
   // Each wave's chunks as lanes in their own rows of the activations: their steps interleave,
-  // one barrier a step for the wave (runtime/stream.h). First the sides: tokens (model.py
-  // FruitletMatcher.tokens) and the first layer's self block, into side_tokens.
-  for (const Wave& w : LS.waves) {
-    s->BeginLanes();
-    for (size_t c = w.first; c < w.end; ++c) {
-      const Chunk& ch = LS.chunks[c];
-      s->NextLane();
-      const uint32_t np = uint32_t(ch.pairs.size()), N = ch.tokens;
-      const uint64_t M = ch.rows();
-      Tensor x = side_tokens.Rows(ch.row0, M);
-      BlockActivations a = fm.act.Rows(ch.act_row0, M);
-      POMONA_TRY(fm.Tokens(*s, desc.Rows(ch.row0, M), corners.Rows(ch.row0, M), x, a, M));
-      if (!fm.layers.empty())
-        POMONA_TRY(fm.layers[0].self_block().Record(*s, x, a, side_counts.Rows(ch.count0, np * 2), np, N, M));
+  // one barrier a step for the wave (runtime/stream.h); record(chunk) records one chunk's steps.
+  auto in_lanes = [&](const Layout& layout, auto&& record) -> Status {
+    for (const Wave& w : layout.waves) {
+      s->BeginLanes();
+      for (size_t c = w.first; c < w.end; ++c) {
+        s->NextLane();
+        POMONA_TRY(record(layout.chunks[c]));
+      }
+      s->EndLanes();
     }
-    s->EndLanes();
-  }
+    return {};
+  };
+  // First the sides: tokens (model.py FruitletMatcher.tokens) and the first layer's self block,
+  // into side_tokens.
+  POMONA_TRY(in_lanes(LS, [&](const Chunk& ch) -> Status {
+    const uint32_t np = uint32_t(ch.pairs.size()), N = ch.tokens;
+    const uint64_t M = ch.rows();
+    Tensor x = side_tokens.Rows(ch.row0, M);
+    BlockActivations a = fm.act.Rows(ch.act_row0, M);
+    POMONA_TRY(fm.Tokens(*s, desc.Rows(ch.row0, M), corners.Rows(ch.row0, M), x, a, M));
+    if (fm.layers.empty()) return {};
+    return fm.layers[0].self_block().Record(*s, x, a, side_counts.Rows(ch.count0, np * 2), np, N, M);
+  }));
   // Then the pairs: each image's rows copied from its side (zeros past its fruitlets: masked, as
   // the model masks padding), the first layer's cross block, the further layers, the head.
-  for (const Wave& w : L.waves) {
-    s->BeginLanes();
-    for (size_t c = w.first; c < w.end; ++c) {
-      const Chunk& ch = L.chunks[c];
-      s->NextLane();
-      const uint32_t np = uint32_t(ch.pairs.size()), N = ch.tokens;
-      const uint64_t M = ch.rows(), N1 = N + 1;
-      const Tensor cnt = counts.Rows(ch.count0, np * 2);
-      Tensor x = fm.tokens.Rows(ch.act_row0, M), projected = fm.projected.Rows(ch.act_row0, M);
-      BlockActivations a = fm.act.Rows(ch.act_row0, M);
-      std::vector<Stream::CopyRegion> from_sides, padding;
-      for (uint32_t q = 0; q < np; ++q)
-        for (uint32_t g = 0; g < 2; ++g) {
-          const uint64_t k = uint64_t{ch.pairs[q]} * 2 + g, n = pair_counts[ch.count0 + q * 2 + g];
-          const uint64_t at = x.offset() + (uint64_t{q} * 2 + g) * N * row_bytes;
-          from_sides.push_back({side_tokens.offset() + sides.row[k] * row_bytes, at, n * row_bytes});
-          padding.push_back({zeros.offset(), at + n * row_bytes, (N - n) * row_bytes});
-        }
-      s->Copy(side_tokens.buffer(), x.buffer(), from_sides);
-      s->Copy(zeros.buffer(), x.buffer(), padding);
-      for (size_t l = 0; l < fm.layers.size(); ++l) {
-        if (l == 0)
-          POMONA_TRY(fm.layers[0].cross_block().Record(*s, x, a, cnt, np, N, M));
-        else
-          POMONA_TRY(fm.layers[l].Record(*s, x, a, cnt, np, N, M));
+  POMONA_TRY(in_lanes(L, [&](const Chunk& ch) -> Status {
+    const uint32_t np = uint32_t(ch.pairs.size()), N = ch.tokens;
+    const uint64_t M = ch.rows(), N1 = N + 1;
+    const Tensor cnt = counts.Rows(ch.count0, np * 2);
+    Tensor x = fm.tokens.Rows(ch.act_row0, M), projected = fm.projected.Rows(ch.act_row0, M);
+    BlockActivations a = fm.act.Rows(ch.act_row0, M);
+    std::vector<Stream::CopyRegion> from_sides, padding;
+    for (uint32_t q = 0; q < np; ++q)
+      for (uint32_t g = 0; g < 2; ++g) {
+        const uint64_t k = uint64_t{ch.pairs[q]} * 2 + g, n = pair_counts[ch.count0 + q * 2 + g];
+        const uint64_t at = x.offset() + (uint64_t{q} * 2 + g) * N * row_bytes;
+        from_sides.push_back({side_tokens.offset() + sides.row[k] * row_bytes, at, n * row_bytes});
+        padding.push_back({zeros.offset(), at + n * row_bytes, (N - n) * row_bytes});
       }
-      POMONA_TRY(fm.match_assignment->Record(*s, x, projected, cnt, log_assign.Rows(ch.assign0, np * N1 * N1),
-                                             matches.Rows(ch.match0, np * 2 * N), scores.Rows(ch.score0, np * N),
-                                             np, N, M));
-    }
-    s->EndLanes();
-  }
+    s->Copy(side_tokens.buffer(), x.buffer(), from_sides);
+    s->Copy(zeros.buffer(), x.buffer(), padding);
+    if (!fm.layers.empty()) POMONA_TRY(fm.layers[0].cross_block().Record(*s, x, a, cnt, np, N, M));
+    for (size_t l = 1; l < fm.layers.size(); ++l) POMONA_TRY(fm.layers[l].Record(*s, x, a, cnt, np, N, M));
+    return fm.match_assignment->Record(*s, x, projected, cnt, log_assign.Rows(ch.assign0, np * N1 * N1),
+                                       matches.Rows(ch.match0, np * 2 * N), scores.Rows(ch.score0, np * N), np, N, M);
+  }));
   const bool optimal = cfg_.optimal_assignment, with_log_assign = o.log_assign || optimal;
   std::vector<int32_t> m;
   std::vector<float> sc, la;

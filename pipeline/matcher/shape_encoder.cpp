@@ -265,7 +265,8 @@ Status ShapeEncoder::RunChunk(Workspace& ws, const EncoderChunk& ch, Buffer& des
   std::vector<Tensor> keep;
   POMONA_TRY(RecordChunk(s, ws, ch, desc, keep));
   POMONA_TRY(s.Run());
-  for (const auto& t : s.timings()) timings.push_back(t);
+  const auto times = s.timings();
+  timings.insert(timings.end(), times.begin(), times.end());
   return {};
 }
 
